@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.25)
+project(depthnav VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(DEPTHNAV_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(DEPTHNAV_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(DEPTHNAV_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(PNG REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# Warnings as errors on our own code only.
+set(DEPTHNAV_WARNINGS -Wall -Wextra -Wpedantic -Werror)
+if(DEPTHNAV_SANITIZE)
+  set(DEPTHNAV_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_compile_options(${DEPTHNAV_SAN_FLAGS})
+  add_link_options(${DEPTHNAV_SAN_FLAGS})
+endif()
+
+add_library(depthnav
+  src/error.cpp
+  src/io/atomic_file.cpp
+  src/io/png_depth.cpp
+  src/io/camera_json.cpp
+  src/io/navmesh_json.cpp
+  src/io/obj_out.cpp
+  src/io/adjacency_text.cpp
+  src/surface/filter.cpp
+  src/surface/backproject.cpp
+  src/surface/triangulate.cpp
+  src/navmesh/geometry.cpp
+  src/navmesh/unify.cpp
+  src/navmesh/connect.cpp
+  src/graph/search_graph.cpp
+  src/synth/scenes.cpp
+  src/pipeline.cpp
+)
+target_include_directories(depthnav PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                    PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(depthnav PUBLIC Eigen3::Eigen PRIVATE PNG::PNG nlohmann_json::nlohmann_json)
+target_compile_options(depthnav PRIVATE ${DEPTHNAV_WARNINGS})
+
+add_executable(depthnav_cli tools/depthnav/main.cpp)
+set_target_properties(depthnav_cli PROPERTIES OUTPUT_NAME depthnav)
+target_link_libraries(depthnav_cli PRIVATE depthnav CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_options(depthnav_cli PRIVATE ${DEPTHNAV_WARNINGS})
+
+if(DEPTHNAV_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DEPTHNAV_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,112 @@
+// Google Benchmark: each pipeline stage on a full 640x480 synthetic frame, and the whole
+// PNG -> navmesh JSON job. Run: build/bench/bench_pipeline --benchmark_repetitions=10
+#include <benchmark/benchmark.h>
+#include <malloc.h>
+
+#include "depthnav/graph.hpp"
+#include "depthnav/io.hpp"
+#include "depthnav/navmesh.hpp"
+#include "depthnav/pipeline.hpp"
+#include "depthnav/surface.hpp"
+#include "depthnav/synth.hpp"
+
+namespace dn = depthnav;
+
+namespace {
+
+struct Input {
+  dn::SynthFrame frame;
+  dn::BuildConfig config;
+  std::string png;
+};
+
+const Input& input(bool noise) {
+  static Input inputs[2];
+  Input& in = inputs[noise];
+  if (in.png.empty()) {
+    dn::SynthConfig s;
+    s.noise = noise;
+    in.frame = dn::render_scene(s);
+    in.config.camera.camera_to_world = in.frame.camera_to_world;
+    in.config.connect.up = dn::Vec3d::UnitZ();
+    in.png = dn::encode_depth_png(in.frame.depth, 1000.0);
+  }
+  return in;
+}
+
+void BM_Filter(benchmark::State& state) {
+  const Input& in = input(state.range(0));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(dn::bilateral_filter(in.frame.depth, in.config.filter));
+}
+
+void BM_Mesh(benchmark::State& state) {
+  const Input& in = input(state.range(0));
+  const dn::DepthImage f = dn::bilateral_filter(in.frame.depth, in.config.filter);
+  for (auto _ : state) {
+    const dn::PointGrid g =
+        dn::backproject(f, in.config.camera.intrinsics, in.config.camera.camera_to_world);
+    benchmark::DoNotOptimize(dn::triangulate(g, f, in.config.triangulate));
+  }
+}
+
+void BM_Unify(benchmark::State& state) {
+  const Input& in = input(state.range(0));
+  const dn::DepthImage f = dn::bilateral_filter(in.frame.depth, in.config.filter);
+  const dn::SurfaceMesh mesh = dn::triangulate(
+      dn::backproject(f, in.config.camera.intrinsics, in.config.camera.camera_to_world), f,
+      in.config.triangulate);
+  for (auto _ : state) benchmark::DoNotOptimize(dn::unify_surfaces(mesh, in.config.unify));
+}
+
+void BM_ConnectAndGraph(benchmark::State& state) {
+  const Input& in = input(state.range(0));
+  const dn::DepthImage f = dn::bilateral_filter(in.frame.depth, in.config.filter);
+  const dn::SurfaceMesh mesh = dn::triangulate(
+      dn::backproject(f, in.config.camera.intrinsics, in.config.camera.camera_to_world), f,
+      in.config.triangulate);
+  const dn::PolygonSet ps = dn::unify_surfaces(mesh, in.config.unify);
+  for (auto _ : state) {
+    const dn::NavMesh nm = dn::connect_polygons(ps, mesh, in.config.unify, in.config.connect);
+    benchmark::DoNotOptimize(dn::build_search_graph(nm));
+  }
+}
+
+void BM_WriteJson(benchmark::State& state) {
+  const Input& in = input(state.range(0));
+  const dn::BuildResult r = dn::build_from_depth(in.frame.depth, in.config);
+  for (auto _ : state) benchmark::DoNotOptimize(dn::navmesh_json(r, in.config, {"bench.png"}));
+}
+
+// The whole job of `depthnav build`: decode the PNG, build, serialise the JSON.
+void BM_PngToJson(benchmark::State& state) {
+  const Input& in = input(state.range(0));
+  const std::string path = "/tmp/depthnav_bench_" + std::to_string(state.range(0)) + ".png";
+  dn::write_files_atomically({{path, in.png}});
+  for (auto _ : state) {
+    const dn::DepthImage d = dn::load_depth_png(path, 1000.0);
+    const dn::BuildResult r = dn::build_from_depth(d, in.config);
+    benchmark::DoNotOptimize(dn::navmesh_json(r, in.config, {path}));
+  }
+}
+
+}  // namespace
+
+// Argument: 0 = noiseless table, 1 = noisy table (Kinect noise + mm quantisation).
+BENCHMARK(BM_Filter)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Mesh)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Unify)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ConnectAndGraph)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WriteJson)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PngToJson)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+// Freed memory stays in the heap: repeated frames reuse it instead of faulting in fresh pages
+// (a page fault costs ~10 us on the VMs we measure on; see README "Performance").
+int main(int argc, char** argv) {
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

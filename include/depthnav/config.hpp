@@ -1,0 +1,80 @@
+// depthnav: every parameter of the pipeline, in one explicit config (cf. Recast's rcConfig).
+#pragma once
+#include <optional>
+
+#include "depthnav/types.hpp"
+
+namespace depthnav {
+
+// Edge-preserving bilateral pre-filter on the depth image (as KinectFusion does before meshing).
+struct FilterConfig {
+  bool enabled = true;
+  int radius = 2;            // [pixels] window is (2r+1)^2 [Limit: 1..8]
+  double sigma_space = 1.5;  // [pixels] spatial Gaussian sigma [Limit: > 0]
+  double sigma_depth = 3.0;  // [multiples of the Kinect axial noise sigma(z), method.md 1]
+                             // range Gaussian sigma at depth z is sigma_depth * sigma_kinect(z)
+                             // [Limit: > 0]
+};
+
+// Organized-grid triangulation.
+struct TriangulateConfig {
+  // A triangle is dropped (a depth discontinuity) when two of its corners differ in depth by more
+  // than max_depth_jump * (nearer depth). Relative, so far surfaces are not shredded.
+  double max_depth_jump = 0.05;  // [fraction of depth] [Limit: > 0]
+  double min_depth = 0.0;        // [m] pixels nearer than this are holes [Limit: >= 0]
+  double max_depth = 0.0;        // [m] pixels farther than this are holes; 0 = no limit
+};
+
+// Surface unification (method.md sections 3 and 4).
+struct UnifyConfig {
+  double phi_test = 20.0;      // [deg] merge adjacent polygons whose normals differ by less
+  double phi_obstacle = 50.0;  // [deg] at or above: obstacle edge, the graph is cut there
+  int unification_index = 2;   // k, number of passes [Limit: 1..100]
+  // A vertex counts as convex when it lies at most this far inside the chord of its neighbours
+  // (collinear points are allowed; float rounding makes "exactly collinear" meaningless). Keep it
+  // well below the pixel spacing (about 2 mm at 1 m), or pixel staircases pass as straight edges.
+  double convex_tolerance = 0.0001;  // [m] [Limit: 0..1]
+  // Beyond the thesis: a merge is also undone when the merged polygon's vertices would stray more
+  // than this from its plane (the polygon's normal through the middle of their spread).
+  // 0 = off (the published method).
+  double max_plane_error = 0.005;  // [m] [Limit: >= 0]
+};
+
+// How polygons are grouped into disjoint meshes.
+enum class ComponentRule {
+  kEdge,    // the thesis: connected through every edge with phi < phi_obstacle
+  kRegion,  // as kEdge, and a polygon joins a mesh only if its normal is within phi_obstacle of the
+            // mesh's area-weighted normal (stops one-triangle "bridges" across creases)
+};
+
+struct ConnectConfig {
+  ComponentRule rule = ComponentRule::kRegion;
+  // Disjoint meshes smaller than this are dropped (sensor specks, slivers spanning silhouettes),
+  // like Recast's minRegionArea. 0 keeps everything (the thesis' counts).
+  double min_component_area = 0.001;  // [m^2] [Limit: >= 0]
+  std::optional<Vec3d> up;            // world up; enables walkability (slope limit)
+  double max_slope = 45.0;  // [deg] walkable when the angle between normal and up is at most this
+};
+
+// Where the depth comes from and how it maps to 3D.
+struct CameraConfig {
+  Intrinsics intrinsics;
+  bool intrinsics_from_user =
+      false;  // false: Kinect defaults, any image size is an error but 640x480
+  std::optional<Mat4d> camera_to_world;  // none: output in the camera frame
+};
+
+// The whole build: one struct, every field documented above.
+struct BuildConfig {
+  CameraConfig camera;
+  FilterConfig filter;
+  TriangulateConfig triangulate;
+  UnifyConfig unify;
+  ConnectConfig connect;
+};
+
+// Throws Error naming the offending option (e.g. "--phi-test: must be finite and >= 0") when a
+// parameter is out of its limits. Called by every pipeline entry point.
+void validate(const BuildConfig& config);
+
+}  // namespace depthnav

@@ -1,0 +1,19 @@
+// depthnav: the one error type of the library.
+#pragma once
+#include <stdexcept>
+#include <string>
+
+namespace depthnav {
+
+// Thrown by every library function on bad input or an I/O failure. The message is one line that
+// names the file or option and the problem, e.g. "scene.png: not a PNG file". The CLI prints it as
+// "depthnav: error: <message>" and exits with code 2.
+class Error : public std::runtime_error {
+ public:
+  explicit Error(const std::string& message) : std::runtime_error(message) {}
+};
+
+// Throws Error(message) unless condition holds.
+void require(bool condition, const std::string& message);
+
+}  // namespace depthnav

@@ -1,0 +1,35 @@
+// depthnav: reading inputs and writing outputs. Every reader throws Error("<file>: <problem>").
+#pragma once
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "depthnav/config.hpp"
+#include "depthnav/types.hpp"
+
+namespace depthnav {
+
+// Reads a 16-bit greyscale PNG; depth [m] = value / depth_scale, 0 = no reading.
+// Errors: missing/unreadable file, not a PNG, truncated/corrupt data, 8-bit or colour PNG.
+DepthImage load_depth_png(const std::string& path, double depth_scale);
+
+// Encodes depth [m] as a 16-bit greyscale PNG (value = round(depth * depth_scale), clamped to
+// 65535) and returns the file's bytes.
+std::string encode_depth_png(const DepthImage& depth, double depth_scale);
+
+// Intrinsics JSON: {"width": 640, "height": 480, "fx": .., "fy": .., "cx": .., "cy": ..}.
+Intrinsics load_intrinsics_json(const std::string& path);
+
+// Pose JSON: camera-to-world, row-major 4x4, either a bare list of 4 rows or
+// {"camera_to_world": [[...], ...]} (other keys are ignored). The rotation must be orthonormal.
+Mat4d load_pose_json(const std::string& path);
+
+// Reads a whole file; throws Error naming it if it cannot be read.
+std::string read_file(const std::string& path);
+
+// Writes every (path, contents) pair or none: all go to temporary files beside their targets
+// first, then are renamed into place. On any failure the temporaries are removed and Error names
+// the file that could not be written.
+void write_files_atomically(const std::vector<std::pair<std::string, std::string>>& files);
+
+}  // namespace depthnav

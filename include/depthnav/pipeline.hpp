@@ -1,0 +1,71 @@
+// depthnav: the whole pipeline, one call per kind of input.
+#pragma once
+#include <string>
+
+#include "depthnav/config.hpp"
+#include "depthnav/types.hpp"
+
+namespace depthnav {
+
+// Wall time of each stage [ms].
+struct StageTimes {
+  double load = 0;     // reading and decoding the input
+  double filter = 0;   // bilateral pre-filter
+  double mesh = 0;     // back-projection + triangulation + normals
+  double unify = 0;    // surface unification + convex test
+  double connect = 0;  // obstacle cuts, disjoint meshes, walkability, vertex clean-up
+  double graph = 0;    // search space generation
+  double write = 0;    // serialising and writing outputs
+};
+
+struct BuildStats {
+  int64_t valid_pixels = 0;
+  int64_t triangles_in = 0;  // polygons before unification
+  int64_t polygons_out = 0;
+  int64_t merges = 0;
+  int64_t convex_rejections = 0;
+  int64_t plane_rejections = 0;
+  StageTimes ms;
+};
+
+struct BuildResult {
+  SurfaceMesh surface;  // the per-frame mesh the navmesh was made from
+  NavMesh navmesh;
+  SearchGraph graph;
+  BuildStats stats;
+};
+
+// Depth frame -> navmesh + search graph. Validates the config first. Throws Error on an empty
+// scene (no valid pixel, or no triangle survives).
+BuildResult build_from_depth(const DepthImage& depth, const BuildConfig& config);
+
+// Triangle mesh (vertices + triangles, normals/twins filled by finish_mesh if absent) -> navmesh.
+BuildResult build_from_mesh(SurfaceMesh mesh, const BuildConfig& config);
+
+// Describes where the input came from, for the "params" block of the JSON.
+struct InputInfo {
+  std::string path;
+  std::string kind = "depth-png";
+  double depth_scale = 1000.0;
+};
+
+// Serialises a build as navmesh JSON (formats.md, "depthnav-navmesh" version 1). Numbers are
+// written in shortest round-trip form, so equal builds give byte-identical text. With
+// record_timings = false the stage times are written as 0 (for reproducible files).
+std::string navmesh_json(const BuildResult& result, const BuildConfig& config,
+                         const InputInfo& input, bool record_timings = true);
+
+// Polygons as OBJ faces, one group ("g mesh_<c>") per disjoint mesh.
+std::string navmesh_obj(const NavMesh& navmesh);
+
+// The thesis' adjacency list text: one line per node, 1-based: "N1 -> N2, N11".
+// A node with no neighbour is written as "N7 ->".
+std::string adjacency_text(const SearchGraph& graph);
+
+// Checks a navmesh JSON text against formats.md: every required field with the right type, indices
+// in range, polygons convex (within `convex_tolerance` [m]) and counter-clockwise about their
+// normal, neighbours symmetric, graph consistent. Returns the problems found (empty: valid).
+std::vector<std::string> validate_navmesh_json(const std::string& text,
+                                               double convex_tolerance = 0.002);
+
+}  // namespace depthnav

@@ -1,0 +1,372 @@
+// Navmesh JSON (formats.md): a streaming writer with shortest round-trip numbers, and the
+// validator that checks a file against the contract.
+#include <charconv>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "depthnav/navmesh.hpp"
+#include "depthnav/pipeline.hpp"
+
+namespace depthnav {
+namespace {
+
+class Writer {
+ public:
+  std::string text;
+
+  void raw(std::string_view s) { text.append(s); }
+  template <typename T>
+  void number(T v) {
+    if (!std::isfinite(static_cast<double>(v))) {
+      raw("null");
+      return;
+    }
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof(buf), v);
+    text.append(buf, r.ptr);
+  }
+  void integer(int64_t v) { number(v); }
+  void boolean(bool b) { raw(b ? "true" : "false"); }
+  void string(std::string_view s) { text += nlohmann::json(std::string(s)).dump(); }
+  void key(std::string_view k) {
+    string(k);
+    raw(": ");
+  }
+  void vec3(const Vec3f& v) {
+    raw("[");
+    number(v.x());
+    raw(", ");
+    number(v.y());
+    raw(", ");
+    number(v.z());
+    raw("]");
+  }
+  template <typename Seq>
+  void int_list(const Seq& seq) {
+    raw("[");
+    bool first = true;
+    for (auto x : seq) {
+      if (!first) raw(", ");
+      first = false;
+      integer(x);
+    }
+    raw("]");
+  }
+};
+
+nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input) {
+  nlohmann::ordered_json p;
+  p["input"] = input.path;
+  p["input_kind"] = input.kind;
+  p["depth_scale"] = input.depth_scale;
+  const Intrinsics& k = c.camera.intrinsics;
+  p["intrinsics"] = {{"width", k.width}, {"height", k.height}, {"fx", k.fx},
+                     {"fy", k.fy},       {"cx", k.cx},         {"cy", k.cy}};
+  p["intrinsics_source"] = c.camera.intrinsics_from_user ? "user" : "kinect-v1-default";
+  if (c.camera.camera_to_world) {
+    nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+    for (int r = 0; r < 4; ++r) {
+      const auto& m = *c.camera.camera_to_world;
+      rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+    }
+    p["camera_to_world"] = rows;
+  } else {
+    p["camera_to_world"] = nullptr;
+  }
+  p["filter"] = {{"enabled", c.filter.enabled},
+                 {"kind", "bilateral"},
+                 {"radius", c.filter.radius},
+                 {"sigma_space", c.filter.sigma_space},
+                 {"sigma_depth", c.filter.sigma_depth}};
+  p["triangulate"] = {{"max_depth_jump", c.triangulate.max_depth_jump},
+                      {"min_depth", c.triangulate.min_depth},
+                      {"max_depth", c.triangulate.max_depth}};
+  p["phi_test"] = c.unify.phi_test;
+  p["phi_obstacle"] = c.unify.phi_obstacle;
+  p["unification_index"] = c.unify.unification_index;
+  p["convex_tolerance"] = c.unify.convex_tolerance;
+  p["max_plane_error"] = c.unify.max_plane_error;
+  p["components"] = c.connect.rule == ComponentRule::kEdge ? "edge" : "region";
+  p["min_component_area"] = c.connect.min_component_area;
+  p["max_slope"] = c.connect.max_slope;
+  return p;
+}
+
+}  // namespace
+
+std::string navmesh_json(const BuildResult& r, const BuildConfig& config, const InputInfo& input,
+                         bool record_timings) {
+  const NavMesh& m = r.navmesh;
+  Writer w;
+  w.text.reserve(4096 + m.vertices.size() * 40 + m.polygon_vertices.size() * 8 +
+                 m.polygon_neighbors.size() * 8 + m.polygons.size() * 110 +
+                 r.graph.nodes.size() * 70 + r.graph.adjacency.size() * 8);
+  w.raw("{\n");
+  w.raw("  \"format\": \"depthnav-navmesh\",\n  \"version\": 1,\n  \"units\": \"m\",\n");
+  w.raw(config.camera.camera_to_world ? "  \"frame\": \"world\",\n" : "  \"frame\": \"camera\",\n");
+  w.raw("  \"up\": ");
+  if (config.connect.up) {
+    w.vec3(config.connect.up->normalized().cast<float>());
+  } else {
+    w.raw("null");
+  }
+  w.raw(",\n  \"params\": ");
+  w.raw(params_json(config, input).dump());
+  w.raw(",\n  \"vertices\": [");
+  for (size_t i = 0; i < m.vertices.size(); ++i) {
+    w.raw(i ? ",\n    " : "\n    ");
+    w.vec3(m.vertices[i]);
+  }
+  w.raw(m.vertices.empty() ? "],\n" : "\n  ],\n");
+  w.raw("  \"polygons\": [");
+  for (size_t i = 0; i < m.polygons.size(); ++i) {
+    const NavPolygon& p = m.polygons[i];
+    w.raw(i ? ",\n    " : "\n    ");
+    w.raw("{\"vertices\": ");
+    w.int_list(m.vertices_of(static_cast<int32_t>(i)));
+    w.raw(", \"normal\": ");
+    w.vec3(p.normal);
+    w.raw(", \"component\": ");
+    w.integer(p.component);
+    w.raw(", \"walkable\": ");
+    w.boolean(p.walkable);
+    w.raw(", \"area\": ");
+    w.number(p.area);
+    w.raw(", \"neighbors\": ");
+    w.int_list(m.neighbors_of(static_cast<int32_t>(i)));
+    w.raw("}");
+  }
+  w.raw(m.polygons.empty() ? "],\n" : "\n  ],\n");
+  w.raw("  \"components\": ");
+  w.integer(m.components);
+  w.raw(",\n  \"graph\": {\"kind\": \"edge-as-node\", \"nodes\": [");
+  for (size_t i = 0; i < r.graph.nodes.size(); ++i) {
+    const GraphNode& n = r.graph.nodes[i];
+    w.raw(i ? ",\n    " : "\n    ");
+    w.raw("{\"position\": ");
+    w.vec3(n.position);
+    w.raw(", \"polygons\": ");
+    w.int_list(n.polygons);
+    w.raw("}");
+  }
+  w.raw(r.graph.nodes.empty() ? "],\n" : "\n  ],\n");
+  w.raw("  \"adjacency\": [");
+  for (size_t i = 0; i < r.graph.nodes.size(); ++i) {
+    w.raw(i ? ",\n    " : "\n    ");
+    w.int_list(r.graph.neighbors(static_cast<int32_t>(i)));
+  }
+  w.raw(r.graph.nodes.empty() ? "]},\n" : "\n  ]},\n");
+  const BuildStats& s = r.stats;
+  w.raw("  \"stats\": {\"triangles_in\": ");
+  w.integer(s.triangles_in);
+  w.raw(", \"polygons_out\": ");
+  w.integer(s.polygons_out);
+  w.raw(", \"convex_rejections\": ");
+  w.integer(s.convex_rejections);
+  w.raw(", \"plane_rejections\": ");
+  w.integer(s.plane_rejections);
+  w.raw(", \"merges\": ");
+  w.integer(s.merges);
+  w.raw(", \"valid_pixels\": ");
+  w.integer(s.valid_pixels);
+  w.raw(", \"dropped_components\": ");
+  w.integer(m.dropped_components);
+  w.raw(", \"dropped_polygons\": ");
+  w.integer(m.dropped_polygons);
+  w.raw(", \"graph_nodes\": ");
+  w.integer(static_cast<int64_t>(r.graph.nodes.size()));
+  w.raw(", \"timings_recorded\": ");
+  w.boolean(record_timings);
+  w.raw(",\n    \"stage_ms\": {");
+  const std::pair<const char*, double> stages[] = {
+      {"load", s.ms.load},   {"filter", s.ms.filter},   {"mesh", s.ms.mesh},
+      {"unify", s.ms.unify}, {"connect", s.ms.connect}, {"graph", s.ms.graph}};
+  bool first = true;
+  for (const auto& [name, ms] : stages) {
+    if (!first) w.raw(", ");
+    first = false;
+    w.key(name);
+    w.number(record_timings ? std::round(ms * 1000.0) / 1000.0 : 0.0);
+  }
+  w.raw("}}\n}\n");
+  return std::move(w.text);
+}
+
+std::vector<std::string> validate_navmesh_json(const std::string& text, double tolerance) {
+  std::vector<std::string> problems;
+  auto fail = [&problems](const std::string& what) {
+    if (problems.size() < 50) problems.push_back(what);
+  };
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    return {"not valid JSON (byte " + std::to_string(e.byte) + ")"};
+  }
+  if (!j.is_object()) return {"top level is not an object"};
+  if (j.value("format", "") != "depthnav-navmesh") fail("\"format\" is not \"depthnav-navmesh\"");
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"] != 1) {
+    fail("\"version\" is not 1");
+  }
+  if (j.value("units", "") != "m") fail("\"units\" is not \"m\"");
+  const std::string frame = j.value("frame", "");
+  if (frame != "camera" && frame != "world") fail("\"frame\" is not \"camera\" or \"world\"");
+  auto is_vec3 = [](const nlohmann::json& v) {
+    return v.is_array() && v.size() == 3 && v[0].is_number() && v[1].is_number() &&
+           v[2].is_number();
+  };
+  if (!j.contains("up") || !(j["up"].is_null() || is_vec3(j["up"]))) {
+    fail("\"up\" is not null or [x, y, z]");
+  }
+  if (!j.contains("params") || !j["params"].is_object()) fail("\"params\" is missing");
+  for (const char* key : {"vertices", "polygons"}) {
+    if (!j.contains(key) || !j[key].is_array()) {
+      fail(std::string("\"") + key + "\" is not an array");
+      return problems;
+    }
+  }
+  std::vector<Vec3f> vertices;
+  for (const auto& v : j["vertices"]) {
+    if (!is_vec3(v)) {
+      fail("a vertex is not [x, y, z]");
+      return problems;
+    }
+    vertices.emplace_back(v[0].get<float>(), v[1].get<float>(), v[2].get<float>());
+  }
+  if (!j.contains("components") || !j["components"].is_number_integer()) {
+    fail("\"components\" is not an integer");
+    return problems;
+  }
+  const int64_t components = j["components"].get<int64_t>();
+  const auto& polys = j["polygons"];
+  const int64_t pcount = static_cast<int64_t>(polys.size());
+  std::vector<std::vector<int64_t>> neighbors(pcount);
+  std::vector<Vec3f> loop;
+  for (int64_t i = 0; i < pcount; ++i) {
+    const auto& p = polys[i];
+    const std::string at = "polygon " + std::to_string(i) + ": ";
+    if (!p.is_object()) {
+      fail(at + "not an object");
+      continue;
+    }
+    for (const char* key : {"vertices", "normal", "component", "walkable", "neighbors"}) {
+      if (!p.contains(key)) fail(at + "missing \"" + key + "\"");
+    }
+    if (!p.contains("vertices") || !p["vertices"].is_array() || !p.contains("normal") ||
+        !is_vec3(p["normal"])) {
+      fail(at + "bad \"vertices\" or \"normal\"");
+      continue;
+    }
+    loop.clear();
+    bool indices_ok = true;
+    for (const auto& v : p["vertices"]) {
+      if (!v.is_number_integer() || v.get<int64_t>() < 0 ||
+          v.get<int64_t>() >= static_cast<int64_t>(vertices.size())) {
+        indices_ok = false;
+        break;
+      }
+      loop.push_back(vertices[v.get<size_t>()]);
+    }
+    if (!indices_ok) {
+      fail(at + "vertex index out of range");
+      continue;
+    }
+    const Vec3f n(p["normal"][0].get<float>(), p["normal"][1].get<float>(),
+                  p["normal"][2].get<float>());
+    if (std::abs(n.norm() - 1.0f) > 1e-3f) fail(at + "normal is not unit length");
+    if (!is_convex(loop, n, tolerance))
+      fail(at + "not convex and counter-clockwise about its normal");
+    if (!p["component"].is_number_integer() || p["component"].get<int64_t>() < 0 ||
+        p["component"].get<int64_t>() >= components) {
+      fail(at + "component out of range");
+    }
+    if (!p["walkable"].is_boolean()) fail(at + "\"walkable\" is not a boolean");
+    if (!p["neighbors"].is_array()) {
+      fail(at + "\"neighbors\" is not an array");
+      continue;
+    }
+    for (const auto& q : p["neighbors"]) {
+      if (!q.is_number_integer() || q.get<int64_t>() < 0 || q.get<int64_t>() >= pcount ||
+          q.get<int64_t>() == i) {
+        fail(at + "neighbour id out of range");
+      } else {
+        neighbors[i].push_back(q.get<int64_t>());
+        if (polys[q.get<size_t>()].value("component", -1) != p["component"]) {
+          fail(at + "neighbour " + std::to_string(q.get<int64_t>()) + " is in another component");
+        }
+      }
+    }
+  }
+  for (int64_t i = 0; i < pcount; ++i) {
+    for (int64_t q : neighbors[i]) {
+      if (std::find(neighbors[q].begin(), neighbors[q].end(), i) == neighbors[q].end()) {
+        fail("polygon " + std::to_string(i) + ": neighbour " + std::to_string(q) +
+             " does not list it back");
+      }
+    }
+  }
+  if (!j.contains("graph") || !j["graph"].is_object()) {
+    fail("\"graph\" is missing");
+    return problems;
+  }
+  const auto& g = j["graph"];
+  if (g.value("kind", "") != "edge-as-node") fail("graph.kind is not \"edge-as-node\"");
+  if (!g.contains("nodes") || !g["nodes"].is_array() || !g.contains("adjacency") ||
+      !g["adjacency"].is_array() || g["nodes"].size() != g["adjacency"].size()) {
+    fail("graph.nodes / graph.adjacency missing or of different lengths");
+    return problems;
+  }
+  const int64_t ncount = static_cast<int64_t>(g["nodes"].size());
+  for (int64_t i = 0; i < ncount; ++i) {
+    const auto& node = g["nodes"][i];
+    const std::string at = "graph node " + std::to_string(i) + ": ";
+    if (!node.contains("position") || !is_vec3(node["position"])) fail(at + "bad position");
+    if (!node.contains("polygons") || !node["polygons"].is_array() ||
+        node["polygons"].size() != 2) {
+      fail(at + "\"polygons\" is not [a, b]");
+      continue;
+    }
+    const int64_t a = node["polygons"][0].get<int64_t>(), b = node["polygons"][1].get<int64_t>();
+    if (a < 0 || b < 0 || a >= pcount || b >= pcount ||
+        std::find(neighbors[a].begin(), neighbors[a].end(), b) == neighbors[a].end()) {
+      fail(at + "its polygons are not neighbours");
+    }
+  }
+  const auto& adj = g["adjacency"];
+  for (int64_t i = 0; i < ncount; ++i) {
+    for (const auto& x : adj[i]) {
+      if (!x.is_number_integer() || x.get<int64_t>() < 0 || x.get<int64_t>() >= ncount ||
+          x.get<int64_t>() == i) {
+        fail("graph adjacency " + std::to_string(i) + ": node id out of range");
+        continue;
+      }
+      const auto& back = adj[x.get<size_t>()];
+      if (std::find(back.begin(), back.end(), i) == back.end()) {
+        fail("graph adjacency " + std::to_string(i) + ": link to " +
+             std::to_string(x.get<int64_t>()) + " is not symmetric");
+      }
+    }
+  }
+  if (!j.contains("stats") || !j["stats"].is_object()) {
+    fail("\"stats\" is missing");
+    return problems;
+  }
+  const auto& s = j["stats"];
+  for (const char* key : {"triangles_in", "polygons_out", "convex_rejections"}) {
+    if (!s.contains(key) || !s[key].is_number_integer())
+      fail(std::string("stats.") + key + " missing");
+  }
+  if (s.value("polygons_out", -1) != pcount) fail("stats.polygons_out differs from polygon count");
+  if (!s.contains("stage_ms") || !s["stage_ms"].is_object()) {
+    fail("stats.stage_ms missing");
+  } else {
+    for (const char* key : {"load", "mesh", "unify", "graph"}) {
+      if (!s["stage_ms"].contains(key) || !s["stage_ms"][key].is_number()) {
+        fail(std::string("stats.stage_ms.") + key + " missing");
+      }
+    }
+  }
+  return problems;
+}
+
+}  // namespace depthnav

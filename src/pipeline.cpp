@@ -1,0 +1,125 @@
+// The pipeline: each stage is one call; this file only sequences them and times them.
+#include "depthnav/pipeline.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "depthnav/error.hpp"
+#include "depthnav/graph.hpp"
+#include "depthnav/navmesh.hpp"
+#include "depthnav/surface.hpp"
+
+namespace depthnav {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+bool finite_at_least(double v, double lo) {
+  return std::isfinite(v) && v >= lo;
+}
+
+// Unify + connect + graph on a finished mesh.
+void build_navmesh_stages(BuildResult& r, const BuildConfig& config) {
+  auto t = Clock::now();
+  const PolygonSet polygons = unify_surfaces(r.surface, config.unify);
+  r.stats.ms.unify = ms_since(t);
+  t = Clock::now();
+  r.navmesh = connect_polygons(polygons, r.surface, config.unify, config.connect);
+  r.stats.ms.connect = ms_since(t);
+  t = Clock::now();
+  r.graph = build_search_graph(r.navmesh);
+  r.stats.ms.graph = ms_since(t);
+  r.stats.triangles_in = static_cast<int64_t>(r.surface.triangles.size());
+  r.stats.polygons_out = static_cast<int64_t>(r.navmesh.polygons.size());
+  r.stats.merges = polygons.merges;
+  r.stats.convex_rejections = polygons.convex_rejections;
+  r.stats.plane_rejections = polygons.plane_rejections;
+}
+
+}  // namespace
+
+void validate(const BuildConfig& c) {
+  const Intrinsics& k = c.camera.intrinsics;
+  require(k.width >= 2 && k.height >= 2 && k.width <= 16384 && k.height <= 16384,
+          "intrinsics: width and height must be in 2..16384");
+  require(std::isfinite(k.fx) && k.fx > 0, "--fx: must be finite and > 0");
+  require(std::isfinite(k.fy) && k.fy > 0, "--fy: must be finite and > 0");
+  require(std::isfinite(k.cx), "--cx: must be finite");
+  require(std::isfinite(k.cy), "--cy: must be finite");
+  require(c.filter.radius >= 1 && c.filter.radius <= 8, "--filter-radius: must be in 1..8");
+  require(std::isfinite(c.filter.sigma_space) && c.filter.sigma_space > 0,
+          "--filter-sigma-space: must be finite and > 0");
+  require(std::isfinite(c.filter.sigma_depth) && c.filter.sigma_depth > 0,
+          "--filter-sigma-depth: must be finite and > 0");
+  require(std::isfinite(c.triangulate.max_depth_jump) && c.triangulate.max_depth_jump > 0,
+          "--max-depth-jump: must be finite and > 0");
+  require(finite_at_least(c.triangulate.min_depth, 0), "--min-depth: must be finite and >= 0");
+  require(finite_at_least(c.triangulate.max_depth, 0), "--max-depth: must be finite and >= 0");
+  require(c.triangulate.max_depth == 0 || c.triangulate.max_depth > c.triangulate.min_depth,
+          "--max-depth: must be greater than --min-depth (or 0 for no limit)");
+  require(finite_at_least(c.unify.phi_test, 0) && c.unify.phi_test <= 180,
+          "--phi-test: must be finite and in 0..180 degrees");
+  require(finite_at_least(c.unify.phi_obstacle, 0) && c.unify.phi_obstacle <= 180,
+          "--phi-obstacle: must be finite and in 0..180 degrees");
+  require(c.unify.phi_test <= c.unify.phi_obstacle,
+          "--phi-test: must not exceed --phi-obstacle (merging across obstacle edges)");
+  require(c.unify.unification_index >= 1 && c.unify.unification_index <= 100,
+          "--unify-index: must be in 1..100");
+  require(finite_at_least(c.unify.convex_tolerance, 0) && c.unify.convex_tolerance <= 1,
+          "--convex-tolerance: must be finite and in 0..1 m");
+  require(finite_at_least(c.unify.max_plane_error, 0) && c.unify.max_plane_error <= 10,
+          "--max-plane-error: must be finite and in 0..10 m");
+  require(finite_at_least(c.connect.min_component_area, 0),
+          "--min-component-area: must be finite and >= 0");
+  require(finite_at_least(c.connect.max_slope, 0) && c.connect.max_slope <= 90,
+          "--max-slope: must be finite and in 0..90 degrees");
+  if (c.connect.up) {
+    const double n = c.connect.up->norm();
+    require(std::isfinite(n) && n > 1e-9, "--up: must be a finite, non-zero vector");
+  }
+}
+
+BuildResult build_from_depth(const DepthImage& depth, const BuildConfig& config) {
+  validate(config);
+  require(depth.width > 0 && depth.height > 0 &&
+              depth.depth.size() == static_cast<size_t>(depth.width) * depth.height,
+          "depth image is empty");
+  BuildResult r;
+  for (float z : depth.depth) {
+    require(std::isfinite(z) && z >= 0, "depth image holds a negative or non-finite depth");
+    r.stats.valid_pixels += z > 0;
+  }
+  require(r.stats.valid_pixels > 0, "depth image has no valid pixel (all depths are 0)");
+  auto t = Clock::now();
+  const DepthImage filtered = bilateral_filter(depth, config.filter);
+  r.stats.ms.filter = ms_since(t);
+  t = Clock::now();
+  PointGrid grid = backproject(filtered, config.camera.intrinsics, config.camera.camera_to_world);
+  r.surface = triangulate(std::move(grid), filtered, config.triangulate);
+  r.stats.ms.mesh = ms_since(t);
+  require(!r.surface.triangles.empty(),
+          "no surface: no 2x2 block of valid, continuous pixels in the depth image");
+  build_navmesh_stages(r, config);
+  return r;
+}
+
+BuildResult build_from_mesh(SurfaceMesh mesh, const BuildConfig& config) {
+  validate(config);
+  BuildResult r;
+  auto t = Clock::now();
+  if (mesh.twins.size() != 3 * mesh.triangles.size() ||
+      mesh.normals.size() != mesh.triangles.size()) {
+    finish_mesh(mesh);
+  }
+  r.surface = std::move(mesh);
+  r.stats.ms.mesh = ms_since(t);
+  require(!r.surface.triangles.empty(), "mesh has no usable triangle");
+  build_navmesh_stages(r, config);
+  return r;
+}
+
+}  // namespace depthnav

@@ -1,0 +1,34 @@
+// Helpers shared by the tests.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "depthnav/pipeline.hpp"
+#include "depthnav/synth.hpp"
+
+namespace depthnav::test {
+
+// A fresh, empty temporary folder for one test.
+std::string temp_dir(const std::string& name);
+
+// Writes a PNG of any bit depth / colour type (for malformed-input tests).
+void write_png(const std::string& path, int width, int height, int bit_depth, int color_type);
+
+// The shared data folder, or "" when it is absent (tests then skip).
+std::string shared_data(const std::string& relative);
+
+// The synthetic table frame with its pose, and a matching build config (world frame, up = +Z).
+struct SceneCase {
+  SynthConfig synth;
+  SynthFrame frame;
+  BuildConfig config;
+};
+SceneCase table_case(bool noise, uint64_t seed = 1);
+
+// Largest distance of a polygon's vertices from its plane (normal through the middle).
+double polygon_plane_error(const NavMesh& mesh, int32_t p);
+
+// Runs a shell command; returns its exit status, stdout+stderr in `output`.
+int run(const std::string& command, std::string& output);
+
+}  // namespace depthnav::test

@@ -1,0 +1,172 @@
+// The depthnav command line: happy paths and every bad input of the core issue (exit code 2, one
+// "depthnav: error:" line naming the file or option, no output file).
+#include <gtest/gtest.h>
+#include <png.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "depthnav/io.hpp"
+#include "support.hpp"
+
+using namespace depthnav;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kCli = DEPTHNAV_CLI;
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = test::temp_dir(::testing::UnitTest::GetInstance()->current_test_info()->name());
+  }
+  std::string path(const std::string& name) const { return dir_ + "/" + name; }
+  int depthnav(const std::string& args) { return test::run(kCli + " " + args, output_); }
+
+  // Runs a build that must fail: exit 2, a single error line mentioning `mention`, no outputs.
+  void expect_bad(const std::string& args, const std::string& mention) {
+    const int rc = depthnav(args);
+    EXPECT_EQ(rc, 2) << output_;
+    EXPECT_EQ(output_.rfind("depthnav: error: ", 0), 0u) << output_;
+    EXPECT_EQ(std::count(output_.begin(), output_.end(), '\n'), 1) << output_;
+    EXPECT_NE(output_.find(mention), std::string::npos) << output_;
+    EXPECT_FALSE(fs::exists(path("out.json"))) << args;
+    for (const auto& e : fs::directory_iterator(dir_)) {
+      EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+    }
+  }
+
+  void make_table(const std::string& name, const std::string& extra = "") {
+    ASSERT_EQ(depthnav("synth table --noise --seed 5 -o " + path(name) + " --ground-truth " +
+                       path(name + ".gt.json") + " " + extra),
+              0)
+        << output_;
+  }
+
+  std::string dir_, output_;
+};
+
+}  // namespace
+
+TEST_F(Cli, BuildWritesAllOutputs) {
+  make_table("t.png");
+  ASSERT_EQ(depthnav("build " + path("t.png") + " -o " + path("out.json") + " --obj " +
+                     path("out.obj") + " --adjacency " + path("adj.txt") + " --pose " +
+                     path("t.png.gt.json") + " --up 0,0,1"),
+            0)
+      << output_;
+  EXPECT_NE(output_.find("polygons out"), std::string::npos);
+  ASSERT_EQ(depthnav("validate " + path("out.json")), 0) << output_;
+  const std::string obj = read_file(path("out.obj"));
+  EXPECT_NE(obj.find("g mesh_0"), std::string::npos);
+  EXPECT_NE(obj.find("\nf "), std::string::npos);
+  EXPECT_EQ(read_file(path("adj.txt")).rfind("N1 ->", 0), 0u);
+}
+
+TEST_F(Cli, ReproducibleBuildsAreByteIdentical) {
+  make_table("t.png");
+  for (const char* out : {"a.json", "b.json"}) {
+    ASSERT_EQ(depthnav("build " + path("t.png") + " --reproducible -q -o " + path(out) + " --obj " +
+                       path(std::string(out) + ".obj")),
+              0)
+        << output_;
+  }
+  EXPECT_EQ(read_file(path("a.json")), read_file(path("b.json")));
+  EXPECT_EQ(read_file(path("a.json.obj")), read_file(path("b.json.obj")));
+}
+
+TEST_F(Cli, SynthIsReproducibleAndSeeded) {
+  make_table("a.png");
+  make_table("b.png");
+  EXPECT_EQ(read_file(path("a.png")), read_file(path("b.png")));
+  ASSERT_EQ(depthnav("synth table --noise --seed 6 -o " + path("c.png")), 0);
+  EXPECT_NE(read_file(path("a.png")), read_file(path("c.png")));
+  ASSERT_EQ(depthnav("synth flat -o " + path("f.png")), 0);
+  expect_bad("synth ocean -o " + path("o.png"), "ocean");
+}
+
+TEST_F(Cli, DemoRunsEndToEnd) {
+  ASSERT_EQ(depthnav("demo -o " + path("demo")), 0) << output_;
+  for (const char* f : {"navmesh.json", "navmesh.obj", "adjacency.txt", "table_noisy.png"}) {
+    EXPECT_TRUE(fs::exists(path(std::string("demo/") + f))) << f;
+  }
+  EXPECT_NE(output_.find("disjoint meshes"), std::string::npos);
+  EXPECT_EQ(depthnav("validate " + path("demo/navmesh.json")), 0) << output_;
+}
+
+TEST_F(Cli, MissingCorruptTruncatedAndWrongKindsOfPng) {
+  expect_bad("build " + path("missing.png") + " -o " + path("out.json"), "missing.png");
+  std::ofstream(path("text.png")) << "hello";
+  expect_bad("build " + path("text.png") + " -o " + path("out.json"), "text.png: not a PNG");
+  make_table("t.png");
+  const std::string good = read_file(path("t.png"));
+  std::ofstream(path("trunc.png"), std::ios::binary) << good.substr(0, good.size() / 3);
+  expect_bad("build " + path("trunc.png") + " -o " + path("out.json"), "trunc.png");
+  test::write_png(path("gray8.png"), 640, 480, 8, PNG_COLOR_TYPE_GRAY);
+  expect_bad("build " + path("gray8.png") + " -o " + path("out.json"), "8-bit");
+  test::write_png(path("rgb.png"), 640, 480, 8, PNG_COLOR_TYPE_RGB);
+  expect_bad("build " + path("rgb.png") + " -o " + path("out.json"), "colour");
+}
+
+TEST_F(Cli, SizeMismatchWithIntrinsics) {
+  make_table("small.png", "--width 320 --height 240");
+  expect_bad("build " + path("small.png") + " -o " + path("out.json"), "640x480");
+  std::ofstream(path("k.json"))
+      << R"({"width": 640, "height": 480, "fx": 525, "fy": 525, "cx": 319.5, "cy": 239.5})";
+  expect_bad(
+      "build " + path("small.png") + " --intrinsics " + path("k.json") + " -o " + path("out.json"),
+      "320x240");
+  // With flags only, the size comes from the image.
+  EXPECT_EQ(depthnav("build " + path("small.png") +
+                     " --fx 262.5 --fy 262.5 --cx 159.5 --cy "
+                     "119.5 -q -o " +
+                     path("ok.json")),
+            0)
+      << output_;
+}
+
+TEST_F(Cli, AllZeroDepth) {
+  DepthImage zeros{640, 480, std::vector<float>(640 * 480, 0.0f)};
+  write_files_atomically({{path("zeros.png"), encode_depth_png(zeros, 1000)}});
+  expect_bad("build " + path("zeros.png") + " -o " + path("out.json"), "zeros.png");
+}
+
+TEST_F(Cli, AbsurdParameters) {
+  make_table("t.png");
+  const std::string base = "build " + path("t.png") + " -o " + path("out.json") + " ";
+  expect_bad(base + "--phi-test nan", "--phi-test");
+  expect_bad(base + "--phi-test -5", "--phi-test");
+  expect_bad(base + "--phi-obstacle 500", "--phi-obstacle");
+  expect_bad(base + "--phi-test 60 --phi-obstacle 50", "--phi-test");
+  expect_bad(base + "--unify-index 0", "--unify-index");
+  expect_bad(base + "--depth-scale -1000", "--depth-scale");
+  expect_bad(base + "--depth-scale inf", "--depth-scale");
+  expect_bad(base + "--fx 0", "--fx");
+  expect_bad(base + "--up 0,0,0", "--up");
+  expect_bad(base + "--up 1,2", "--up");
+  expect_bad(base + "--max-depth-jump -0.1", "--max-depth-jump");
+  expect_bad(base + "--components blob", "--components");
+  expect_bad(base + "--phi-test banana", "--phi-test");
+  expect_bad(base + "--no-such-option", "no-such-option");
+}
+
+TEST_F(Cli, BadSideFiles) {
+  make_table("t.png");
+  std::ofstream(path("pose.json")) << "[[1, 0, 0], [0, 1, 0]]";
+  expect_bad("build " + path("t.png") + " --pose " + path("pose.json") + " -o " + path("out.json"),
+             "pose.json");
+  std::ofstream(path("k.json")) << "{\"width\": 640";
+  expect_bad(
+      "build " + path("t.png") + " --intrinsics " + path("k.json") + " -o " + path("out.json"),
+      "k.json");
+}
+
+TEST_F(Cli, UnwritableOutputPath) {
+  make_table("t.png");
+  expect_bad("build " + path("t.png") + " -o " + path("no/such/dir/out.json"), "out.json");
+  expect_bad("build " + path("t.png") + " -o " + path("out.json") + " --obj " + path("nodir/x.obj"),
+             "x.obj");
+  fs::create_directories(path("adir"));
+  expect_bad("build " + path("t.png") + " -o " + path("adir"), "adir");
+}

@@ -1,0 +1,156 @@
+// End to end on the synthetic scenes: convex, planar polygons; the disjoint meshes of the
+// noiseless frame match the visible surfaces; deterministic, contract-valid output.
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "depthnav/error.hpp"
+#include "depthnav/io.hpp"
+#include "depthnav/navmesh.hpp"
+#include "depthnav/pipeline.hpp"
+#include "support.hpp"
+
+using namespace depthnav;
+using test::SceneCase;
+
+namespace {
+
+void expect_convex_and_planar(const NavMesh& m, double tolerance) {
+  for (int32_t p = 0; p < static_cast<int32_t>(m.polygons.size()); ++p) {
+    std::vector<Vec3f> pts;
+    for (int32_t v : m.vertices_of(p)) pts.push_back(m.vertices[v]);
+    ASSERT_TRUE(is_convex(pts, m.polygons[p].normal, tolerance)) << "polygon " << p;
+    ASSERT_LE(test::polygon_plane_error(m, p), 0.005 + 1e-6) << "polygon " << p;
+  }
+}
+
+// Ground-truth visible pieces of at least `min_pixels` pixels.
+int visible_regions(const SynthFrame& f, int64_t min_pixels) {
+  int n = 0;
+  for (const SynthSurface& s : f.surfaces) {
+    for (int64_t px : s.visible_regions) n += px >= min_pixels;
+  }
+  return n;
+}
+
+}  // namespace
+
+TEST(EndToEnd, NoiselessTableMeshesAreTheVisibleSurfaces) {
+  const SceneCase c = test::table_case(false);
+  const BuildResult r = build_from_depth(c.frame.depth, c.config);
+  expect_convex_and_planar(r.navmesh, 2 * c.config.unify.convex_tolerance);
+  // Floor behind the table, floor seen under it, table top, table front, box top/front/left.
+  EXPECT_EQ(visible_regions(c.frame, 200), 7);
+  EXPECT_EQ(r.navmesh.components, visible_regions(c.frame, 200));
+  // Each disjoint mesh is one planar surface: at least 95% of its area lies in polygons within
+  // 5 degrees of its mean normal (the rest are the blurred creases at its rim; the table's front
+  // is a 4 cm strip, about 11 pixels tall, so its two rims weigh most: 95.7%).
+  std::map<int32_t, Vec3d> mean;
+  std::map<int32_t, double> area, aligned;
+  for (const NavPolygon& p : r.navmesh.polygons) {
+    mean.try_emplace(p.component, Vec3d::Zero());  // Eigen does not zero-initialise
+    mean[p.component] += p.area * p.normal.cast<double>();
+    area[p.component] += p.area;
+  }
+  for (const NavPolygon& p : r.navmesh.polygons) {
+    if (mean[p.component].normalized().dot(p.normal.cast<double>()) > std::cos(5 * M_PI / 180)) {
+      aligned[p.component] += p.area;
+    }
+  }
+  for (const auto& [c, a] : area) EXPECT_GT(aligned[c] / a, 0.95) << "mesh " << c;
+  EXPECT_LT(r.stats.polygons_out, r.stats.triangles_in / 100);
+}
+
+TEST(EndToEnd, NoiselessFromMillimetrePngToo) {
+  // The same frame through a 0.1 mm PNG (the lossless way to store a noiseless frame).
+  const SceneCase c = test::table_case(false);
+  const std::string dir = test::temp_dir("e2e_png");
+  write_files_atomically({{dir + "/t.png", encode_depth_png(c.frame.depth, 10000.0)}});
+  const BuildResult r = build_from_depth(load_depth_png(dir + "/t.png", 10000.0), c.config);
+  EXPECT_EQ(r.navmesh.components, visible_regions(c.frame, 200));
+}
+
+TEST(EndToEnd, NoisyTableStaysConvexAndPlanar) {
+  for (uint64_t seed : {1u, 2u}) {
+    const SceneCase c = test::table_case(true, seed);
+    const BuildResult r = build_from_depth(c.frame.depth, c.config);
+    expect_convex_and_planar(r.navmesh, 2 * c.config.unify.convex_tolerance);
+    EXPECT_GT(r.navmesh.components, 0);
+    EXPECT_GT(r.stats.convex_rejections, 0);
+  }
+}
+
+TEST(EndToEnd, OutputsAreByteIdenticalAcrossRuns) {
+  const SceneCase c = test::table_case(true, 3);
+  const InputInfo in{"table.png"};
+  const BuildResult a = build_from_depth(c.frame.depth, c.config);
+  const BuildResult b = build_from_depth(c.frame.depth, c.config);
+  EXPECT_EQ(navmesh_json(a, c.config, in, false), navmesh_json(b, c.config, in, false));
+  EXPECT_EQ(navmesh_obj(a.navmesh), navmesh_obj(b.navmesh));
+  EXPECT_EQ(adjacency_text(a.graph), adjacency_text(b.graph));
+}
+
+TEST(EndToEnd, JsonFollowsTheContract) {
+  for (bool noise : {false, true}) {
+    const SceneCase c = test::table_case(noise);
+    const BuildResult r = build_from_depth(c.frame.depth, c.config);
+    const std::string json = navmesh_json(r, c.config, {"table.png"});
+    const auto problems = validate_navmesh_json(json, 2 * c.config.unify.convex_tolerance);
+    EXPECT_TRUE(problems.empty()) << problems.front();
+  }
+}
+
+TEST(EndToEnd, ValidatorCatchesBrokenFiles) {
+  const SceneCase c = test::table_case(false);
+  const BuildResult r = build_from_depth(c.frame.depth, c.config);
+  std::string json = navmesh_json(r, c.config, {"table.png"});
+  // Reverse the first polygon's vertex order: clockwise about its normal.
+  const size_t at = json.find("{\"vertices\": [") + 14;
+  const size_t end = json.find(']', at);
+  std::string list = json.substr(at, end - at);
+  std::vector<std::string> ids;
+  for (size_t s = 0, e; s < list.size(); s = e + 2) {
+    e = list.find(", ", s);
+    if (e == std::string::npos) e = list.size();
+    ids.push_back(list.substr(s, e - s));
+  }
+  std::string reversed;
+  for (auto it = ids.rbegin(); it != ids.rend(); ++it)
+    reversed += (reversed.empty() ? "" : ", ") + *it;
+  json.replace(at, end - at, reversed);
+  EXPECT_FALSE(validate_navmesh_json(json).empty());
+  EXPECT_FALSE(validate_navmesh_json("{\"format\": \"depthnav-navmesh\"}").empty());
+  EXPECT_FALSE(validate_navmesh_json("not json").empty());
+}
+
+TEST(EndToEnd, FlatSceneIsOneMesh) {
+  SynthConfig s;
+  s.scene = SceneKind::kFlat;
+  const SynthFrame f = render_scene(s);
+  BuildConfig config;
+  config.camera.camera_to_world = f.camera_to_world;
+  config.connect.up = Vec3d::UnitZ();
+  const BuildResult r = build_from_depth(f.depth, config);
+  EXPECT_EQ(r.navmesh.components, 1);
+  for (const NavPolygon& p : r.navmesh.polygons) {
+    EXPECT_TRUE(p.walkable);
+    EXPECT_GT(p.normal.z(), 0.999f);
+  }
+  double area = 0;
+  for (const NavPolygon& p : r.navmesh.polygons) area += p.area;
+  // The 1 m high view covers about 1.22 x 0.91 m of floor.
+  EXPECT_NEAR(area, (639.0 / 525) * (479.0 / 525), 0.02);
+}
+
+TEST(EndToEnd, EmptyOrInvalidDepthIsAnError) {
+  BuildConfig config;
+  DepthImage zeros{640, 480, std::vector<float>(640 * 480, 0.0f)};
+  EXPECT_THROW(build_from_depth(zeros, config), Error);
+  DepthImage nan = zeros;
+  nan.depth[7] = std::nanf("");
+  EXPECT_THROW(build_from_depth(nan, config), Error);
+  config.unify.phi_test = 60;
+  config.unify.phi_obstacle = 50;
+  DepthImage ones{640, 480, std::vector<float>(640 * 480, 1.0f)};
+  EXPECT_THROW(build_from_depth(ones, config), Error);
+}

@@ -1,0 +1,350 @@
+// depthnav command-line tool: parses arguments, calls libdepthnav, prints. Nothing else.
+// Errors: "depthnav: error: <message>" on stderr, exit code 2 for bad usage or input.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "depthnav/error.hpp"
+#include "depthnav/io.hpp"
+#include "depthnav/pipeline.hpp"
+#include "depthnav/synth.hpp"
+
+namespace dn = depthnav;
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+dn::Vec3d parse_vec3(const std::string& text, const std::string& option) {
+  std::stringstream ss(text);
+  std::string part;
+  std::vector<double> values;
+  while (std::getline(ss, part, ',')) {
+    size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(part, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    dn::require(used > 0 && used == part.size() && std::isfinite(v),
+                option + ": expected three finite numbers X,Y,Z, got '" + text + "'");
+    values.push_back(v);
+  }
+  dn::require(values.size() == 3, option + ": expected three numbers X,Y,Z, got '" + text + "'");
+  return {values[0], values[1], values[2]};
+}
+
+// Fails early (before any work) when an output cannot be created.
+void check_writable(const std::string& path, const std::string& option) {
+  if (path.empty()) return;
+  const fs::path p(path);
+  std::error_code ec;
+  dn::require(!fs::is_directory(p, ec), path + ": is a directory (" + option + ")");
+  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  dn::require(fs::is_directory(dir, ec), path + ": directory " + dir.string() + " does not exist");
+  dn::require(::access(dir.c_str(), W_OK) == 0,
+              path + ": directory " + dir.string() + " is not writable");
+}
+
+struct BuildArgs {
+  std::string input, output, intrinsics, pose, up, obj, adjacency, components = "region";
+  double depth_scale = 1000.0;
+  double fx = NAN, fy = NAN, cx = NAN, cy = NAN;
+  bool no_filter = false, reproducible = false, quiet = false;
+};
+
+void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
+  cmd->add_option("--intrinsics", a.intrinsics, "intrinsics JSON file (formats.md)");
+  cmd->add_option("--fx", a.fx, "focal length x [px] (default 525, Kinect v1)");
+  cmd->add_option("--fy", a.fy, "focal length y [px] (default 525)");
+  cmd->add_option("--cx", a.cx, "principal point x [px] (default 319.5)");
+  cmd->add_option("--cy", a.cy, "principal point y [px] (default 239.5)");
+  cmd->add_option("--depth-scale", a.depth_scale,
+                  "PNG units per metre (1000 = mm, default; 5000 = TUM)");
+  cmd->add_option("--pose", a.pose, "camera-to-world 4x4 JSON; output in the world frame");
+  cmd->add_option("--up", a.up, "world up vector X,Y,Z; enables walkability (slope limit)");
+  cmd->add_option("--phi-test", c.unify.phi_test, "merge below this normal angle [deg]")
+      ->capture_default_str();
+  cmd->add_option("--phi-obstacle", c.unify.phi_obstacle, "cut the graph at or above [deg]")
+      ->capture_default_str();
+  cmd->add_option("--unify-index", c.unify.unification_index, "unification passes k")
+      ->capture_default_str();
+  cmd->add_option("--convex-tolerance", c.unify.convex_tolerance,
+                  "collinearity tolerance of the convex test [m]")
+      ->capture_default_str();
+  cmd->add_option("--max-plane-error", c.unify.max_plane_error,
+                  "max vertex distance from a polygon's plane [m], 0 = off (thesis)")
+      ->capture_default_str();
+  cmd->add_option("--components", a.components,
+                  "disjoint meshes: region (default) or edge (the thesis' rule)");
+  cmd->add_option("--min-component-area", c.connect.min_component_area,
+                  "drop disjoint meshes smaller than this [m^2], 0 = keep all")
+      ->capture_default_str();
+  cmd->add_option("--max-slope", c.connect.max_slope, "walkable slope limit with --up [deg]")
+      ->capture_default_str();
+  cmd->add_flag("--no-filter", a.no_filter, "skip the bilateral pre-filter");
+  cmd->add_option("--filter-radius", c.filter.radius, "bilateral window radius [px]")
+      ->capture_default_str();
+  cmd->add_option("--filter-sigma-space", c.filter.sigma_space, "bilateral spatial sigma [px]")
+      ->capture_default_str();
+  cmd->add_option("--filter-sigma-depth", c.filter.sigma_depth,
+                  "bilateral range sigma [multiples of the Kinect noise sigma(z)]")
+      ->capture_default_str();
+  cmd->add_option("--max-depth-jump", c.triangulate.max_depth_jump,
+                  "discontinuity threshold [fraction of depth]")
+      ->capture_default_str();
+  cmd->add_option("--min-depth", c.triangulate.min_depth, "ignore nearer pixels [m]")
+      ->capture_default_str();
+  cmd->add_option("--max-depth", c.triangulate.max_depth, "ignore farther pixels [m], 0 = none")
+      ->capture_default_str();
+  cmd->add_option("--obj", a.obj, "also write the polygons as OBJ");
+  cmd->add_option("--adjacency", a.adjacency, "also write the thesis' adjacency list text");
+  cmd->add_flag("--reproducible", a.reproducible,
+                "write stage times as 0 so equal inputs give byte-identical files");
+  cmd->add_flag("-q,--quiet", a.quiet, "print nothing on success");
+}
+
+// Turns the parsed flags into the library's config (intrinsics, pose, up, rule).
+void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int image_h) {
+  dn::CameraConfig& cam = c.camera;
+  const bool flags =
+      !std::isnan(a.fx) || !std::isnan(a.fy) || !std::isnan(a.cx) || !std::isnan(a.cy);
+  if (!a.intrinsics.empty()) {
+    cam.intrinsics = dn::load_intrinsics_json(a.intrinsics);
+    cam.intrinsics_from_user = true;
+  } else if (flags) {
+    cam.intrinsics.width = image_w;
+    cam.intrinsics.height = image_h;
+    cam.intrinsics_from_user = true;
+  } else {
+    dn::require(image_w == 640 && image_h == 480,
+                a.input + ": image is " + std::to_string(image_w) + "x" + std::to_string(image_h) +
+                    " but the default Kinect v1 intrinsics are for 640x480; pass --intrinsics or "
+                    "--fx/--fy/--cx/--cy");
+  }
+  if (!std::isnan(a.fx)) cam.intrinsics.fx = a.fx;
+  if (!std::isnan(a.fy)) cam.intrinsics.fy = a.fy;
+  if (!std::isnan(a.cx)) cam.intrinsics.cx = a.cx;
+  if (!std::isnan(a.cy)) cam.intrinsics.cy = a.cy;
+  if (cam.intrinsics.width != image_w || cam.intrinsics.height != image_h) {
+    throw dn::Error(a.input + ": image is " + std::to_string(image_w) + "x" +
+                    std::to_string(image_h) + " but " + a.intrinsics + " is for " +
+                    std::to_string(cam.intrinsics.width) + "x" +
+                    std::to_string(cam.intrinsics.height));
+  }
+  if (!a.pose.empty()) cam.camera_to_world = dn::load_pose_json(a.pose);
+  if (!a.up.empty()) c.connect.up = parse_vec3(a.up, "--up");
+  if (a.components == "edge") {
+    c.connect.rule = dn::ComponentRule::kEdge;
+  } else if (a.components == "region") {
+    c.connect.rule = dn::ComponentRule::kRegion;
+  } else {
+    throw dn::Error("--components: expected region or edge, got '" + a.components + "'");
+  }
+  c.filter.enabled = !a.no_filter;
+}
+
+void print_summary(const dn::BuildResult& r, double write_ms) {
+  const dn::BuildStats& s = r.stats;
+  std::printf(
+      "triangles in %lld, polygons out %lld, disjoint meshes %d (%d smaller dropped), "
+      "graph nodes %zu\n",
+      static_cast<long long>(s.triangles_in), static_cast<long long>(s.polygons_out),
+      r.navmesh.components, r.navmesh.dropped_components, r.graph.nodes.size());
+  std::printf("merges %lld, convex rejections %lld, planarity rejections %lld\n",
+              static_cast<long long>(s.merges), static_cast<long long>(s.convex_rejections),
+              static_cast<long long>(s.plane_rejections));
+  std::printf(
+      "time [ms]: load %.1f, filter %.1f, mesh %.1f, unify %.1f, connect %.1f, graph %.1f, "
+      "write %.1f, total %.1f\n",
+      s.ms.load, s.ms.filter, s.ms.mesh, s.ms.unify, s.ms.connect, s.ms.graph, write_ms,
+      s.ms.load + s.ms.filter + s.ms.mesh + s.ms.unify + s.ms.connect + s.ms.graph + write_ms);
+}
+
+// Serialises and writes the requested outputs all-or-nothing; returns the write time [ms].
+double write_outputs(const dn::BuildResult& r, const dn::BuildConfig& c, const dn::InputInfo& in,
+                     const std::string& json, const std::string& obj, const std::string& adjacency,
+                     bool record_timings) {
+  const auto t = Clock::now();
+  std::vector<std::pair<std::string, std::string>> files;
+  files.emplace_back(json, dn::navmesh_json(r, c, in, record_timings));
+  if (!obj.empty()) files.emplace_back(obj, dn::navmesh_obj(r.navmesh));
+  if (!adjacency.empty()) files.emplace_back(adjacency, dn::adjacency_text(r.graph));
+  dn::write_files_atomically(files);
+  return ms_since(t);
+}
+
+int run_build(const BuildArgs& a, dn::BuildConfig c) {
+  check_writable(a.output, "-o");
+  check_writable(a.obj, "--obj");
+  check_writable(a.adjacency, "--adjacency");
+  auto t = Clock::now();
+  const dn::DepthImage depth = dn::load_depth_png(a.input, a.depth_scale);
+  const double load_ms = ms_since(t);
+  finish_config(a, c, depth.width, depth.height);
+  dn::BuildResult r;
+  try {
+    r = dn::build_from_depth(depth, c);
+  } catch (const dn::Error& e) {
+    const std::string what = e.what();
+    // Option errors already name the option; data errors get the file name.
+    if (what.rfind("--", 0) == 0) throw;
+    throw dn::Error(a.input + ": " + what);
+  }
+  r.stats.ms.load = load_ms;
+  const dn::InputInfo in{a.input, "depth-png", a.depth_scale};
+  const double write_ms = write_outputs(r, c, in, a.output, a.obj, a.adjacency, !a.reproducible);
+  if (!a.quiet) {
+    print_summary(r, write_ms);
+    std::printf("wrote %s", a.output.c_str());
+    if (!a.obj.empty()) std::printf(", %s", a.obj.c_str());
+    if (!a.adjacency.empty()) std::printf(", %s", a.adjacency.c_str());
+    std::printf("\n");
+  }
+  return 0;
+}
+
+struct SynthArgs {
+  std::string scene, output, ground_truth;
+  double depth_scale = 1000.0;
+  int width = 640, height = 480;
+};
+
+dn::SynthFrame render(const SynthArgs& a, dn::SynthConfig& s) {
+  dn::require(a.width >= 2 && a.height >= 2 && a.width <= 16384 && a.height <= 16384,
+              "--width/--height: must be in 2..16384");
+  s.scene = dn::parse_scene(a.scene);
+  // Same field of view as the Kinect at any resolution.
+  const double scale = a.width / 640.0;
+  s.intrinsics = {
+      a.width, a.height, 525.0 * scale, 525.0 * scale, (a.width - 1) / 2.0, (a.height - 1) / 2.0};
+  return dn::render_scene(s);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"depthnav: depth frames to convex navigation meshes and their search graphs"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "depthnav 0.1.0");
+
+  BuildArgs build_args;
+  dn::BuildConfig build_config;
+  CLI::App* build = app.add_subcommand("build", "depth PNG -> navmesh JSON (+ OBJ, adjacency)");
+  build->add_option("input", build_args.input, "16-bit depth PNG")->required();
+  build->add_option("-o,--output", build_args.output, "navmesh JSON to write")->required();
+  add_build_options(build, build_args, build_config);
+
+  SynthArgs synth_args;
+  dn::SynthConfig synth_config;
+  CLI::App* synth = app.add_subcommand("synth", "render a Kinect-like depth frame of a scene");
+  synth->add_option("scene", synth_args.scene, "table | flat")->required();
+  synth->add_option("-o,--output", synth_args.output, "depth PNG to write")->required();
+  synth->add_flag("--noise", synth_config.noise, "Kinect axial noise + mm quantisation");
+  synth->add_option("--seed", synth_config.seed, "noise seed")->capture_default_str();
+  synth->add_option("--ground-truth", synth_args.ground_truth, "ground-truth JSON to write");
+  synth->add_option("--depth-scale", synth_args.depth_scale, "PNG units per metre")
+      ->capture_default_str();
+  synth->add_option("--width", synth_args.width, "image width [px]")->capture_default_str();
+  synth->add_option("--height", synth_args.height, "image height [px]")->capture_default_str();
+  synth->add_option("--camera-height", synth_config.camera_height,
+                    "camera height above the floor [m] (scene default)");
+  synth->add_option("--pitch", synth_config.pitch_deg, "camera pitch down [deg] (scene default)");
+  synth->add_option("--roll", synth_config.roll_deg, "camera roll [deg]")->capture_default_str();
+  synth->add_option("--yaw", synth_config.yaw_deg, "camera yaw [deg]")->capture_default_str();
+
+  std::string demo_dir = "depthnav-demo";
+  CLI::App* demo = app.add_subcommand("demo", "built-in noisy table scene, end to end");
+  demo->add_option("-o,--output-dir", demo_dir, "folder for the outputs")->capture_default_str();
+
+  std::string validate_path;
+  CLI::App* validate = app.add_subcommand("validate", "check a navmesh JSON against formats.md");
+  validate->add_option("navmesh", validate_path, "navmesh JSON")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::fprintf(stderr, "depthnav: error: %s\n", e.what());
+    return 2;
+  }
+
+  try {
+    if (*build) return run_build(build_args, build_config);
+    if (*synth) {
+      check_writable(synth_args.output, "-o");
+      check_writable(synth_args.ground_truth, "--ground-truth");
+      const dn::SynthFrame frame = render(synth_args, synth_config);
+      std::vector<std::pair<std::string, std::string>> files;
+      files.emplace_back(synth_args.output,
+                         dn::encode_depth_png(frame.depth, synth_args.depth_scale));
+      if (!synth_args.ground_truth.empty()) {
+        files.emplace_back(synth_args.ground_truth, dn::ground_truth_json(frame, synth_config));
+      }
+      dn::write_files_atomically(files);
+      return 0;
+    }
+    if (*validate) {
+      const auto problems = dn::validate_navmesh_json(dn::read_file(validate_path));
+      if (problems.empty()) {
+        std::printf("%s: valid depthnav-navmesh\n", validate_path.c_str());
+        return 0;
+      }
+      for (const auto& p : problems)
+        std::fprintf(stderr, "%s: %s\n", validate_path.c_str(), p.c_str());
+      std::fprintf(stderr, "depthnav: error: %s: %zu problem(s)\n", validate_path.c_str(),
+                   problems.size());
+      return 2;
+    }
+    if (*demo) {
+      std::error_code ec;
+      fs::create_directories(demo_dir, ec);
+      dn::require(!ec && fs::is_directory(demo_dir), demo_dir + ": cannot create folder");
+      const std::string png = (fs::path(demo_dir) / "table_noisy.png").string();
+      const std::string gt = (fs::path(demo_dir) / "table_noisy_gt.json").string();
+      dn::SynthConfig s;
+      s.noise = true;
+      s.seed = 1;
+      SynthArgs sa{"table", png, gt};
+      const dn::SynthFrame frame = render(sa, s);
+      dn::write_files_atomically({{png, dn::encode_depth_png(frame.depth, 1000.0)},
+                                  {gt, dn::ground_truth_json(frame, s)}});
+      std::printf("depthnav demo: synthesised the noisy 'table' scene (640x480, seed 1)\n");
+      BuildArgs a;
+      a.input = png;
+      a.output = (fs::path(demo_dir) / "navmesh.json").string();
+      a.obj = (fs::path(demo_dir) / "navmesh.obj").string();
+      a.adjacency = (fs::path(demo_dir) / "adjacency.txt").string();
+      a.pose = gt;  // the ground truth carries camera_to_world: output in the world frame
+      a.up = "0,0,1";
+      const int rc = run_build(a, dn::BuildConfig{});
+      std::printf(
+          "outputs in %s/: table_noisy.png table_noisy_gt.json navmesh.json navmesh.obj "
+          "adjacency.txt\n",
+          demo_dir.c_str());
+      return rc;
+    }
+  } catch (const dn::Error& e) {
+    std::fprintf(stderr, "depthnav: error: %s\n", e.what());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "depthnav: error: out of memory\n");
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "depthnav: error: internal: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
