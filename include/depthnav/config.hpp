@@ -9,9 +9,9 @@ namespace depthnav {
 // Edge-preserving bilateral pre-filter on the depth image (as KinectFusion does before meshing).
 struct FilterConfig {
   bool enabled = true;
-  int radius = 2;            // [pixels] window is (2r+1)^2 [Limit: 1..8]
-  double sigma_space = 1.5;  // [pixels] spatial Gaussian sigma [Limit: > 0]
-  double sigma_depth = 3.0;  // [multiples of the Kinect axial noise sigma(z), method.md 1]
+  int radius = 3;            // [pixels] window is (2r+1)^2 [Limit: 1..8]
+  double sigma_space = 2.0;  // [pixels] spatial Gaussian sigma [Limit: > 0]
+  double sigma_depth = 4.0;  // [multiples of the Kinect axial noise sigma(z), method.md 1]
                              // range Gaussian sigma at depth z is sigma_depth * sigma_kinect(z)
                              // [Limit: > 0]
 };

@@ -1,6 +1,8 @@
 // depthnav: reading inputs and writing outputs. Every reader throws Error("<file>: <problem>").
 #pragma once
+#include <functional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -27,9 +29,20 @@ Mat4d load_pose_json(const std::string& path);
 // Reads a whole file; throws Error naming it if it cannot be read.
 std::string read_file(const std::string& path);
 
-// Writes every (path, contents) pair or none: all go to temporary files beside their targets
-// first, then are renamed into place. On any failure the temporaries are removed and Error names
-// the file that could not be written.
+// Receives output text chunk by chunk (writers stream: a large navmesh is never one big string).
+using TextSink = std::function<void(std::string_view)>;
+
+// One output: its path and a function that produces its contents into a sink.
+struct OutputFile {
+  std::string path;
+  std::function<void(const TextSink&)> produce;
+};
+
+// Writes every output or none: all go to temporary files beside their targets first, then are
+// renamed into place. On any failure the temporaries are removed and Error names the file that
+// could not be written.
+void write_files_atomically(const std::vector<OutputFile>& files);
+// The same for outputs already in memory: (path, contents) pairs.
 void write_files_atomically(const std::vector<std::pair<std::string, std::string>>& files);
 
 }  // namespace depthnav

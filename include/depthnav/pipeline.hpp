@@ -3,6 +3,7 @@
 #include <string>
 
 #include "depthnav/config.hpp"
+#include "depthnav/io.hpp"
 #include "depthnav/types.hpp"
 
 namespace depthnav {
@@ -49,17 +50,21 @@ struct InputInfo {
   double depth_scale = 1000.0;
 };
 
-// Serialises a build as navmesh JSON (formats.md, "depthnav-navmesh" version 1). Numbers are
-// written in shortest round-trip form, so equal builds give byte-identical text. With
-// record_timings = false the stage times are written as 0 (for reproducible files).
+// Serialises a build as navmesh JSON (formats.md, "depthnav-navmesh" version 1), streaming it to
+// `sink`. Numbers are written in shortest round-trip form, so equal builds give byte-identical
+// text. With record_timings = false the stage times are written as 0 (for reproducible files).
+void write_navmesh_json(const TextSink& sink, const BuildResult& result, const BuildConfig& config,
+                        const InputInfo& input, bool record_timings = true);
 std::string navmesh_json(const BuildResult& result, const BuildConfig& config,
                          const InputInfo& input, bool record_timings = true);
 
 // Polygons as OBJ faces, one group ("g mesh_<c>") per disjoint mesh.
+void write_navmesh_obj(const TextSink& sink, const NavMesh& navmesh);
 std::string navmesh_obj(const NavMesh& navmesh);
 
 // The thesis' adjacency list text: one line per node, 1-based: "N1 -> N2, N11".
 // A node with no neighbour is written as "N7 ->".
+void write_adjacency_text(const TextSink& sink, const SearchGraph& graph);
 std::string adjacency_text(const SearchGraph& graph);
 
 // Checks a navmesh JSON text against formats.md: every required field with the right type, indices

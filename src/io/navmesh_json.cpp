@@ -1,58 +1,14 @@
 // Navmesh JSON (formats.md): a streaming writer with shortest round-trip numbers, and the
 // validator that checks a file against the contract.
-#include <charconv>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "depthnav/navmesh.hpp"
 #include "depthnav/pipeline.hpp"
+#include "io/text_writer.hpp"
 
 namespace depthnav {
 namespace {
-
-class Writer {
- public:
-  std::string text;
-
-  void raw(std::string_view s) { text.append(s); }
-  template <typename T>
-  void number(T v) {
-    if (!std::isfinite(static_cast<double>(v))) {
-      raw("null");
-      return;
-    }
-    char buf[32];
-    const auto r = std::to_chars(buf, buf + sizeof(buf), v);
-    text.append(buf, r.ptr);
-  }
-  void integer(int64_t v) { number(v); }
-  void boolean(bool b) { raw(b ? "true" : "false"); }
-  void string(std::string_view s) { text += nlohmann::json(std::string(s)).dump(); }
-  void key(std::string_view k) {
-    string(k);
-    raw(": ");
-  }
-  void vec3(const Vec3f& v) {
-    raw("[");
-    number(v.x());
-    raw(", ");
-    number(v.y());
-    raw(", ");
-    number(v.z());
-    raw("]");
-  }
-  template <typename Seq>
-  void int_list(const Seq& seq) {
-    raw("[");
-    bool first = true;
-    for (auto x : seq) {
-      if (!first) raw(", ");
-      first = false;
-      integer(x);
-    }
-    raw("]");
-  }
-};
 
 nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input) {
   nlohmann::ordered_json p;
@@ -94,13 +50,10 @@ nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input)
 
 }  // namespace
 
-std::string navmesh_json(const BuildResult& r, const BuildConfig& config, const InputInfo& input,
-                         bool record_timings) {
+void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildConfig& config,
+                        const InputInfo& input, bool record_timings) {
   const NavMesh& m = r.navmesh;
-  Writer w;
-  w.text.reserve(4096 + m.vertices.size() * 40 + m.polygon_vertices.size() * 8 +
-                 m.polygon_neighbors.size() * 8 + m.polygons.size() * 110 +
-                 r.graph.nodes.size() * 70 + r.graph.adjacency.size() * 8);
+  detail::TextWriter w(sink);
   w.raw("{\n");
   w.raw("  \"format\": \"depthnav-navmesh\",\n  \"version\": 1,\n  \"units\": \"m\",\n");
   w.raw(config.camera.camera_to_world ? "  \"frame\": \"world\",\n" : "  \"frame\": \"camera\",\n");
@@ -127,18 +80,17 @@ std::string navmesh_json(const BuildResult& r, const BuildConfig& config, const 
     w.raw(", \"normal\": ");
     w.vec3(p.normal);
     w.raw(", \"component\": ");
-    w.integer(p.component);
-    w.raw(", \"walkable\": ");
-    w.boolean(p.walkable);
+    w.number(p.component);
+    w.raw(p.walkable ? ", \"walkable\": true" : ", \"walkable\": false");
     w.raw(", \"area\": ");
     w.number(p.area);
     w.raw(", \"neighbors\": ");
     w.int_list(m.neighbors_of(static_cast<int32_t>(i)));
-    w.raw("}");
+    w.raw('}');
   }
   w.raw(m.polygons.empty() ? "],\n" : "\n  ],\n");
   w.raw("  \"components\": ");
-  w.integer(m.components);
+  w.number(m.components);
   w.raw(",\n  \"graph\": {\"kind\": \"edge-as-node\", \"nodes\": [");
   for (size_t i = 0; i < r.graph.nodes.size(); ++i) {
     const GraphNode& n = r.graph.nodes[i];
@@ -147,7 +99,7 @@ std::string navmesh_json(const BuildResult& r, const BuildConfig& config, const 
     w.vec3(n.position);
     w.raw(", \"polygons\": ");
     w.int_list(n.polygons);
-    w.raw("}");
+    w.raw('}');
   }
   w.raw(r.graph.nodes.empty() ? "],\n" : "\n  ],\n");
   w.raw("  \"adjacency\": [");
@@ -157,26 +109,25 @@ std::string navmesh_json(const BuildResult& r, const BuildConfig& config, const 
   }
   w.raw(r.graph.nodes.empty() ? "]},\n" : "\n  ]},\n");
   const BuildStats& s = r.stats;
-  w.raw("  \"stats\": {\"triangles_in\": ");
-  w.integer(s.triangles_in);
-  w.raw(", \"polygons_out\": ");
-  w.integer(s.polygons_out);
-  w.raw(", \"convex_rejections\": ");
-  w.integer(s.convex_rejections);
-  w.raw(", \"plane_rejections\": ");
-  w.integer(s.plane_rejections);
-  w.raw(", \"merges\": ");
-  w.integer(s.merges);
-  w.raw(", \"valid_pixels\": ");
-  w.integer(s.valid_pixels);
-  w.raw(", \"dropped_components\": ");
-  w.integer(m.dropped_components);
-  w.raw(", \"dropped_polygons\": ");
-  w.integer(m.dropped_polygons);
-  w.raw(", \"graph_nodes\": ");
-  w.integer(static_cast<int64_t>(r.graph.nodes.size()));
-  w.raw(", \"timings_recorded\": ");
-  w.boolean(record_timings);
+  const std::pair<const char*, int64_t> counts[] = {
+      {"triangles_in", s.triangles_in},
+      {"polygons_out", s.polygons_out},
+      {"convex_rejections", s.convex_rejections},
+      {"plane_rejections", s.plane_rejections},
+      {"merges", s.merges},
+      {"valid_pixels", s.valid_pixels},
+      {"dropped_components", m.dropped_components},
+      {"dropped_polygons", m.dropped_polygons},
+      {"graph_nodes", static_cast<int64_t>(r.graph.nodes.size())}};
+  w.raw("  \"stats\": {");
+  for (const auto& [name, value] : counts) {
+    w.raw('"');
+    w.raw(name);
+    w.raw("\": ");
+    w.number(value);
+    w.raw(", ");
+  }
+  w.raw(record_timings ? "\"timings_recorded\": true" : "\"timings_recorded\": false");
   w.raw(",\n    \"stage_ms\": {");
   const std::pair<const char*, double> stages[] = {
       {"load", s.ms.load},   {"filter", s.ms.filter},   {"mesh", s.ms.mesh},
@@ -185,11 +136,19 @@ std::string navmesh_json(const BuildResult& r, const BuildConfig& config, const 
   for (const auto& [name, ms] : stages) {
     if (!first) w.raw(", ");
     first = false;
-    w.key(name);
+    w.raw('"');
+    w.raw(name);
+    w.raw("\": ");
     w.number(record_timings ? std::round(ms * 1000.0) / 1000.0 : 0.0);
   }
   w.raw("}}\n}\n");
-  return std::move(w.text);
+  w.flush();
+}
+
+std::string navmesh_json(const BuildResult& r, const BuildConfig& config, const InputInfo& input,
+                         bool record_timings) {
+  return detail::to_string(
+      [&](const TextSink& sink) { write_navmesh_json(sink, r, config, input, record_timings); });
 }
 
 std::vector<std::string> validate_navmesh_json(const std::string& text, double tolerance) {

@@ -58,7 +58,7 @@ class Unifier {
     for (size_t h = 0; h < h_count; ++h) face_[h] = static_cast<int32_t>(h / 3);
     absorbed_.assign(t_count, 0);
     slot_.assign(t_count, -1);
-    polys_.reserve(t_count / 16);
+    polys_.reserve(t_count / 2 + 1);  // at most one per pair of triangles; untouched pages are free
   }
 
   PolygonSet run() {
@@ -144,7 +144,7 @@ class Unifier {
   // counts the rejection) when the merged polygon would not be convex, planar or simple.
   bool try_merge(int32_t p, int32_t q, int32_t h) {
     const Poly Q = get(q);
-    Poly& P = mut(p);
+    const Poly P = get(p);  // written back (materialised) only if the merge is kept
     // The maximal chain start..end of p's half-edges whose twins are in q.
     int32_t start = h, end = h, chain = 1;
     while (chain < P.loop_len && across(prev_[start]) == q) start = prev_[start], ++chain;
@@ -249,16 +249,17 @@ class Unifier {
     prev_[b] = c;
     absorbed_[q] = 1;
     for (int32_t g : q_edges_) face_[g] = p;
-    P.normal_sum = sum;
-    P.area += Q.area;
-    P.first = a;
-    P.loop_len = P.loop_len + Q.loop_len - 2 * chain;
-    P.box = box;
-    P.max_edge = max_edge;
-    P.checked_normal = checked;
-    P.extent_normal = n;
-    P.lo = lo;
-    P.hi = hi;
+    Poly& merged = mut(p);
+    merged.normal_sum = sum;
+    merged.area = P.area + Q.area;
+    merged.first = a;
+    merged.loop_len = P.loop_len + Q.loop_len - 2 * chain;
+    merged.box = box;
+    merged.max_edge = max_edge;
+    merged.checked_normal = checked;
+    merged.extent_normal = n;
+    merged.lo = lo;
+    merged.hi = hi;
     ++merges_;
     for (int32_t g : q_edges_) queue_.push_back(g);
     return true;

@@ -178,10 +178,18 @@ double write_outputs(const dn::BuildResult& r, const dn::BuildConfig& c, const d
                      const std::string& json, const std::string& obj, const std::string& adjacency,
                      bool record_timings) {
   const auto t = Clock::now();
-  std::vector<std::pair<std::string, std::string>> files;
-  files.emplace_back(json, dn::navmesh_json(r, c, in, record_timings));
-  if (!obj.empty()) files.emplace_back(obj, dn::navmesh_obj(r.navmesh));
-  if (!adjacency.empty()) files.emplace_back(adjacency, dn::adjacency_text(r.graph));
+  std::vector<dn::OutputFile> files;
+  files.push_back({json, [&](const dn::TextSink& sink) {
+                     dn::write_navmesh_json(sink, r, c, in, record_timings);
+                   }});
+  if (!obj.empty()) {
+    files.push_back(
+        {obj, [&](const dn::TextSink& sink) { dn::write_navmesh_obj(sink, r.navmesh); }});
+  }
+  if (!adjacency.empty()) {
+    files.push_back(
+        {adjacency, [&](const dn::TextSink& sink) { dn::write_adjacency_text(sink, r.graph); }});
+  }
   dn::write_files_atomically(files);
   return ms_since(t);
 }
