@@ -98,10 +98,12 @@ class Unifier {
     p.checked_normal = n;
     p.extent_normal = n;
     p.lo = p.hi = n.dot(origin(3 * t));
-    for (int i = 0; i < 3; ++i) {
-      p.box.extend(origin(3 * t + i));
-      p.max_edge = std::max(p.max_edge, (dest(3 * t + i) - origin(3 * t + i)).norm());
-    }
+    const auto& tri = mesh_.triangles[t];
+    const Vec3f &a = mesh_.vertices[tri[0]], &b = mesh_.vertices[tri[1]],
+                &c = mesh_.vertices[tri[2]];
+    p.box = Eigen::AlignedBox3f(a.cwiseMin(b).cwiseMin(c), a.cwiseMax(b).cwiseMax(c));
+    p.max_edge =
+        std::sqrt(std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()}));
     return p;
   }
   Poly get(int32_t t) const { return slot_[t] < 0 ? pristine(t) : polys_[slot_[t]]; }
