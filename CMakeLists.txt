@@ -40,6 +40,8 @@ add_library(depthnav
   src/navmesh/unify.cpp
   src/navmesh/connect.cpp
   src/graph/search_graph.cpp
+  src/path/locate.cpp
+  src/path/astar.cpp
   src/synth/scenes.cpp
   src/pipeline.cpp
 )

@@ -170,3 +170,36 @@ TEST_F(Cli, UnwritableOutputPath) {
   fs::create_directories(path("adir"));
   expect_bad("build " + path("t.png") + " -o " + path("adir"), "adir");
 }
+
+TEST_F(Cli, PathQueries) {
+  make_table("t.png");
+  ASSERT_EQ(depthnav("build " + path("t.png") + " -q -o " + path("nav.json") + " --pose " +
+                     path("t.png.gt.json") + " --up 0,0,1"),
+            0)
+      << output_;
+  // Around the box on the table top.
+  ASSERT_EQ(
+      depthnav("path " + path("nav.json") + " --from -0.05,0.05,0.61 --to 0.45,0.05,0.61 --json"),
+      0)
+      << output_;
+  for (const char* field : {"\"found\": true", "\"length\": ", "\"points\": [[", "\"polygons\": [",
+                            "\"expanded\": ", "\"micros\": "}) {
+    EXPECT_NE(output_.find(field), std::string::npos) << field << " in " << output_;
+  }
+  ASSERT_EQ(depthnav("path " + path("nav.json") +
+                     " --from -0.05,0.05,0.61 --to 0.45,0.05,0.61 --json --graph"),
+            0)
+      << output_;
+  EXPECT_NE(output_.find("\"graph\": \"edge-as-node\""), std::string::npos);
+  // Table top to floor: no path is not an error.
+  ASSERT_EQ(depthnav("path " + path("nav.json") + " --from -0.3,-0.2,0.61 --to 0,2,0 --json"), 0)
+      << output_;
+  EXPECT_NE(output_.find("\"found\": false"), std::string::npos);
+  // Off the mesh, bad vectors and bad files are.
+  expect_bad("path " + path("nav.json") + " --from -0.3,-0.2,0.61 --to 30,0,0", "--to");
+  expect_bad("path " + path("nav.json") + " --from 1,2 --to 0,0,0", "--from");
+  expect_bad("path " + path("nav.json") + " --from 0,0,0 --to 0,0,0 --snap -1", "--snap");
+  std::ofstream(path("broken.json")) << "{\"format\": \"depthnav-navmesh\"";
+  expect_bad("path " + path("broken.json") + " --from 0,0,0 --to 1,1,1", "broken.json");
+  expect_bad("path " + path("missing.json") + " --from 0,0,0 --to 1,1,1", "missing.json");
+}

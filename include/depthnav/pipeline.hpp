@@ -73,4 +73,15 @@ std::string adjacency_text(const SearchGraph& graph);
 std::vector<std::string> validate_navmesh_json(const std::string& text,
                                                double convex_tolerance = 0.002);
 
+// A navmesh read back from its JSON: polygons, portals (rebuilt from the shared edges of connected
+// neighbours) and the search graph (rebuilt from the portals), and the mesh's up vector.
+struct LoadedNavMesh {
+  NavMesh navmesh;
+  SearchGraph graph;
+  std::optional<Vec3f> up;
+};
+// Throws Error("<path>: ...") for an unreadable file, invalid JSON or a file that fails
+// validate_navmesh_json.
+LoadedNavMesh load_navmesh_json(const std::string& path, double convex_tolerance = 0.002);
+
 }  // namespace depthnav

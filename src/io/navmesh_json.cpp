@@ -1,8 +1,12 @@
 // Navmesh JSON (formats.md): a streaming writer with shortest round-trip numbers, and the
 // validator that checks a file against the contract.
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <unordered_map>
 
+#include "depthnav/error.hpp"
+#include "depthnav/graph.hpp"
 #include "depthnav/navmesh.hpp"
 #include "depthnav/pipeline.hpp"
 #include "io/text_writer.hpp"
@@ -151,17 +155,13 @@ std::string navmesh_json(const BuildResult& r, const BuildConfig& config, const 
       [&](const TextSink& sink) { write_navmesh_json(sink, r, config, input, record_timings); });
 }
 
-std::vector<std::string> validate_navmesh_json(const std::string& text, double tolerance) {
+namespace {
+
+std::vector<std::string> validate_parsed(const nlohmann::json& j, double tolerance) {
   std::vector<std::string> problems;
   auto fail = [&problems](const std::string& what) {
     if (problems.size() < 50) problems.push_back(what);
   };
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    return {"not valid JSON (byte " + std::to_string(e.byte) + ")"};
-  }
   if (!j.is_object()) return {"top level is not an object"};
   if (j.value("format", "") != "depthnav-navmesh") fail("\"format\" is not \"depthnav-navmesh\"");
   if (!j.contains("version") || !j["version"].is_number_integer() || j["version"] != 1) {
@@ -326,6 +326,110 @@ std::vector<std::string> validate_navmesh_json(const std::string& text, double t
     }
   }
   return problems;
+}
+
+}  // namespace
+
+std::vector<std::string> validate_navmesh_json(const std::string& text, double tolerance) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    return {"not valid JSON (byte " + std::to_string(e.byte) + ")"};
+  }
+  return validate_parsed(j, tolerance);
+}
+
+LoadedNavMesh load_navmesh_json(const std::string& path, double tolerance) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_file(path));
+  } catch (const nlohmann::json::parse_error& e) {
+    throw Error(path + ": not valid JSON (byte " + std::to_string(e.byte) + ")");
+  }
+  const auto problems = validate_parsed(j, tolerance);
+  if (!problems.empty()) {
+    throw Error(
+        path + ": not a valid depthnav navmesh (" + problems.front() +
+        (problems.size() > 1 ? ", and " + std::to_string(problems.size() - 1) + " more" : "") +
+        ")");
+  }
+  LoadedNavMesh out;
+  NavMesh& m = out.navmesh;
+  if (j["up"].is_array()) {
+    out.up = Vec3f(j["up"][0].get<float>(), j["up"][1].get<float>(), j["up"][2].get<float>());
+  }
+  for (const auto& v : j["vertices"]) {
+    m.vertices.emplace_back(v[0].get<float>(), v[1].get<float>(), v[2].get<float>());
+  }
+  m.components = j["components"].get<int32_t>();
+  const auto& polys = j["polygons"];
+  m.polygons.resize(polys.size());
+  for (size_t i = 0; i < polys.size(); ++i) {
+    const auto& p = polys[i];
+    NavPolygon& q = m.polygons[i];
+    q.first_vertex = static_cast<int32_t>(m.polygon_vertices.size());
+    for (const auto& v : p["vertices"]) m.polygon_vertices.push_back(v.get<int32_t>());
+    q.vertex_count = static_cast<int32_t>(m.polygon_vertices.size()) - q.first_vertex;
+    q.first_neighbor = static_cast<int32_t>(m.polygon_neighbors.size());
+    std::vector<int32_t> nb = p["neighbors"].get<std::vector<int32_t>>();
+    std::sort(nb.begin(), nb.end());
+    m.polygon_neighbors.insert(m.polygon_neighbors.end(), nb.begin(), nb.end());
+    q.neighbor_count = static_cast<int32_t>(nb.size());
+    q.normal =
+        Vec3f(p["normal"][0].get<float>(), p["normal"][1].get<float>(), p["normal"][2].get<float>())
+            .normalized();
+    q.component = p["component"].get<int32_t>();
+    q.walkable = p["walkable"].get<bool>();
+    q.area = p.value("area", 0.0f);
+  }
+  // Portals: runs of edges whose reverse belongs to a connected neighbour, numbered as
+  // connect_polygons numbers them (polygon order, then loop order from the run's start).
+  std::unordered_map<uint64_t, int32_t> owner;
+  owner.reserve(m.polygon_vertices.size());
+  auto key = [](int32_t a, int32_t b) {
+    return (static_cast<uint64_t>(static_cast<uint32_t>(a)) << 32) | static_cast<uint32_t>(b);
+  };
+  const int32_t n = static_cast<int32_t>(m.polygons.size());
+  for (int32_t p = 0; p < n; ++p) {
+    const auto vs = m.vertices_of(p);
+    for (size_t i = 0; i < vs.size(); ++i) owner[key(vs[i], vs[(i + 1) % vs.size()])] = p;
+  }
+  std::vector<int32_t> across;
+  for (int32_t p = 0; p < n; ++p) {
+    const auto vs = m.vertices_of(p);
+    const auto nbs = m.neighbors_of(p);
+    const size_t k = vs.size();
+    across.assign(k, -1);
+    for (size_t i = 0; i < k; ++i) {
+      const auto it = owner.find(key(vs[(i + 1) % k], vs[i]));
+      if (it != owner.end() && std::binary_search(nbs.begin(), nbs.end(), it->second)) {
+        across[i] = it->second;
+      }
+    }
+    for (size_t i = 0; i < k; ++i) {
+      const int32_t q = across[i];
+      if (q <= p || across[(i + k - 1) % k] == q) continue;
+      size_t e = i;
+      while (across[(e + 1) % k] == q && (e + 1) % k != i) e = (e + 1) % k;
+      m.portals.push_back({p, q, vs[i], vs[(e + 1) % k]});
+    }
+  }
+  // Every listed neighbour pair must have a portal (else the file is inconsistent).
+  std::vector<uint64_t> pairs;
+  pairs.reserve(m.portals.size());
+  for (const Portal& x : m.portals) pairs.push_back(key(x.a, x.b));
+  std::sort(pairs.begin(), pairs.end());
+  for (int32_t p = 0; p < n; ++p) {
+    for (int32_t q : m.neighbors_of(p)) {
+      if (p < q && !std::binary_search(pairs.begin(), pairs.end(), key(p, q))) {
+        throw Error(path + ": polygons " + std::to_string(p) + " and " + std::to_string(q) +
+                    " are listed as neighbours but share no edge");
+      }
+    }
+  }
+  out.graph = build_search_graph(m);
+  return out;
 }
 
 }  // namespace depthnav

@@ -12,6 +12,7 @@
 
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
+#include "depthnav/path.hpp"
 #include "depthnav/pipeline.hpp"
 #include "depthnav/synth.hpp"
 
@@ -241,6 +242,54 @@ dn::SynthFrame render(const SynthArgs& a, dn::SynthConfig& s) {
   return dn::render_scene(s);
 }
 
+struct PathArgs {
+  std::string navmesh, from, to;
+  double snap = 0.25;
+  bool json = false, graph = false;
+};
+
+void print_vec(const dn::Vec3f& v) {
+  std::printf("[%.9g, %.9g, %.9g]", v.x(), v.y(), v.z());
+}
+
+int run_path(const PathArgs& a) {
+  const dn::LoadedNavMesh loaded = dn::load_navmesh_json(a.navmesh);
+  const dn::PathIndex index = dn::build_path_index(loaded.navmesh, loaded.up);
+  dn::PathQuery query;
+  query.from = parse_vec3(a.from, "--from").cast<float>();
+  query.to = parse_vec3(a.to, "--to").cast<float>();
+  query.snap = a.snap;
+  const dn::PathResult r =
+      a.graph ? dn::find_graph_path(index, loaded.graph, query) : dn::find_path(index, query);
+  if (a.json) {
+    std::printf("{\"found\": %s, \"length\": %.9g, \"points\": [", r.found ? "true" : "false",
+                r.length);
+    for (size_t i = 0; i < r.points.size(); ++i) {
+      if (i) std::printf(", ");
+      print_vec(r.points[i]);
+    }
+    std::printf("], \"polygons\": [");
+    for (size_t i = 0; i < r.polygons.size(); ++i) std::printf(i ? ", %d" : "%d", r.polygons[i]);
+    std::printf("], \"expanded\": %lld, \"micros\": %.3f, \"graph\": \"%s\"}\n",
+                static_cast<long long>(r.expanded), r.micros,
+                a.graph ? "edge-as-node" : "polygons");
+    return 0;
+  }
+  if (!r.found) {
+    std::printf("no path: start and goal are not connected (%lld nodes expanded, %.1f us)\n",
+                static_cast<long long>(r.expanded), r.micros);
+    return 0;
+  }
+  std::printf("path length %.4f m through %zu polygons, %zu points, %lld nodes expanded, %.1f us\n",
+              r.length, r.polygons.size(), r.points.size(), static_cast<long long>(r.expanded),
+              r.micros);
+  for (const dn::Vec3f& p : r.points) {
+    print_vec(p);
+    std::printf("\n");
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -277,6 +326,17 @@ int main(int argc, char** argv) {
   CLI::App* demo = app.add_subcommand("demo", "built-in noisy table scene, end to end");
   demo->add_option("-o,--output-dir", demo_dir, "folder for the outputs")->capture_default_str();
 
+  PathArgs path_args;
+  CLI::App* path = app.add_subcommand("path", "shortest path on a navmesh JSON (A* + funnel)");
+  path->add_option("navmesh", path_args.navmesh, "navmesh JSON (from depthnav build)")->required();
+  path->add_option("--from", path_args.from, "start point X,Y,Z [m]")->required();
+  path->add_option("--to", path_args.to, "goal point X,Y,Z [m]")->required();
+  path->add_option("--snap", path_args.snap, "snap distance to the navmesh [m]")
+      ->capture_default_str();
+  path->add_flag("--json", path_args.json, "print the result as JSON (formats.md)");
+  path->add_flag("--graph", path_args.graph,
+                 "search the thesis' edge-as-node graph instead (no string-pulling)");
+
   std::string validate_path;
   CLI::App* validate = app.add_subcommand("validate", "check a navmesh JSON against formats.md");
   validate->add_option("navmesh", validate_path, "navmesh JSON")->required();
@@ -291,6 +351,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*build) return run_build(build_args, build_config);
+    if (*path) return run_path(path_args);
     if (*synth) {
       check_writable(synth_args.output, "-o");
       check_writable(synth_args.ground_truth, "--ground-truth");

@@ -1,0 +1,238 @@
+// The path index (portals per polygon, a location grid) and point location.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "depthnav/path.hpp"
+
+namespace depthnav {
+namespace {
+
+constexpr int32_t kMaxCells = 1 << 20;
+
+// Closest point to p on the (convex, planar) polygon's boundary or interior, along its normal.
+Vec3f closest_on_polygon(const NavMesh& m, int32_t poly, const Vec3f& p) {
+  const Vec3f& n = m.polygons[poly].normal;
+  const auto verts = m.vertices_of(poly);
+  const Vec3f& v0 = m.vertices[verts[0]];
+  const Vec3f on_plane = p - n * n.dot(p - v0);
+  bool inside = true;
+  for (size_t i = 0; i < verts.size() && inside; ++i) {
+    const Vec3f& a = m.vertices[verts[i]];
+    const Vec3f& b = m.vertices[verts[(i + 1) % verts.size()]];
+    inside = (b - a).cross(on_plane - a).dot(n) >= 0;
+  }
+  if (inside) return on_plane;
+  Vec3f best = m.vertices[verts[0]];
+  float best_d = std::numeric_limits<float>::infinity();
+  for (size_t i = 0; i < verts.size(); ++i) {
+    const Vec3f& a = m.vertices[verts[i]];
+    const Vec3f& b = m.vertices[verts[(i + 1) % verts.size()]];
+    const Vec3f ab = b - a;
+    const float len2 = ab.squaredNorm();
+    const float t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
+    const Vec3f q = a + t * ab;
+    const float d = (q - p).squaredNorm();
+    if (d < best_d) best_d = d, best = q;
+  }
+  return best;
+}
+
+}  // namespace
+
+PathIndex build_path_index(const NavMesh& mesh, const std::optional<Vec3f>& up) {
+  PathIndex index;
+  index.mesh = &mesh;
+  const int32_t n = static_cast<int32_t>(mesh.polygons.size());
+  // Portals per polygon (counting sort).
+  index.portal_offsets.assign(n + 1, 0);
+  for (const Portal& p : mesh.portals)
+    ++index.portal_offsets[p.a + 1], ++index.portal_offsets[p.b + 1];
+  for (int32_t p = 0; p < n; ++p) index.portal_offsets[p + 1] += index.portal_offsets[p];
+  index.portal_ids.resize(2 * mesh.portals.size());
+  std::vector<int32_t> fill(index.portal_offsets.begin(), index.portal_offsets.end() - 1);
+  for (int32_t i = 0; i < static_cast<int32_t>(mesh.portals.size()); ++i) {
+    index.portal_ids[fill[mesh.portals[i].a]++] = i;
+    index.portal_ids[fill[mesh.portals[i].b]++] = i;
+  }
+  // Edge neighbours: a portal covers the run of edges from va to vb on polygon a (and from vb to
+  // va on polygon b).
+  index.edge_neighbor.assign(mesh.polygon_vertices.size(), -1);
+  auto mark = [&](int32_t poly, int32_t from, int32_t to, int32_t other) {
+    if (!mesh.polygons[other].walkable) return;
+    const auto vs = mesh.vertices_of(poly);
+    const size_t k = vs.size();
+    size_t i = 0;
+    while (i < k && vs[i] != from) ++i;
+    for (size_t step = 0; i < k && step < k && vs[i] != to; ++step, i = (i + 1) % k) {
+      index.edge_neighbor[mesh.polygons[poly].first_vertex + i] = other;
+    }
+  };
+  for (const Portal& p : mesh.portals) {
+    mark(p.a, p.va, p.vb, p.b);
+    mark(p.b, p.vb, p.va, p.a);
+  }
+  // Grid axes: orthogonal to up, or to the walkable area's mean normal without one.
+  Vec3f axis = Vec3f::Zero();
+  if (up && up->norm() > 0) {
+    index.up = up->normalized();
+    axis = index.up;
+  } else {
+    for (const NavPolygon& p : mesh.polygons) {
+      if (p.walkable) axis += p.area * p.normal;
+    }
+    axis = axis.norm() > 0 ? Vec3f(axis.normalized()) : Vec3f(Vec3f::UnitZ());
+  }
+  index.ax = axis.unitOrthogonal();
+  index.ay = axis.cross(index.ax);
+  float x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+  double area = 0;
+  int32_t walkable = 0;
+  for (int32_t p = 0; p < n; ++p) {
+    if (!mesh.polygons[p].walkable) continue;
+    ++walkable;
+    area += mesh.polygons[p].area;
+    for (int32_t v : mesh.vertices_of(p)) {
+      const float x = mesh.vertices[v].dot(index.ax), y = mesh.vertices[v].dot(index.ay);
+      x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    }
+  }
+  if (walkable == 0) return index;
+  // About two polygons per cell on average, at most kMaxCells cells.
+  const double span = std::max(1e-6, static_cast<double>(std::max(x1 - x0, y1 - y0)));
+  double cell = std::max(std::sqrt(2.0 * area / walkable), span / 1024.0);
+  cell = std::max(cell, std::sqrt(static_cast<double>(x1 - x0) * (y1 - y0) / kMaxCells));
+  cell = std::max(cell, 1e-4);
+  index.cell = static_cast<float>(cell);
+  index.x0 = x0;
+  index.y0 = y0;
+  index.nx = std::max(1, static_cast<int32_t>(std::ceil((x1 - x0) / cell)) + 1);
+  index.ny = std::max(1, static_cast<int32_t>(std::ceil((y1 - y0) / cell)) + 1);
+  // Each walkable polygon goes into every cell its projected bounds overlap.
+  std::vector<std::array<int32_t, 4>> spans(n, {0, -1, 0, -1});
+  std::vector<int32_t> count(static_cast<size_t>(index.nx) * index.ny + 1, 0);
+  for (int32_t p = 0; p < n; ++p) {
+    if (!mesh.polygons[p].walkable) continue;
+    float px0 = INFINITY, py0 = INFINITY, px1 = -INFINITY, py1 = -INFINITY;
+    for (int32_t v : mesh.vertices_of(p)) {
+      const float x = mesh.vertices[v].dot(index.ax), y = mesh.vertices[v].dot(index.ay);
+      px0 = std::min(px0, x), px1 = std::max(px1, x), py0 = std::min(py0, y),
+      py1 = std::max(py1, y);
+    }
+    auto clampi = [](float v, int32_t hi) {
+      return std::clamp(static_cast<int32_t>(v), 0, hi - 1);
+    };
+    spans[p] = {
+        clampi((px0 - x0) / index.cell, index.nx), clampi((px1 - x0) / index.cell, index.nx),
+        clampi((py0 - y0) / index.cell, index.ny), clampi((py1 - y0) / index.cell, index.ny)};
+    for (int32_t cy = spans[p][2]; cy <= spans[p][3]; ++cy) {
+      for (int32_t cx = spans[p][0]; cx <= spans[p][1]; ++cx) ++count[cy * index.nx + cx + 1];
+    }
+  }
+  for (size_t c = 1; c < count.size(); ++c) count[c] += count[c - 1];
+  index.cell_offsets = count;
+  index.cell_polygons.resize(count.back());
+  std::vector<int32_t> cursor(count.begin(), count.end() - 1);
+  for (int32_t p = 0; p < n; ++p) {
+    for (int32_t cy = spans[p][2]; cy <= spans[p][3]; ++cy) {
+      for (int32_t cx = spans[p][0]; cx <= spans[p][1]; ++cx) {
+        index.cell_polygons[cursor[cy * index.nx + cx]++] = p;
+      }
+    }
+  }
+  return index;
+}
+
+bool line_of_sight(const PathIndex& index, int32_t poly, const Vec3f& from, const Vec3f& to) {
+  const NavMesh& m = *index.mesh;
+  auto flat = [&](const Vec3f& p) { return Eigen::Vector2f(p.dot(index.ax), p.dot(index.ay)); };
+  const Eigen::Vector2f P = flat(from), D = flat(to) - P;
+  const int32_t limit = static_cast<int32_t>(m.polygons.size()) + 1;
+  int32_t previous = -1;
+  for (int32_t steps = 0; steps < limit && poly >= 0; ++steps) {
+    // The edge through which the segment leaves this convex polygon (largest entry, smallest
+    // exit parameter, Cyrus-Beck).
+    const NavPolygon& q = m.polygons[poly];
+    const auto vs = m.vertices_of(poly);
+    const float orient = q.normal.dot(index.ax.cross(index.ay)) >= 0 ? 1.0f : -1.0f;
+    float t_exit = INFINITY;
+    int32_t exit_edge = -1;
+    for (size_t i = 0; i < vs.size(); ++i) {
+      const Eigen::Vector2f a = flat(m.vertices[vs[i]]),
+                            b = flat(m.vertices[vs[(i + 1) % vs.size()]]);
+      const Eigen::Vector2f e = b - a;
+      const Eigen::Vector2f out(orient * e.y(), -orient * e.x());  // outward normal
+      const float denom = out.dot(D);
+      if (denom <= 1e-12f) continue;  // not leaving through this edge
+      const float t = out.dot(a - P) / denom;
+      const int32_t across = index.edge_neighbor[q.first_vertex + i];
+      // Prefer, at equal t (a vertex), an edge that does not lead back where we came from.
+      if (t < t_exit - 1e-7f ||
+          (std::abs(t - t_exit) <= 1e-7f && across >= 0 && across != previous)) {
+        t_exit = std::min(t_exit, t);
+        exit_edge = static_cast<int32_t>(i);
+      }
+    }
+    // `to` is in this polygon, or within 1 mm of it (corners sit exactly on wall vertices).
+    if (exit_edge < 0 || (1.0f - t_exit) * D.norm() <= 1e-3f) return true;
+    const int32_t next = index.edge_neighbor[q.first_vertex + exit_edge];
+    if (next < 0) return false;  // a wall
+    previous = poly;
+    poly = next;
+  }
+  return false;
+}
+
+int32_t locate_polygon(const PathIndex& index, const Vec3f& p, double snap, Vec3f* on_mesh) {
+  const NavMesh& m = *index.mesh;
+  if (index.nx == 0) return -1;
+  const float x = p.dot(index.ax), y = p.dot(index.ay);
+  const float reach = static_cast<float>(snap);
+  const int32_t cx0 = std::max(0, static_cast<int32_t>((x - reach - index.x0) / index.cell));
+  const int32_t cx1 =
+      std::min(index.nx - 1, static_cast<int32_t>((x + reach - index.x0) / index.cell));
+  const int32_t cy0 = std::max(0, static_cast<int32_t>((y - reach - index.y0) / index.cell));
+  const int32_t cy1 =
+      std::min(index.ny - 1, static_cast<int32_t>((y + reach - index.y0) / index.cell));
+  int32_t best = -1;
+  float best_score = INFINITY;
+  Vec3f best_point = p;
+  // Containment (projected along up, or along the polygon's normal): nearest in height wins,
+  // within twice the snap distance; otherwise the nearest polygon within snap.
+  for (int32_t cy = cy0; cy <= cy1; ++cy) {
+    for (int32_t cx = cx0; cx <= cx1; ++cx) {
+      const int32_t c = cy * index.nx + cx;
+      for (int32_t k = index.cell_offsets[c]; k < index.cell_offsets[c + 1]; ++k) {
+        const int32_t poly = index.cell_polygons[k];
+        const NavPolygon& q = m.polygons[poly];
+        const Vec3f dir = index.up.squaredNorm() > 0 ? index.up : q.normal;
+        const float facing = dir.dot(q.normal);
+        const auto verts = m.vertices_of(poly);
+        const Vec3f& v0 = m.vertices[verts[0]];
+        bool inside = std::abs(facing) > 1e-3f;
+        Vec3f hit = p;
+        if (inside) {
+          const float t = q.normal.dot(v0 - p) / facing;  // p + t dir lies on the plane
+          hit = p + t * dir;
+          for (size_t i = 0; i < verts.size() && inside; ++i) {
+            const Vec3f& a = m.vertices[verts[i]];
+            const Vec3f& b = m.vertices[verts[(i + 1) % verts.size()]];
+            inside = (b - a).cross(hit - a).dot(q.normal) >= -1e-7f;
+          }
+          if (inside && std::abs(t) <= 2 * reach && std::abs(t) - 1e3f < best_score) {
+            const float score = std::abs(t) - 1e3f;  // containment beats snapping
+            if (score < best_score) best_score = score, best = poly, best_point = hit;
+            continue;
+          }
+        }
+        const Vec3f closest = closest_on_polygon(m, poly, p);
+        const float d = (closest - p).norm();
+        if (d <= reach && d < best_score) best_score = d, best = poly, best_point = closest;
+      }
+    }
+  }
+  if (on_mesh) *on_mesh = best_point;
+  return best;
+}
+
+}  // namespace depthnav
