@@ -7,6 +7,8 @@
 // dropped). Times are medians of --runs runs (default 10) of the thesis rule set.
 //
 // Usage: thesis_tables [--runs N] [--data DIR] [--markdown]
+#include <malloc.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -123,6 +125,10 @@ Row measure(const Scene& scene, double phi_test, int k, int runs) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Freed memory stays in the heap, so repeated runs measure the algorithms, not page faults
+  // (as bench_pipeline does; see README "Performance").
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   int runs = 10;
   std::string data = "../shared/data";
   for (int i = 1; i < argc; ++i) {

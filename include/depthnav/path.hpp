@@ -50,8 +50,8 @@ struct PathResult {
 // point on the polygon in `on_mesh`.
 int32_t locate_polygon(const PathIndex& index, const Vec3f& p, double snap, Vec3f* on_mesh);
 
-// Is the straight segment from `from` (inside or on polygon `poly`) to `to` walkable? Walks the
-// segment through the polygons it crosses (projected along up) and fails at a wall edge.
+// Is the straight segment from `from` to `to` walkable within the disjoint mesh of polygon `poly`?
+// Every 2.5 mm along it the point must lie over a walkable polygon of that mesh.
 bool line_of_sight(const PathIndex& index, int32_t poly, const Vec3f& from, const Vec3f& to);
 
 // A* over the polygon graph (walkable polygons, through portals; a polygon is entered where the

@@ -71,11 +71,9 @@ float tri_area(const Eigen::Vector2f& a, const Eigen::Vector2f& b, const Eigen::
 
 // The funnel algorithm (simple stupid funnel): the shortest path from `start` to `goal` through
 // the portals (left, right as seen walking along the corridor), in the plane (ax, ay).
-// `corridor_of` receives, per output point, the corridor position it continues from (portal i
-// leads into corridor polygon i).
 std::vector<Vec3f> string_pull(const Vec3f& start, const Vec3f& goal,
                                const std::vector<std::pair<Vec3f, Vec3f>>& portals, const Vec3f& ax,
-                               const Vec3f& ay, std::vector<size_t>& corridor_of) {
+                               const Vec3f& ay) {
   auto flat = [&](const Vec3f& p) { return Eigen::Vector2f(p.dot(ax), p.dot(ay)); };
   std::vector<std::pair<Vec3f, Vec3f>> all;
   all.reserve(portals.size() + 2);
@@ -83,7 +81,6 @@ std::vector<Vec3f> string_pull(const Vec3f& start, const Vec3f& goal,
   all.insert(all.end(), portals.begin(), portals.end());
   all.emplace_back(goal, goal);
   std::vector<Vec3f> out = {start};
-  corridor_of.assign(1, 0);
   Vec3f apex = start, left = start, right = start;
   size_t apex_i = 0, left_i = 0, right_i = 0;
   for (size_t i = 1; i < all.size(); ++i) {
@@ -96,7 +93,6 @@ std::vector<Vec3f> string_pull(const Vec3f& start, const Vec3f& goal,
         right = r, right_i = i;
       } else {  // r crosses the left edge: the left point becomes a corner
         out.push_back(left);
-        corridor_of.push_back(left_i);
         apex = left, apex_i = left_i;
         left = right = apex, left_i = right_i = apex_i;
         i = apex_i;
@@ -109,7 +105,6 @@ std::vector<Vec3f> string_pull(const Vec3f& start, const Vec3f& goal,
         left = l, left_i = i;
       } else {
         out.push_back(right);
-        corridor_of.push_back(right_i);
         apex = right, apex_i = right_i;
         left = right = apex, left_i = right_i = apex_i;
         i = apex_i;
@@ -117,10 +112,7 @@ std::vector<Vec3f> string_pull(const Vec3f& start, const Vec3f& goal,
       }
     }
   }
-  if ((out.back() - goal).squaredNorm() > 0) {
-    out.push_back(goal);
-    corridor_of.push_back(all.size() - 2);
-  }
+  if ((out.back() - goal).squaredNorm() > 0) out.push_back(goal);
   return out;
 }
 
@@ -223,15 +215,13 @@ PathResult find_path(const PathIndex& index, const PathQuery& query) {
       ax = n.unitOrthogonal();
       ay = n.cross(ax);
     }
-    std::vector<size_t> corridor_of;
-    const std::vector<Vec3f> pulled = string_pull(start, goal, portals, ax, ay, corridor_of);
+    const std::vector<Vec3f> pulled = string_pull(start, goal, portals, ax, ay);
     // Shortcut corners that can see past the next one (the corridor A* chose is not always the
-    // best; the walkable area around it may be).
+    // best; the walkable area around it may be): from each kept point, go as far as it can see.
     out.points.push_back(pulled[0]);
     for (size_t i = 0; i + 1 < pulled.size();) {
-      size_t j = pulled.size() - 1;
-      const int32_t poly = out.polygons[std::min(corridor_of[i], out.polygons.size() - 1)];
-      while (j > i + 1 && !line_of_sight(index, poly, pulled[i], pulled[j])) --j;
+      size_t j = i + 1;
+      while (j + 1 < pulled.size() && line_of_sight(index, s, pulled[i], pulled[j + 1])) ++j;
       out.points.push_back(pulled[j]);
       i = j;
     }

@@ -143,47 +143,12 @@ PathIndex build_path_index(const NavMesh& mesh, const std::optional<Vec3f>& up) 
   return index;
 }
 
-bool line_of_sight(const PathIndex& index, int32_t poly, const Vec3f& from, const Vec3f& to) {
-  const NavMesh& m = *index.mesh;
-  auto flat = [&](const Vec3f& p) { return Eigen::Vector2f(p.dot(index.ax), p.dot(index.ay)); };
-  const Eigen::Vector2f P = flat(from), D = flat(to) - P;
-  const int32_t limit = static_cast<int32_t>(m.polygons.size()) + 1;
-  int32_t previous = -1;
-  for (int32_t steps = 0; steps < limit && poly >= 0; ++steps) {
-    // The edge through which the segment leaves this convex polygon (largest entry, smallest
-    // exit parameter, Cyrus-Beck).
-    const NavPolygon& q = m.polygons[poly];
-    const auto vs = m.vertices_of(poly);
-    const float orient = q.normal.dot(index.ax.cross(index.ay)) >= 0 ? 1.0f : -1.0f;
-    float t_exit = INFINITY;
-    int32_t exit_edge = -1;
-    for (size_t i = 0; i < vs.size(); ++i) {
-      const Eigen::Vector2f a = flat(m.vertices[vs[i]]),
-                            b = flat(m.vertices[vs[(i + 1) % vs.size()]]);
-      const Eigen::Vector2f e = b - a;
-      const Eigen::Vector2f out(orient * e.y(), -orient * e.x());  // outward normal
-      const float denom = out.dot(D);
-      if (denom <= 1e-12f) continue;  // not leaving through this edge
-      const float t = out.dot(a - P) / denom;
-      const int32_t across = index.edge_neighbor[q.first_vertex + i];
-      // Prefer, at equal t (a vertex), an edge that does not lead back where we came from.
-      if (t < t_exit - 1e-7f ||
-          (std::abs(t - t_exit) <= 1e-7f && across >= 0 && across != previous)) {
-        t_exit = std::min(t_exit, t);
-        exit_edge = static_cast<int32_t>(i);
-      }
-    }
-    // `to` is in this polygon, or within 1 mm of it (corners sit exactly on wall vertices).
-    if (exit_edge < 0 || (1.0f - t_exit) * D.norm() <= 1e-3f) return true;
-    const int32_t next = index.edge_neighbor[q.first_vertex + exit_edge];
-    if (next < 0) return false;  // a wall
-    previous = poly;
-    poly = next;
-  }
-  return false;
-}
+namespace {
 
-int32_t locate_polygon(const PathIndex& index, const Vec3f& p, double snap, Vec3f* on_mesh) {
+// Locate with or without snapping (containment only: the point must lie over a polygon).
+// `edge_tolerance` [m]: how far outside a polygon's edge a point may lie and still count as in.
+int32_t find_polygon(const PathIndex& index, const Vec3f& p, double snap, bool allow_snap,
+                     Vec3f* on_mesh, float edge_tolerance = 0.0f) {
   const NavMesh& m = *index.mesh;
   if (index.nx == 0) return -1;
   const float x = p.dot(index.ax), y = p.dot(index.ay);
@@ -217,7 +182,8 @@ int32_t locate_polygon(const PathIndex& index, const Vec3f& p, double snap, Vec3
           for (size_t i = 0; i < verts.size() && inside; ++i) {
             const Vec3f& a = m.vertices[verts[i]];
             const Vec3f& b = m.vertices[verts[(i + 1) % verts.size()]];
-            inside = (b - a).cross(hit - a).dot(q.normal) >= -1e-7f;
+            inside =
+                (b - a).cross(hit - a).dot(q.normal) >= -1e-7f - edge_tolerance * (b - a).norm();
           }
           if (inside && std::abs(t) <= 2 * reach && std::abs(t) - 1e3f < best_score) {
             const float score = std::abs(t) - 1e3f;  // containment beats snapping
@@ -225,6 +191,7 @@ int32_t locate_polygon(const PathIndex& index, const Vec3f& p, double snap, Vec3
             continue;
           }
         }
+        if (!allow_snap) continue;
         const Vec3f closest = closest_on_polygon(m, poly, p);
         const float d = (closest - p).norm();
         if (d <= reach && d < best_score) best_score = d, best = poly, best_point = closest;
@@ -233,6 +200,28 @@ int32_t locate_polygon(const PathIndex& index, const Vec3f& p, double snap, Vec3
   }
   if (on_mesh) *on_mesh = best_point;
   return best;
+}
+
+}  // namespace
+
+int32_t locate_polygon(const PathIndex& index, const Vec3f& p, double snap, Vec3f* on_mesh) {
+  return find_polygon(index, p, snap, true, on_mesh);
+}
+
+bool line_of_sight(const PathIndex& index, int32_t poly, const Vec3f& from, const Vec3f& to) {
+  // Every 2.5 mm along the segment the point must lie over a walkable polygon of the same
+  // disjoint mesh (within 1 mm of its edges, no snapping). Walls and holes narrower than the step
+  // can be missed; the navmesh's walls are obstacle footprints and unseen areas, far wider.
+  const NavMesh& m = *index.mesh;
+  const int32_t component = m.polygons[poly].component;
+  const float length = (to - from).norm();
+  const int samples = std::max(1, static_cast<int>(std::ceil(length / 0.0025f)));
+  for (int k = 1; k < samples; ++k) {
+    const Vec3f p = from + (static_cast<float>(k) / samples) * (to - from);
+    const int32_t found = find_polygon(index, p, 0.05, false, nullptr, 0.001f);
+    if (found < 0 || m.polygons[found].component != component) return false;
+  }
+  return true;
 }
 
 }  // namespace depthnav
