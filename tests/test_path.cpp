@@ -86,11 +86,8 @@ TEST(FindPath, AroundTheBoxOnTheTable) {
     const PathResult r = find_path(t.index, q);
     ASSERT_TRUE(r.found);
     EXPECT_GE(r.points.size(), 4u);  // start, two corners, goal
-    // On the published method's long thin strip polygons, A* does not always pick the best
-    // corridor, and the sampled line-of-sight shortcuts recover only part of the gap: within 15%
-    // of the true shortest path today (issue 3's 2% target, for regions polygons, is still open).
     const double truth = around_box_front({q.from.x(), q.from.y()}, {q.to.x(), q.to.y()});
-    EXPECT_LE(r.length, truth * 1.15) << "y " << y;
+    EXPECT_LE(r.length, truth * 1.02) << "y " << y;
     EXPECT_GE(r.length, truth * 0.99) << "y " << y;
     for (size_t i = 1; i < r.points.size(); ++i) {
       EXPECT_FALSE(crosses_box(r.points[i - 1], r.points[i], 0.005f)) << "segment " << i;

@@ -10,19 +10,40 @@ namespace {
 
 constexpr int32_t kMaxCells = 1 << 20;
 
+// Is the point (on the polygon's plane) inside it, or within `tolerance` [m] of its boundary?
+// A crossing-number test in the polygon's plane: exact for polygons that are convex only within
+// the convex tolerance (where "left of every edge line" fails far from a slightly bent edge).
+bool contains(const NavMesh& m, int32_t poly, const Vec3f& p, float tolerance) {
+  const Vec3f& n = m.polygons[poly].normal;
+  const Vec3f ax = n.unitOrthogonal(), ay = n.cross(ax);
+  const auto vs = m.vertices_of(poly);
+  const float px = p.dot(ax), py = p.dot(ay);
+  bool inside = false;
+  float nearest2 = INFINITY;
+  for (size_t i = 0, j = vs.size() - 1; i < vs.size(); j = i++) {
+    const Vec3f& a3 = m.vertices[vs[i]];
+    const Vec3f& b3 = m.vertices[vs[j]];
+    const float ax_ = a3.dot(ax), ay_ = a3.dot(ay), bx = b3.dot(ax), by = b3.dot(ay);
+    if ((ay_ > py) != (by > py) && px < (bx - ax_) * (py - ay_) / (by - ay_) + ax_)
+      inside = !inside;
+    if (tolerance > 0) {
+      const float ex = bx - ax_, ey = by - ay_, len2 = ex * ex + ey * ey;
+      const float t =
+          len2 > 0 ? std::clamp(((px - ax_) * ex + (py - ay_) * ey) / len2, 0.0f, 1.0f) : 0.0f;
+      const float dx = ax_ + t * ex - px, dy = ay_ + t * ey - py;
+      nearest2 = std::min(nearest2, dx * dx + dy * dy);
+    }
+  }
+  return inside || nearest2 <= tolerance * tolerance;
+}
+
 // Closest point to p on the (convex, planar) polygon's boundary or interior, along its normal.
 Vec3f closest_on_polygon(const NavMesh& m, int32_t poly, const Vec3f& p) {
   const Vec3f& n = m.polygons[poly].normal;
   const auto verts = m.vertices_of(poly);
   const Vec3f& v0 = m.vertices[verts[0]];
   const Vec3f on_plane = p - n * n.dot(p - v0);
-  bool inside = true;
-  for (size_t i = 0; i < verts.size() && inside; ++i) {
-    const Vec3f& a = m.vertices[verts[i]];
-    const Vec3f& b = m.vertices[verts[(i + 1) % verts.size()]];
-    inside = (b - a).cross(on_plane - a).dot(n) >= 0;
-  }
-  if (inside) return on_plane;
+  if (contains(m, poly, on_plane, 0.0f)) return on_plane;
   Vec3f best = m.vertices[verts[0]];
   float best_d = std::numeric_limits<float>::infinity();
   for (size_t i = 0; i < verts.size(); ++i) {
@@ -36,6 +57,21 @@ Vec3f closest_on_polygon(const NavMesh& m, int32_t poly, const Vec3f& p) {
     if (d < best_d) best_d = d, best = q;
   }
   return best;
+}
+
+// Does p lie over polygon `poly` (projected along up, or along the polygon's normal) within
+// `vertical` [m] of its plane and `edge_tolerance` [m] of its boundary? Sets `hit` and `height`.
+bool over_polygon(const PathIndex& index, int32_t poly, const Vec3f& p, float vertical,
+                  float edge_tolerance, Vec3f& hit, float& height) {
+  const NavMesh& m = *index.mesh;
+  const NavPolygon& q = m.polygons[poly];
+  const Vec3f dir = index.up.squaredNorm() > 0 ? index.up : q.normal;
+  const float facing = dir.dot(q.normal);
+  if (std::abs(facing) <= 1e-3f) return false;
+  const Vec3f& v0 = m.vertices[m.vertices_of(poly)[0]];
+  height = q.normal.dot(v0 - p) / facing;  // p + height * dir lies on the plane
+  hit = p + height * dir;
+  return std::abs(height) <= vertical && contains(m, poly, hit, std::max(edge_tolerance, 1e-6f));
 }
 
 }  // namespace
@@ -147,54 +183,54 @@ namespace {
 
 // Locate with or without snapping (containment only: the point must lie over a polygon).
 // `edge_tolerance` [m]: how far outside a polygon's edge a point may lie and still count as in.
+// First containment, from the point's own grid cell (polygons are listed in every cell their
+// bounds overlap): the polygon nearest in height within 2 x snap wins. Then, if allowed and none
+// contains the point, the nearest polygon within `snap` from the cells within reach.
 int32_t find_polygon(const PathIndex& index, const Vec3f& p, double snap, bool allow_snap,
                      Vec3f* on_mesh, float edge_tolerance = 0.0f) {
   const NavMesh& m = *index.mesh;
   if (index.nx == 0) return -1;
   const float x = p.dot(index.ax), y = p.dot(index.ay);
   const float reach = static_cast<float>(snap);
-  const int32_t cx0 = std::max(0, static_cast<int32_t>((x - reach - index.x0) / index.cell));
-  const int32_t cx1 =
-      std::min(index.nx - 1, static_cast<int32_t>((x + reach - index.x0) / index.cell));
-  const int32_t cy0 = std::max(0, static_cast<int32_t>((y - reach - index.y0) / index.cell));
-  const int32_t cy1 =
-      std::min(index.ny - 1, static_cast<int32_t>((y + reach - index.y0) / index.cell));
+  auto cell_of = [&](float v, float origin) {
+    return static_cast<int32_t>(std::floor((v - origin) / index.cell));
+  };
   int32_t best = -1;
   float best_score = INFINITY;
   Vec3f best_point = p;
-  // Containment (projected along up, or along the polygon's normal): nearest in height wins,
-  // within twice the snap distance; otherwise the nearest polygon within snap.
-  for (int32_t cy = cy0; cy <= cy1; ++cy) {
-    for (int32_t cx = cx0; cx <= cx1; ++cx) {
-      const int32_t c = cy * index.nx + cx;
-      for (int32_t k = index.cell_offsets[c]; k < index.cell_offsets[c + 1]; ++k) {
-        const int32_t poly = index.cell_polygons[k];
-        const NavPolygon& q = m.polygons[poly];
-        const Vec3f dir = index.up.squaredNorm() > 0 ? index.up : q.normal;
-        const float facing = dir.dot(q.normal);
-        const auto verts = m.vertices_of(poly);
-        const Vec3f& v0 = m.vertices[verts[0]];
-        bool inside = std::abs(facing) > 1e-3f;
-        Vec3f hit = p;
-        if (inside) {
-          const float t = q.normal.dot(v0 - p) / facing;  // p + t dir lies on the plane
-          hit = p + t * dir;
-          for (size_t i = 0; i < verts.size() && inside; ++i) {
-            const Vec3f& a = m.vertices[verts[i]];
-            const Vec3f& b = m.vertices[verts[(i + 1) % verts.size()]];
-            inside =
-                (b - a).cross(hit - a).dot(q.normal) >= -1e-7f - edge_tolerance * (b - a).norm();
-          }
-          if (inside && std::abs(t) <= 2 * reach && std::abs(t) - 1e3f < best_score) {
-            const float score = std::abs(t) - 1e3f;  // containment beats snapping
-            if (score < best_score) best_score = score, best = poly, best_point = hit;
-            continue;
-          }
+  const int32_t cx = cell_of(x, index.x0), cy = cell_of(y, index.y0);
+  if (cx >= 0 && cx < index.nx && cy >= 0 && cy < index.ny) {
+    const int32_t c = cy * index.nx + cx;
+    for (int32_t k = index.cell_offsets[c]; k < index.cell_offsets[c + 1]; ++k) {
+      const int32_t poly = index.cell_polygons[k];
+      Vec3f hit;
+      float height = 0;
+      if (over_polygon(index, poly, p, 2 * reach, edge_tolerance, hit, height) &&
+          std::abs(height) < best_score) {
+        best_score = std::abs(height), best = poly, best_point = hit;
+      }
+    }
+  }
+  if (best < 0 && allow_snap) {
+    const int32_t cx0 = std::max(0, cell_of(x - reach, index.x0));
+    const int32_t cx1 = std::min(index.nx - 1, cell_of(x + reach, index.x0));
+    const int32_t cy0 = std::max(0, cell_of(y - reach, index.y0));
+    const int32_t cy1 = std::min(index.ny - 1, cell_of(y + reach, index.y0));
+    thread_local std::vector<uint32_t> stamp;
+    thread_local uint32_t generation = 0;
+    if (stamp.size() < m.polygons.size()) stamp.assign(m.polygons.size(), 0), generation = 0;
+    if (++generation == 0) std::fill(stamp.begin(), stamp.end(), 0), generation = 1;
+    for (int32_t gy = cy0; gy <= cy1; ++gy) {
+      for (int32_t gx = cx0; gx <= cx1; ++gx) {
+        const int32_t c = gy * index.nx + gx;
+        for (int32_t k = index.cell_offsets[c]; k < index.cell_offsets[c + 1]; ++k) {
+          const int32_t poly = index.cell_polygons[k];
+          if (stamp[poly] == generation) continue;  // listed in several cells
+          stamp[poly] = generation;
+          const Vec3f closest = closest_on_polygon(m, poly, p);
+          const float d = (closest - p).norm();
+          if (d <= reach && d < best_score) best_score = d, best = poly, best_point = closest;
         }
-        if (!allow_snap) continue;
-        const Vec3f closest = closest_on_polygon(m, poly, p);
-        const float d = (closest - p).norm();
-        if (d <= reach && d < best_score) best_score = d, best = poly, best_point = closest;
       }
     }
   }
@@ -216,10 +252,15 @@ bool line_of_sight(const PathIndex& index, int32_t poly, const Vec3f& from, cons
   const int32_t component = m.polygons[poly].component;
   const float length = (to - from).norm();
   const int samples = std::max(1, static_cast<int>(std::ceil(length / 0.0025f)));
+  int32_t last = poly;  // consecutive samples mostly lie in the same polygon
   for (int k = 1; k < samples; ++k) {
     const Vec3f p = from + (static_cast<float>(k) / samples) * (to - from);
+    Vec3f hit;
+    float height = 0;
+    if (over_polygon(index, last, p, 0.1f, 0.001f, hit, height)) continue;
     const int32_t found = find_polygon(index, p, 0.05, false, nullptr, 0.001f);
     if (found < 0 || m.polygons[found].component != component) return false;
+    last = found;
   }
   return true;
 }
