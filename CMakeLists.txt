@@ -39,6 +39,7 @@ add_library(depthnav
   src/navmesh/geometry.cpp
   src/navmesh/unify.cpp
   src/navmesh/connect.cpp
+  src/navmesh/up.cpp
   src/graph/search_graph.cpp
   src/path/locate.cpp
   src/path/astar.cpp

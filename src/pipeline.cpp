@@ -22,13 +22,33 @@ bool finite_at_least(double v, double lo) {
   return std::isfinite(v) && v >= lo;
 }
 
-// Unify + connect + graph on a finished mesh.
-void build_navmesh_stages(BuildResult& r, const BuildConfig& config) {
+// Unify + connect + graph on a finished mesh. `camera`: the camera centre of a depth frame (for
+// estimating up), none for meshes.
+void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
+                          const std::optional<Vec3f>& camera) {
   auto t = Clock::now();
   const PolygonSet polygons = unify_surfaces(r.surface, config.unify);
   r.stats.ms.unify = ms_since(t);
   t = Clock::now();
   r.navmesh = connect_polygons(polygons, r.surface, config.unify, config.connect);
+  // Up: given, else the world +Z of a posed frame, else estimated from the scene.
+  if (config.connect.up) {
+    r.up = config.connect.up->normalized().cast<float>();
+    r.up_source = UpSource::kGiven;
+    r.up_confidence = 1;
+  } else if (config.camera.camera_to_world) {
+    r.up = Vec3f::UnitZ();
+    r.up_source = UpSource::kPose;
+    r.up_confidence = 1;
+  } else if (camera) {
+    const UpEstimate e = estimate_up(r.navmesh, *camera);
+    if (e.found) {
+      r.up = e.up;
+      r.up_source = UpSource::kEstimated;
+      r.up_confidence = e.confidence;
+    }
+  }
+  if (r.up) apply_slope_limit(r.navmesh, *r.up, config.connect.max_slope);
   r.stats.ms.connect = ms_since(t);
   t = Clock::now();
   r.graph = build_search_graph(r.navmesh);
@@ -99,11 +119,12 @@ BuildResult build_from_depth(const DepthImage& depth, const BuildConfig& config)
   r.stats.ms.filter = ms_since(t);
   t = Clock::now();
   PointGrid grid = backproject(filtered, config.camera.intrinsics, config.camera.camera_to_world);
+  const Vec3f camera = grid.camera_center;
   r.surface = triangulate(std::move(grid), filtered, config.triangulate);
   r.stats.ms.mesh = ms_since(t);
   require(!r.surface.triangles.empty(),
           "no surface: no 2x2 block of valid, continuous pixels in the depth image");
-  build_navmesh_stages(r, config);
+  build_navmesh_stages(r, config, camera);
   return r;
 }
 
@@ -118,7 +139,7 @@ BuildResult build_from_mesh(SurfaceMesh mesh, const BuildConfig& config) {
   r.surface = std::move(mesh);
   r.stats.ms.mesh = ms_since(t);
   require(!r.surface.triangles.empty(), "mesh has no usable triangle");
-  build_navmesh_stages(r, config);
+  build_navmesh_stages(r, config, std::nullopt);
   return r;
 }
 

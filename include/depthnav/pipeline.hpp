@@ -4,6 +4,7 @@
 
 #include "depthnav/config.hpp"
 #include "depthnav/io.hpp"
+#include "depthnav/navmesh.hpp"
 #include "depthnav/types.hpp"
 
 namespace depthnav {
@@ -34,6 +35,11 @@ struct BuildResult {
   NavMesh navmesh;
   SearchGraph graph;
   BuildStats stats;
+  // The up vector used for walkability: given (--up), the world +Z of a posed build, or
+  // estimated from the scene (depth input without pose or --up); none for meshes without one.
+  std::optional<Vec3f> up;
+  UpSource up_source = UpSource::kNone;
+  double up_confidence = 0;  // [0, 1], for estimated up vectors (1 otherwise)
 };
 
 // Depth frame -> navmesh + search graph. Validates the config first. Throws Error on an empty

@@ -62,11 +62,15 @@ void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildC
   w.raw("  \"format\": \"depthnav-navmesh\",\n  \"version\": 1,\n  \"units\": \"m\",\n");
   w.raw(config.camera.camera_to_world ? "  \"frame\": \"world\",\n" : "  \"frame\": \"camera\",\n");
   w.raw("  \"up\": ");
-  if (config.connect.up) {
-    w.vec3(config.connect.up->normalized().cast<float>());
+  if (r.up) {
+    w.vec3(*r.up);
   } else {
     w.raw("null");
   }
+  w.raw(",\n  \"up_source\": \"");
+  w.raw(up_source_name(r.up_source));
+  w.raw("\", \"up_confidence\": ");
+  w.number(r.up_confidence);
   w.raw(",\n  \"params\": ");
   w.raw(params_json(config, input).dump());
   w.raw(",\n  \"vertices\": [");

@@ -217,8 +217,6 @@ NavMesh connect_polygons(const PolygonSet& ps, const SurfaceMesh& mesh, const Un
 
   // 5. Polygons, walkability and portals: one per run of linked edges towards the same
   //    higher-numbered polygon of the same disjoint mesh.
-  std::optional<Vec3d> up;
-  if (config.up) up = config.up->normalized();
   out.polygons.resize(kept_polygons);
   out.components = kept_components;
   out.dropped_components = comps.count - kept_components;
@@ -236,7 +234,7 @@ NavMesh connect_polygons(const PolygonSet& ps, const SurfaceMesh& mesh, const Un
     poly.normal = ps.normals[p];
     poly.area = ps.areas[p];
     poly.component = comp_id[comps.of_polygon[p]];
-    poly.walkable = !up || unification_angle(poly.normal.cast<double>(), *up) <= config.max_slope;
+    poly.walkable = true;  // the slope limit is apply_slope_limit's
     for (int32_t i = 0; i < m; ++i) {
       const int32_t q = nb[o + i];
       if (q <= p || !linked[o + i] || comps.of_polygon[q] != comps.of_polygon[p]) continue;

@@ -75,7 +75,8 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
   cmd->add_option("--depth-scale", a.depth_scale,
                   "PNG units per metre (1000 = mm, default; 5000 = TUM)");
   cmd->add_option("--pose", a.pose, "camera-to-world 4x4 JSON; output in the world frame");
-  cmd->add_option("--up", a.up, "world up vector X,Y,Z; enables walkability (slope limit)");
+  cmd->add_option("--up", a.up,
+                  "world up vector X,Y,Z (default: world +Z with --pose, else estimated)");
   cmd->add_option("--phi-test", c.unify.phi_test, "merge below this normal angle [deg]")
       ->capture_default_str();
   cmd->add_option("--phi-obstacle", c.unify.phi_obstacle, "cut the graph at or above [deg]")
@@ -164,6 +165,12 @@ void print_summary(const dn::BuildResult& r, double write_ms) {
       "graph nodes %zu\n",
       static_cast<long long>(s.triangles_in), static_cast<long long>(s.polygons_out),
       r.navmesh.components, r.navmesh.dropped_components, r.graph.nodes.size());
+  if (r.up) {
+    std::printf("up (%.4f, %.4f, %.4f), %s", r.up->x(), r.up->y(), r.up->z(),
+                dn::up_source_name(r.up_source));
+    if (r.up_source == dn::UpSource::kEstimated) std::printf(", confidence %.2f", r.up_confidence);
+    std::printf("\n");
+  }
   std::printf("merges %lld, convex rejections %lld, planarity rejections %lld\n",
               static_cast<long long>(s.merges), static_cast<long long>(s.convex_rejections),
               static_cast<long long>(s.plane_rejections));
