@@ -43,6 +43,7 @@ test: build build-asan
 
 bench: build
 	./$(BUILD)/bench/bench_pipeline --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+	./$(BUILD)/bench/bench_path
 	./$(BUILD)/bench/thesis_tables
 
 format:

@@ -22,6 +22,7 @@ struct PathIndex {
   std::vector<int32_t> edge_neighbor;
   // Location grid over the walkable polygons' bounding boxes (axes ax, ay orthogonal to up).
   Vec3f ax = Vec3f::UnitX(), ay = Vec3f::UnitY();
+  std::vector<Eigen::Vector2f> flat;  // every mesh vertex in (ax, ay)
   float x0 = 0, y0 = 0, cell = 1;
   int32_t nx = 0, ny = 0;
   std::vector<int32_t> cell_offsets, cell_polygons;

@@ -218,10 +218,20 @@ PathResult find_path(const PathIndex& index, const PathQuery& query) {
     const std::vector<Vec3f> pulled = string_pull(start, goal, portals, ax, ay);
     // Shortcut corners that can see past the next one (the corridor A* chose is not always the
     // best; the walkable area around it may be): from each kept point, go as far as it can see.
+    // The farthest visible corner is found by binary search (the next corner is always visible:
+    // funnel corners are joined through the corridor), trying the goal first.
     out.points.push_back(pulled[0]);
-    for (size_t i = 0; i + 1 < pulled.size();) {
-      size_t j = i + 1;
-      while (j + 1 < pulled.size() && line_of_sight(index, s, pulled[i], pulled[j + 1])) ++j;
+    const size_t last = pulled.size() - 1;
+    for (size_t i = 0; i < last;) {
+      size_t j = last;
+      if (j > i + 1 && !line_of_sight(index, s, pulled[i], pulled[j])) {
+        size_t lo = i + 1, hi = j;  // lo visible, hi not
+        while (hi - lo > 1) {
+          const size_t mid = (lo + hi) / 2;
+          (line_of_sight(index, s, pulled[i], pulled[mid]) ? lo : hi) = mid;
+        }
+        j = lo;
+      }
       out.points.push_back(pulled[j]);
       i = j;
     }

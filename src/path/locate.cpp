@@ -10,40 +10,44 @@ namespace {
 
 constexpr int32_t kMaxCells = 1 << 20;
 
-// Is the point (on the polygon's plane) inside it, or within `tolerance` [m] of its boundary?
-// A crossing-number test in the polygon's plane: exact for polygons that are convex only within
-// the convex tolerance (where "left of every edge line" fails far from a slightly bent edge).
-bool contains(const NavMesh& m, int32_t poly, const Vec3f& p, float tolerance) {
-  const Vec3f& n = m.polygons[poly].normal;
-  const Vec3f ax = n.unitOrthogonal(), ay = n.cross(ax);
+// Is the point, projected along up (in the index's plane axes), inside the polygon or within
+// `tolerance` [m] of its boundary? A crossing-number test: exact also for polygons that are convex
+// only within the convex tolerance (where "left of every edge line" fails far from a slightly
+// bent edge).
+bool contains(const PathIndex& index, int32_t poly, const Eigen::Vector2f& pt, float tolerance) {
+  const NavMesh& m = *index.mesh;
   const auto vs = m.vertices_of(poly);
-  const float px = p.dot(ax), py = p.dot(ay);
+  const float px = pt.x(), py = pt.y();
   bool inside = false;
-  float nearest2 = INFINITY;
   for (size_t i = 0, j = vs.size() - 1; i < vs.size(); j = i++) {
-    const Vec3f& a3 = m.vertices[vs[i]];
-    const Vec3f& b3 = m.vertices[vs[j]];
-    const float ax_ = a3.dot(ax), ay_ = a3.dot(ay), bx = b3.dot(ax), by = b3.dot(ay);
-    if ((ay_ > py) != (by > py) && px < (bx - ax_) * (py - ay_) / (by - ay_) + ax_)
+    const Eigen::Vector2f& a = index.flat[vs[i]];
+    const Eigen::Vector2f& b = index.flat[vs[j]];
+    if ((a.y() > py) != (b.y() > py) &&
+        px < (b.x() - a.x()) * (py - a.y()) / (b.y() - a.y()) + a.x()) {
       inside = !inside;
-    if (tolerance > 0) {
-      const float ex = bx - ax_, ey = by - ay_, len2 = ex * ex + ey * ey;
-      const float t =
-          len2 > 0 ? std::clamp(((px - ax_) * ex + (py - ay_) * ey) / len2, 0.0f, 1.0f) : 0.0f;
-      const float dx = ax_ + t * ex - px, dy = ay_ + t * ey - py;
-      nearest2 = std::min(nearest2, dx * dx + dy * dy);
     }
   }
-  return inside || nearest2 <= tolerance * tolerance;
+  if (inside || tolerance <= 0) return inside;
+  for (size_t i = 0, j = vs.size() - 1; i < vs.size(); j = i++) {
+    const Eigen::Vector2f& a = index.flat[vs[i]];
+    const Eigen::Vector2f e = index.flat[vs[j]] - a;
+    const float len2 = e.squaredNorm();
+    const float t = len2 > 0 ? std::clamp((pt - a).dot(e) / len2, 0.0f, 1.0f) : 0.0f;
+    if ((a + t * e - pt).squaredNorm() <= tolerance * tolerance) return true;
+  }
+  return false;
 }
 
 // Closest point to p on the (convex, planar) polygon's boundary or interior, along its normal.
-Vec3f closest_on_polygon(const NavMesh& m, int32_t poly, const Vec3f& p) {
+Vec3f closest_on_polygon(const PathIndex& index, int32_t poly, const Vec3f& p) {
+  const NavMesh& m = *index.mesh;
   const Vec3f& n = m.polygons[poly].normal;
   const auto verts = m.vertices_of(poly);
   const Vec3f& v0 = m.vertices[verts[0]];
   const Vec3f on_plane = p - n * n.dot(p - v0);
-  if (contains(m, poly, on_plane, 0.0f)) return on_plane;
+  if (contains(index, poly, {on_plane.dot(index.ax), on_plane.dot(index.ay)}, 0.0f)) {
+    return on_plane;
+  }
   Vec3f best = m.vertices[verts[0]];
   float best_d = std::numeric_limits<float>::infinity();
   for (size_t i = 0; i < verts.size(); ++i) {
@@ -71,7 +75,9 @@ bool over_polygon(const PathIndex& index, int32_t poly, const Vec3f& p, float ve
   const Vec3f& v0 = m.vertices[m.vertices_of(poly)[0]];
   height = q.normal.dot(v0 - p) / facing;  // p + height * dir lies on the plane
   hit = p + height * dir;
-  return std::abs(height) <= vertical && contains(m, poly, hit, std::max(edge_tolerance, 1e-6f));
+  return std::abs(height) <= vertical &&
+         contains(index, poly, {hit.dot(index.ax), hit.dot(index.ay)},
+                  std::max(edge_tolerance, 1e-6f));
 }
 
 }  // namespace
@@ -121,6 +127,10 @@ PathIndex build_path_index(const NavMesh& mesh, const std::optional<Vec3f>& up) 
   }
   index.ax = axis.unitOrthogonal();
   index.ay = axis.cross(index.ax);
+  index.flat.resize(mesh.vertices.size());
+  for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+    index.flat[v] = {mesh.vertices[v].dot(index.ax), mesh.vertices[v].dot(index.ay)};
+  }
   float x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
   double area = 0;
   int32_t walkable = 0;
@@ -227,7 +237,7 @@ int32_t find_polygon(const PathIndex& index, const Vec3f& p, double snap, bool a
           const int32_t poly = index.cell_polygons[k];
           if (stamp[poly] == generation) continue;  // listed in several cells
           stamp[poly] = generation;
-          const Vec3f closest = closest_on_polygon(m, poly, p);
+          const Vec3f closest = closest_on_polygon(index, poly, p);
           const float d = (closest - p).norm();
           if (d <= reach && d < best_score) best_score = d, best = poly, best_point = closest;
         }
