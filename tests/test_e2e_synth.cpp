@@ -154,3 +154,24 @@ TEST(EndToEnd, EmptyOrInvalidDepthIsAnError) {
   DepthImage ones{640, 480, std::vector<float>(640 * 480, 1.0f)};
   EXPECT_THROW(build_from_depth(ones, config), Error);
 }
+
+TEST(EndToEnd, StepsSceneMeshesAreTheVisibleSurfaces) {
+  SynthConfig s;
+  s.scene = SceneKind::kSteps;
+  const SynthFrame f = render_scene(s);
+  BuildConfig config;
+  config.camera.camera_to_world = f.camera_to_world;
+  const BuildResult r = build_from_depth(f.depth, config);
+  // Floor, the low platform's front and top, the high platform's front and top.
+  EXPECT_EQ(visible_regions(f, 200), 5);
+  EXPECT_EQ(r.navmesh.components, visible_regions(f, 200));
+  // Three walkable levels: 0, 0.10 and 0.30 m.
+  std::map<int, double> walkable_area_by_height;
+  for (int32_t p = 0; p < static_cast<int32_t>(r.navmesh.polygons.size()); ++p) {
+    const NavPolygon& q = r.navmesh.polygons[p];
+    if (!q.walkable) continue;
+    const float z = r.navmesh.vertices[r.navmesh.vertices_of(p)[0]].z();
+    walkable_area_by_height[static_cast<int>(std::lround(z * 100))] += q.area;
+  }
+  for (int level : {0, 10, 30}) EXPECT_GT(walkable_area_by_height[level], 0.05) << level;
+}

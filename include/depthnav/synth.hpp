@@ -11,9 +11,10 @@ namespace depthnav {
 enum class SceneKind {
   kTable,  // floor; 1.07 x 0.69 m table top 0.61 m high (4 cm slab); 0.30 x 0.30 x 0.15 m box on it
   kFlat,   // a plane filling the frame 1 m from the camera (the thesis' obstacle-free scene)
+  kSteps,  // a floor, a 0.10 m platform and a 0.30 m platform beside it (step-height tests)
 };
 
-// Parses "table" / "flat"; throws Error naming the scene otherwise.
+// Parses "table" / "flat" / "steps"; throws Error naming the scene otherwise.
 SceneKind parse_scene(const std::string& name);
 const char* scene_name(SceneKind scene);
 
@@ -22,8 +23,9 @@ struct SynthConfig {
   Intrinsics intrinsics;  // image size and pinhole model of the rendered frame
   bool noise = false;     // Kinect axial noise sigma(z) (method.md 1) and mm quantisation
   uint64_t seed = 1;      // noise seed: same seed, same frame
-  // Camera pose in the world (Z up, floor at z = 0). Defaults per scene when NaN:
-  // table: 1.2 m above the floor, 40 deg down; flat: 1.0 m above, looking straight down.
+  // Camera pose in the world (Z up, floor at z = 0). Defaults per scene when negative:
+  // table: 1.2 m above the floor, 40 deg down; flat: 1.0 m above, looking straight down;
+  // steps: 1.3 m above, 45 deg down.
   double camera_height = -1;  // [m], < 0 = scene default
   double pitch_deg = -1;      // [deg] down from horizontal, < 0 = scene default
   double roll_deg = 0;        // [deg] about the viewing direction

@@ -40,6 +40,14 @@ Scene make_scene(SceneKind kind) {
     s.target = {0.0, -0.1, 0.61};
     s.height = 1.2;
     s.pitch = 40.0;
+  } else if (kind == SceneKind::kSteps) {
+    // Two platforms side by side on the floor, 0.6 m deep: 0.10 m high (a step an agent can climb
+    // with --step-height 0.15) and, right of it, 0.30 m high (one it cannot).
+    s.boxes.push_back({"step_low", {-0.6, -0.3, 0.0}, {0.0, 0.3, 0.10}});
+    s.boxes.push_back({"step_high", {0.0, -0.3, 0.0}, {0.6, 0.3, 0.30}});
+    s.target = {0.0, -0.2, 0.0};
+    s.height = 1.3;
+    s.pitch = 45.0;
   } else {
     s.target = {0.0, 0.0, 0.0};
     s.height = 1.0;
@@ -152,11 +160,19 @@ class Gaussian {
 SceneKind parse_scene(const std::string& name) {
   if (name == "table") return SceneKind::kTable;
   if (name == "flat") return SceneKind::kFlat;
-  throw Error("unknown scene '" + name + "' (choose table or flat)");
+  if (name == "steps") return SceneKind::kSteps;
+  throw Error("unknown scene '" + name + "' (choose table, flat or steps)");
 }
 
 const char* scene_name(SceneKind scene) {
-  return scene == SceneKind::kTable ? "table" : "flat";
+  switch (scene) {
+    case SceneKind::kTable:
+      return "table";
+    case SceneKind::kSteps:
+      return "steps";
+    default:
+      return "flat";
+  }
 }
 
 SynthFrame render_scene(const SynthConfig& config) {

@@ -314,7 +314,7 @@ int main(int argc, char** argv) {
   SynthArgs synth_args;
   dn::SynthConfig synth_config;
   CLI::App* synth = app.add_subcommand("synth", "render a Kinect-like depth frame of a scene");
-  synth->add_option("scene", synth_args.scene, "table | flat")->required();
+  synth->add_option("scene", synth_args.scene, "table | flat | steps")->required();
   synth->add_option("-o,--output", synth_args.output, "depth PNG to write")->required();
   synth->add_flag("--noise", synth_config.noise, "Kinect axial noise + mm quantisation");
   synth->add_option("--seed", synth_config.seed, "noise seed")->capture_default_str();
