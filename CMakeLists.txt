@@ -40,6 +40,7 @@ add_library(depthnav
   src/navmesh/unify.cpp
   src/navmesh/connect.cpp
   src/navmesh/up.cpp
+  src/navmesh/regions.cpp
   src/graph/search_graph.cpp
   src/path/locate.cpp
   src/path/astar.cpp

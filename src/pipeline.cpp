@@ -25,12 +25,26 @@ bool finite_at_least(double v, double lo) {
 // Unify + connect + graph on a finished mesh. `camera`: the camera centre of a depth frame (for
 // estimating up), none for meshes.
 void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
-                          const std::optional<Vec3f>& camera) {
+                          const std::optional<Vec3f>& camera, int grid_width) {
   auto t = Clock::now();
-  const PolygonSet polygons = unify_surfaces(r.surface, config.unify);
-  r.stats.ms.unify = ms_since(t);
-  t = Clock::now();
-  r.navmesh = connect_polygons(polygons, r.surface, config.unify, config.connect);
+  if (config.method == Method::kRegions) {
+    require(camera.has_value() && grid_width > 0,
+            "--method regions: needs a depth frame (meshes are not supported yet)");
+    RegionStats rs;
+    r.navmesh = build_regions(r.surface, grid_width, *camera, config.regions, config.unify,
+                              config.connect, &rs);
+    r.stats.ms.unify = ms_since(t);
+    r.stats.regions = rs.regions;
+    t = Clock::now();
+  } else {
+    const PolygonSet polygons = unify_surfaces(r.surface, config.unify);
+    r.stats.ms.unify = ms_since(t);
+    r.stats.merges = polygons.merges;
+    r.stats.convex_rejections = polygons.convex_rejections;
+    r.stats.plane_rejections = polygons.plane_rejections;
+    t = Clock::now();
+    r.navmesh = connect_polygons(polygons, r.surface, config.unify, config.connect);
+  }
   // Up: given, else the world +Z of a posed frame, else estimated from the scene.
   if (config.connect.up) {
     r.up = config.connect.up->normalized().cast<float>();
@@ -55,9 +69,6 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
   r.stats.ms.graph = ms_since(t);
   r.stats.triangles_in = static_cast<int64_t>(r.surface.triangles.size());
   r.stats.polygons_out = static_cast<int64_t>(r.navmesh.polygons.size());
-  r.stats.merges = polygons.merges;
-  r.stats.convex_rejections = polygons.convex_rejections;
-  r.stats.plane_rejections = polygons.plane_rejections;
 }
 
 }  // namespace
@@ -93,6 +104,17 @@ void validate(const BuildConfig& c) {
           "--convex-tolerance: must be finite and in 0..1 m");
   require(finite_at_least(c.unify.max_plane_error, 0) && c.unify.max_plane_error <= 10,
           "--max-plane-error: must be finite and in 0..10 m");
+  require(
+      std::isfinite(c.regions.max_angle) && c.regions.max_angle > 0 && c.regions.max_angle <= 90,
+      "--region-angle: must be in (0, 90] degrees");
+  require(
+      finite_at_least(c.regions.min_distance, 0) && finite_at_least(c.regions.noise_multiple, 0),
+      "--region-distance: must be finite and >= 0");
+  require(c.regions.min_region_triangles >= 1, "--min-region-triangles: must be >= 1");
+  require(finite_at_least(c.regions.max_simplification_error, 0),
+          "--max-simplification-error: must be finite and >= 0");
+  require(c.regions.max_verts_per_poly == 0 || c.regions.max_verts_per_poly >= 3,
+          "--max-verts-per-poly: must be 0 (unlimited) or at least 3");
   require(finite_at_least(c.connect.min_component_area, 0),
           "--min-component-area: must be finite and >= 0");
   require(finite_at_least(c.connect.max_slope, 0) && c.connect.max_slope <= 90,
@@ -124,7 +146,7 @@ BuildResult build_from_depth(const DepthImage& depth, const BuildConfig& config)
   r.stats.ms.mesh = ms_since(t);
   require(!r.surface.triangles.empty(),
           "no surface: no 2x2 block of valid, continuous pixels in the depth image");
-  build_navmesh_stages(r, config, camera);
+  build_navmesh_stages(r, config, camera, depth.width);
   return r;
 }
 
@@ -139,7 +161,7 @@ BuildResult build_from_mesh(SurfaceMesh mesh, const BuildConfig& config) {
   r.surface = std::move(mesh);
   r.stats.ms.mesh = ms_since(t);
   require(!r.surface.triangles.empty(), "mesh has no usable triangle");
-  build_navmesh_stages(r, config, std::nullopt);
+  build_navmesh_stages(r, config, std::nullopt, 0);
   return r;
 }
 

@@ -56,6 +56,20 @@ struct ConnectConfig {
   double max_slope = 45.0;  // [deg] walkable when the angle between normal and up is at most this
 };
 
+// The regions polygonisation (--method regions): planar regions grown against their fitted plane,
+// their boundaries simplified and split into convex polygons.
+struct RegionsConfig {
+  double max_angle = 45.0;  // [deg] a triangle joins a region if its normal is this close to the
+                            // region's plane normal...
+  double min_distance = 0.004;    // [m] ...and its centre within min_distance + noise_multiple *
+  double noise_multiple = 2.5;    //     sigma_kinect(range) of the plane [Limit: >= 0]
+  int min_region_triangles = 32;  // smaller regions are dropped (holes) [Limit: >= 1]
+  double max_simplification_error = 0.02;  // [m] boundary simplification (Douglas-Peucker)
+  int max_verts_per_poly = 6;  // like Detour's DT_VERTS_PER_POLYGON; 0 = unlimited [Limit: 0, 3..]
+};
+
+enum class Method { kUnify, kRegions };
+
 // Where the depth comes from and how it maps to 3D.
 struct CameraConfig {
   Intrinsics intrinsics;
@@ -66,10 +80,12 @@ struct CameraConfig {
 
 // The whole build: one struct, every field documented above.
 struct BuildConfig {
+  Method method = Method::kUnify;
   CameraConfig camera;
   FilterConfig filter;
   TriangulateConfig triangulate;
   UnifyConfig unify;
+  RegionsConfig regions;
   ConnectConfig connect;
 };
 

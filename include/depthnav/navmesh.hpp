@@ -59,3 +59,25 @@ UpEstimate estimate_up(const NavMesh& navmesh, const Vec3f& camera);
 void apply_slope_limit(NavMesh& navmesh, const Vec3f& up, double max_slope);
 
 }  // namespace depthnav
+
+namespace depthnav {
+
+struct RegionStats {
+  int64_t regions = 0;           // planar regions kept
+  int64_t dropped_regions = 0;   // smaller than min_region_triangles
+  int64_t restored_regions = 0;  // whose simplification had to be undone (self-intersection)
+  int64_t failed_regions = 0;    // that could not be triangulated (left out)
+  int64_t folded_polygons = 0;   // not convex once placed in 3D (edge-on slivers, left out)
+};
+
+// The regions method on a per-frame mesh from `triangulate` (its vertex index is the pixel index,
+// `grid_width` pixels per row): planar regions, boundary loops simplified to
+// max_simplification_error (shared boundaries once, so neighbours stay conforming), triangulated
+// with holes in image space (where the loops are exact) and merged into convex polygons of at most
+// max_verts_per_poly vertices (Hertel-Mehlhorn). Vertices are placed on their region's plane along
+// the camera ray. Disjoint meshes, speck removal and portals as connect_polygons.
+NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& camera,
+                      const RegionsConfig& config, const UnifyConfig& unify,
+                      const ConnectConfig& connect, RegionStats* stats = nullptr);
+
+}  // namespace depthnav

@@ -27,6 +27,7 @@ struct BuildStats {
   int64_t merges = 0;
   int64_t convex_rejections = 0;
   int64_t plane_rejections = 0;
+  int64_t regions = 0;  // planar regions (--method regions)
   StageTimes ms;
 };
 

@@ -41,6 +41,13 @@ nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input)
   p["triangulate"] = {{"max_depth_jump", c.triangulate.max_depth_jump},
                       {"min_depth", c.triangulate.min_depth},
                       {"max_depth", c.triangulate.max_depth}};
+  p["method"] = c.method == Method::kRegions ? "regions" : "unify";
+  p["regions"] = {{"max_angle", c.regions.max_angle},
+                  {"min_distance", c.regions.min_distance},
+                  {"noise_multiple", c.regions.noise_multiple},
+                  {"min_region_triangles", c.regions.min_region_triangles},
+                  {"max_simplification_error", c.regions.max_simplification_error},
+                  {"max_verts_per_poly", c.regions.max_verts_per_poly}};
   p["phi_test"] = c.unify.phi_test;
   p["phi_obstacle"] = c.unify.phi_obstacle;
   p["unification_index"] = c.unify.unification_index;
@@ -123,6 +130,7 @@ void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildC
       {"convex_rejections", s.convex_rejections},
       {"plane_rejections", s.plane_rejections},
       {"merges", s.merges},
+      {"regions", s.regions},
       {"valid_pixels", s.valid_pixels},
       {"dropped_components", m.dropped_components},
       {"dropped_polygons", m.dropped_polygons},

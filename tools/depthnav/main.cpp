@@ -61,6 +61,7 @@ void check_writable(const std::string& path, const std::string& option) {
 
 struct BuildArgs {
   std::string input, output, intrinsics, pose, up, obj, adjacency, components = "region";
+  std::string method = "unify";
   double depth_scale = 1000.0;
   double fx = NAN, fy = NAN, cx = NAN, cy = NAN;
   bool no_filter = false, reproducible = false, quiet = false;
@@ -77,6 +78,18 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
   cmd->add_option("--pose", a.pose, "camera-to-world 4x4 JSON; output in the world frame");
   cmd->add_option("--up", a.up,
                   "world up vector X,Y,Z (default: world +Z with --pose, else estimated)");
+  cmd->add_option("--method", a.method,
+                  "unify (the published method, default) or regions (planar regions, few "
+                  "convex polygons)");
+  cmd->add_option("--max-verts-per-poly", c.regions.max_verts_per_poly,
+                  "regions: vertices per polygon at most (0 = unlimited)")
+      ->capture_default_str();
+  cmd->add_option("--max-simplification-error", c.regions.max_simplification_error,
+                  "regions: boundary simplification error [m]")
+      ->capture_default_str();
+  cmd->add_option("--region-angle", c.regions.max_angle,
+                  "regions: max angle of a triangle to its region's plane [deg]")
+      ->capture_default_str();
   cmd->add_option("--phi-test", c.unify.phi_test, "merge below this normal angle [deg]")
       ->capture_default_str();
   cmd->add_option("--phi-obstacle", c.unify.phi_obstacle, "cut the graph at or above [deg]")
@@ -156,6 +169,11 @@ void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int imag
     throw dn::Error("--components: expected region or edge, got '" + a.components + "'");
   }
   c.filter.enabled = !a.no_filter;
+  if (a.method == "regions") {
+    c.method = dn::Method::kRegions;
+  } else if (a.method != "unify") {
+    throw dn::Error("--method: expected unify or regions, got '" + a.method + "'");
+  }
 }
 
 void print_summary(const dn::BuildResult& r, double write_ms) {
