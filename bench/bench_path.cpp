@@ -21,15 +21,18 @@ struct Scene {
   std::vector<dn::PathQuery> queries;
 };
 
-const Scene& scene(bool noise) {
-  static Scene scenes[2];
-  Scene& s = scenes[noise];
+// Scenes: 0/1 = noiseless/noisy with the published method, 2/3 = with --method regions.
+const Scene& scene(int64_t which) {
+  static Scene scenes[4];
+  const bool noise = which % 2 == 1;
+  Scene& s = scenes[which];
   if (s.queries.empty()) {
     dn::SynthConfig synth;
     synth.noise = noise;
     const dn::SynthFrame f = dn::render_scene(synth);
     dn::BuildConfig config;
     config.camera.camera_to_world = f.camera_to_world;
+    config.method = which >= 2 ? dn::Method::kRegions : dn::Method::kUnify;
     s.build = dn::build_from_depth(f.depth, config);
     s.index = dn::build_path_index(s.build.navmesh, dn::Vec3f::UnitZ());
     // Random points over the table top (both ends on it: mostly connected queries).
@@ -76,9 +79,10 @@ void BM_EdgeAsNodePath(benchmark::State& state) {
 
 }  // namespace
 
-// Argument: 0 = noiseless table, 1 = noisy. 10,000 iterations = each pair once.
-BENCHMARK(BM_PolygonPath)->Arg(0)->Arg(1)->Iterations(10000)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_EdgeAsNodePath)->Arg(0)->Arg(1)->Iterations(10000)->Unit(benchmark::kMicrosecond);
+// Argument: 0 = noiseless table, 1 = noisy (published method); 2, 3 = the same with
+// --method regions. 10,000 iterations = each pair once.
+BENCHMARK(BM_PolygonPath)->DenseRange(0, 3)->Iterations(10000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_EdgeAsNodePath)->DenseRange(0, 3)->Iterations(10000)->Unit(benchmark::kMicrosecond);
 
 int main(int argc, char** argv) {
   mallopt(M_MMAP_THRESHOLD, 1 << 30);

@@ -28,6 +28,7 @@ const Input& input(bool noise) {
     s.noise = noise;
     in.frame = dn::render_scene(s);
     in.config.camera.camera_to_world = in.frame.camera_to_world;
+    in.config.method = dn::Method::kUnify;  // BM_PngToJson: the published method
     in.config.connect.up = dn::Vec3d::UnitZ();
     in.png = dn::encode_depth_png(in.frame.depth, 1000.0);
   }
@@ -57,6 +58,35 @@ void BM_Unify(benchmark::State& state) {
       dn::backproject(f, in.config.camera.intrinsics, in.config.camera.camera_to_world), f,
       in.config.triangulate);
   for (auto _ : state) benchmark::DoNotOptimize(dn::unify_surfaces(mesh, in.config.unify));
+}
+
+void BM_Regions(benchmark::State& state) {
+  const Input& in = input(state.range(0));
+  const dn::DepthImage f = dn::bilateral_filter(in.frame.depth, in.config.filter);
+  dn::PointGrid g =
+      dn::backproject(f, in.config.camera.intrinsics, in.config.camera.camera_to_world);
+  const dn::Vec3f camera = g.camera_center;
+  const dn::SurfaceMesh mesh = dn::triangulate(std::move(g), f, in.config.triangulate);
+  dn::RegionStats rs;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(dn::build_regions(mesh, f.width, camera, in.config.regions,
+                                               in.config.unify, in.config.connect, &rs));
+  }
+  state.counters["regions"] = static_cast<double>(rs.regions);
+}
+
+// The whole job with --method regions: decode the PNG, build, serialise the JSON.
+void BM_PngToJsonRegions(benchmark::State& state) {
+  const Input& in = input(state.range(0));
+  const std::string path = "/tmp/depthnav_bench_regions_" + std::to_string(state.range(0)) + ".png";
+  dn::write_files_atomically({{path, in.png}});
+  dn::BuildConfig config = in.config;
+  config.method = dn::Method::kRegions;
+  for (auto _ : state) {
+    const dn::DepthImage d = dn::load_depth_png(path, 1000.0);
+    const dn::BuildResult r = dn::build_from_depth(d, config);
+    benchmark::DoNotOptimize(dn::navmesh_json(r, config, {path}));
+  }
 }
 
 void BM_ConnectAndGraph(benchmark::State& state) {
@@ -96,9 +126,11 @@ void BM_PngToJson(benchmark::State& state) {
 BENCHMARK(BM_Filter)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Mesh)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Unify)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Regions)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ConnectAndGraph)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WriteJson)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PngToJson)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PngToJsonRegions)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 // Freed memory stays in the heap: repeated frames reuse it instead of faulting in fresh pages
 // (a page fault costs ~10 us on the VMs we measure on; see README "Performance").
 int main(int argc, char** argv) {

@@ -41,13 +41,14 @@ std::string shared_data(const std::string& relative) {
   return std::filesystem::exists(p) ? p.string() : "";
 }
 
-SceneCase table_case(bool noise, uint64_t seed) {
+SceneCase table_case(bool noise, uint64_t seed, Method method) {
   SceneCase c;
   c.synth.noise = noise;
   c.synth.seed = seed;
   c.frame = render_scene(c.synth);
   c.config.camera.camera_to_world = c.frame.camera_to_world;
   c.config.connect.up = Vec3d::UnitZ();
+  c.config.method = method;
   return c;
 }
 

@@ -23,7 +23,8 @@ struct SceneCase {
   SynthFrame frame;
   BuildConfig config;
 };
-SceneCase table_case(bool noise, uint64_t seed = 1);
+// The published method unless `method` says otherwise (the library default is regions).
+SceneCase table_case(bool noise, uint64_t seed = 1, Method method = Method::kUnify);
 
 // Largest distance of a polygon's vertices from its plane (normal through the middle).
 double polygon_plane_error(const NavMesh& mesh, int32_t p);

@@ -36,29 +36,31 @@ int visible_regions(const SynthFrame& f, int64_t min_pixels) {
 }  // namespace
 
 TEST(EndToEnd, NoiselessTableMeshesAreTheVisibleSurfaces) {
-  const SceneCase c = test::table_case(false);
-  const BuildResult r = build_from_depth(c.frame.depth, c.config);
-  expect_convex_and_planar(r.navmesh, 2 * c.config.unify.convex_tolerance);
-  // Floor behind the table, floor seen under it, table top, table front, box top/front/left.
-  EXPECT_EQ(visible_regions(c.frame, 200), 7);
-  EXPECT_EQ(r.navmesh.components, visible_regions(c.frame, 200));
-  // Each disjoint mesh is one planar surface: at least 95% of its area lies in polygons within
-  // 5 degrees of its mean normal (the rest are the blurred creases at its rim; the table's front
-  // is a 4 cm strip, about 11 pixels tall, so its two rims weigh most: 95.7%).
-  std::map<int32_t, Vec3d> mean;
-  std::map<int32_t, double> area, aligned;
-  for (const NavPolygon& p : r.navmesh.polygons) {
-    mean.try_emplace(p.component, Vec3d::Zero());  // Eigen does not zero-initialise
-    mean[p.component] += p.area * p.normal.cast<double>();
-    area[p.component] += p.area;
-  }
-  for (const NavPolygon& p : r.navmesh.polygons) {
-    if (mean[p.component].normalized().dot(p.normal.cast<double>()) > std::cos(5 * M_PI / 180)) {
-      aligned[p.component] += p.area;
+  for (Method method : {Method::kUnify, Method::kRegions}) {
+    const SceneCase c = test::table_case(false, 1, method);
+    const BuildResult r = build_from_depth(c.frame.depth, c.config);
+    expect_convex_and_planar(r.navmesh, 2 * c.config.unify.convex_tolerance);
+    // Floor behind the table, floor seen under it, table top, table front, box top/front/left.
+    EXPECT_EQ(visible_regions(c.frame, 200), 7);
+    EXPECT_EQ(r.navmesh.components, visible_regions(c.frame, 200));
+    // Each disjoint mesh is one planar surface: at least 95% of its area lies in polygons within
+    // 5 degrees of its mean normal (the rest are the blurred creases at its rim; the table's front
+    // is a 4 cm strip, about 11 pixels tall, so its two rims weigh most: 95.7%).
+    std::map<int32_t, Vec3d> mean;
+    std::map<int32_t, double> area, aligned;
+    for (const NavPolygon& p : r.navmesh.polygons) {
+      mean.try_emplace(p.component, Vec3d::Zero());  // Eigen does not zero-initialise
+      mean[p.component] += p.area * p.normal.cast<double>();
+      area[p.component] += p.area;
     }
+    for (const NavPolygon& p : r.navmesh.polygons) {
+      if (mean[p.component].normalized().dot(p.normal.cast<double>()) > std::cos(5 * M_PI / 180)) {
+        aligned[p.component] += p.area;
+      }
+    }
+    for (const auto& [c, a] : area) EXPECT_GT(aligned[c] / a, 0.95) << "mesh " << c;
+    EXPECT_LT(r.stats.polygons_out, r.stats.triangles_in / 100);
   }
-  for (const auto& [c, a] : area) EXPECT_GT(aligned[c] / a, 0.95) << "mesh " << c;
-  EXPECT_LT(r.stats.polygons_out, r.stats.triangles_in / 100);
 }
 
 TEST(EndToEnd, NoiselessFromMillimetrePngToo) {
@@ -81,18 +83,21 @@ TEST(EndToEnd, NoisyTableStaysConvexAndPlanar) {
 }
 
 TEST(EndToEnd, OutputsAreByteIdenticalAcrossRuns) {
-  const SceneCase c = test::table_case(true, 3);
-  const InputInfo in{"table.png"};
-  const BuildResult a = build_from_depth(c.frame.depth, c.config);
-  const BuildResult b = build_from_depth(c.frame.depth, c.config);
-  EXPECT_EQ(navmesh_json(a, c.config, in, false), navmesh_json(b, c.config, in, false));
-  EXPECT_EQ(navmesh_obj(a.navmesh), navmesh_obj(b.navmesh));
-  EXPECT_EQ(adjacency_text(a.graph), adjacency_text(b.graph));
+  for (Method method : {Method::kUnify, Method::kRegions}) {
+    const SceneCase c = test::table_case(true, 3, method);
+    const InputInfo in{"table.png"};
+    const BuildResult a = build_from_depth(c.frame.depth, c.config);
+    const BuildResult b = build_from_depth(c.frame.depth, c.config);
+    EXPECT_EQ(navmesh_json(a, c.config, in, false), navmesh_json(b, c.config, in, false));
+    EXPECT_EQ(navmesh_obj(a.navmesh), navmesh_obj(b.navmesh));
+    EXPECT_EQ(adjacency_text(a.graph), adjacency_text(b.graph));
+  }
 }
 
 TEST(EndToEnd, JsonFollowsTheContract) {
-  for (bool noise : {false, true}) {
-    const SceneCase c = test::table_case(noise);
+  for (int run = 0; run < 4; ++run) {
+    const bool noise = run % 2 == 1;
+    const SceneCase c = test::table_case(noise, 1, run < 2 ? Method::kUnify : Method::kRegions);
     const BuildResult r = build_from_depth(c.frame.depth, c.config);
     const std::string json = navmesh_json(r, c.config, {"table.png"});
     const auto problems = validate_navmesh_json(json, 2 * c.config.unify.convex_tolerance);
@@ -159,19 +164,24 @@ TEST(EndToEnd, StepsSceneMeshesAreTheVisibleSurfaces) {
   SynthConfig s;
   s.scene = SceneKind::kSteps;
   const SynthFrame f = render_scene(s);
-  BuildConfig config;
-  config.camera.camera_to_world = f.camera_to_world;
-  const BuildResult r = build_from_depth(f.depth, config);
   // Floor, the low platform's front and top, the high platform's front and top.
   EXPECT_EQ(visible_regions(f, 200), 5);
-  EXPECT_EQ(r.navmesh.components, visible_regions(f, 200));
-  // Three walkable levels: 0, 0.10 and 0.30 m.
-  std::map<int, double> walkable_area_by_height;
-  for (int32_t p = 0; p < static_cast<int32_t>(r.navmesh.polygons.size()); ++p) {
-    const NavPolygon& q = r.navmesh.polygons[p];
-    if (!q.walkable) continue;
-    const float z = r.navmesh.vertices[r.navmesh.vertices_of(p)[0]].z();
-    walkable_area_by_height[static_cast<int>(std::lround(z * 100))] += q.area;
+  for (Method method : {Method::kUnify, Method::kRegions}) {
+    BuildConfig config;
+    config.method = method;
+    config.camera.camera_to_world = f.camera_to_world;
+    const BuildResult r = build_from_depth(f.depth, config);
+    // The two fronts lie in one plane (y = -0.3 m) and touch: the regions method rightly makes
+    // them one planar region; the published method keeps the two faces apart.
+    EXPECT_EQ(r.navmesh.components, method == Method::kUnify ? 5 : 4);
+    // Three walkable levels: 0, 0.10 and 0.30 m.
+    std::map<int, double> walkable_area_by_height;
+    for (int32_t p = 0; p < static_cast<int32_t>(r.navmesh.polygons.size()); ++p) {
+      const NavPolygon& q = r.navmesh.polygons[p];
+      if (!q.walkable) continue;
+      const float z = r.navmesh.vertices[r.navmesh.vertices_of(p)[0]].z();
+      walkable_area_by_height[static_cast<int>(std::lround(z * 100))] += q.area;
+    }
+    for (int level : {0, 10, 30}) EXPECT_GT(walkable_area_by_height[level], 0.05) << level;
   }
-  for (int level : {0, 10, 30}) EXPECT_GT(walkable_area_by_height[level], 0.05) << level;
 }

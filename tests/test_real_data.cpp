@@ -40,11 +40,14 @@ class RealFrames : public ::testing::TestWithParam<RealFrame> {};
 TEST_P(RealFrames, BuildsConvexNavmesh) {
   const std::string path = test::shared_data(GetParam().path);
   if (path.empty()) GTEST_SKIP() << "shared data not present: " << GetParam().path;
-  BuildConfig config;
-  config.camera.intrinsics = GetParam().intrinsics;
-  config.camera.intrinsics_from_user = true;
   const DepthImage depth = load_depth_png(path, GetParam().depth_scale);
-  build_and_check(build_from_depth(depth, config), config);
+  for (Method method : {Method::kUnify, Method::kRegions}) {
+    BuildConfig config;
+    config.method = method;
+    config.camera.intrinsics = GetParam().intrinsics;
+    config.camera.intrinsics_from_user = true;
+    build_and_check(build_from_depth(depth, config), config);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -70,6 +73,7 @@ TEST(RealFramesPosed, SevenScenesInTheWorldFrame) {
   }
   ASSERT_TRUE(in);
   BuildConfig config;
+  config.method = Method::kUnify;
   config.camera.intrinsics = {640, 480, 585.0, 585.0, 320.0, 240.0};
   config.camera.intrinsics_from_user = true;
   config.camera.camera_to_world = pose;

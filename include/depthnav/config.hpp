@@ -80,7 +80,7 @@ struct CameraConfig {
 
 // The whole build: one struct, every field documented above.
 struct BuildConfig {
-  Method method = Method::kUnify;
+  Method method = Method::kRegions;  // kUnify: the published method
   CameraConfig camera;
   FilterConfig filter;
   TriangulateConfig triangulate;

@@ -61,7 +61,7 @@ void check_writable(const std::string& path, const std::string& option) {
 
 struct BuildArgs {
   std::string input, output, intrinsics, pose, up, obj, adjacency, components = "region";
-  std::string method = "unify";
+  std::string method = "regions";
   double depth_scale = 1000.0;
   double fx = NAN, fy = NAN, cx = NAN, cy = NAN;
   bool no_filter = false, reproducible = false, quiet = false;
@@ -79,8 +79,8 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
   cmd->add_option("--up", a.up,
                   "world up vector X,Y,Z (default: world +Z with --pose, else estimated)");
   cmd->add_option("--method", a.method,
-                  "unify (the published method, default) or regions (planar regions, few "
-                  "convex polygons)");
+                  "regions (planar regions, few convex polygons; default) or unify (the "
+                  "published method)");
   cmd->add_option("--max-verts-per-poly", c.regions.max_verts_per_poly,
                   "regions: vertices per polygon at most (0 = unlimited)")
       ->capture_default_str();
