@@ -203,3 +203,18 @@ TEST_F(Cli, PathQueries) {
   expect_bad("path " + path("broken.json") + " --from 0,0,0 --to 1,1,1", "broken.json");
   expect_bad("path " + path("missing.json") + " --from 0,0,0 --to 1,1,1", "missing.json");
 }
+
+TEST_F(Cli, BothMethods) {
+  make_table("t.png");
+  const std::string base = "build " + path("t.png") + " --pose " + path("t.png.gt.json") + " ";
+  ASSERT_EQ(depthnav(base + "--method unify -o " + path("u.json")), 0) << output_;
+  EXPECT_NE(output_.find("method unify"), std::string::npos) << output_;
+  ASSERT_EQ(depthnav(base + "-o " + path("r.json")), 0) << output_;
+  EXPECT_NE(output_.find("method regions"), std::string::npos) << output_;
+  EXPECT_NE(read_file(path("u.json")).find("\"method\":\"unify\""), std::string::npos);
+  EXPECT_NE(read_file(path("r.json")).find("\"method\":\"regions\""), std::string::npos);
+  EXPECT_EQ(depthnav("validate " + path("u.json")), 0) << output_;
+  EXPECT_EQ(depthnav("validate " + path("r.json")), 0) << output_;
+  expect_bad(base + "--method blob -o " + path("out.json"), "--method");
+  expect_bad(base + "--max-verts-per-poly 2 -o " + path("out.json"), "--max-verts-per-poly");
+}

@@ -171,13 +171,16 @@ void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int imag
   c.filter.enabled = !a.no_filter;
   if (a.method == "regions") {
     c.method = dn::Method::kRegions;
-  } else if (a.method != "unify") {
-    throw dn::Error("--method: expected unify or regions, got '" + a.method + "'");
+  } else if (a.method == "unify") {
+    c.method = dn::Method::kUnify;
+  } else {
+    throw dn::Error("--method: expected regions or unify, got '" + a.method + "'");
   }
 }
 
-void print_summary(const dn::BuildResult& r, double write_ms) {
+void print_summary(const dn::BuildResult& r, const dn::BuildConfig& c, double write_ms) {
   const dn::BuildStats& s = r.stats;
+  const bool regions = c.method == dn::Method::kRegions;
   std::printf(
       "triangles in %lld, polygons out %lld, disjoint meshes %d (%d smaller dropped), "
       "graph nodes %zu\n",
@@ -189,13 +192,18 @@ void print_summary(const dn::BuildResult& r, double write_ms) {
     if (r.up_source == dn::UpSource::kEstimated) std::printf(", confidence %.2f", r.up_confidence);
     std::printf("\n");
   }
-  std::printf("merges %lld, convex rejections %lld, planarity rejections %lld\n",
-              static_cast<long long>(s.merges), static_cast<long long>(s.convex_rejections),
-              static_cast<long long>(s.plane_rejections));
+  if (regions) {
+    std::printf("method regions: %lld planar regions\n", static_cast<long long>(s.regions));
+  } else {
+    std::printf("method unify: merges %lld, convex rejections %lld, planarity rejections %lld\n",
+                static_cast<long long>(s.merges), static_cast<long long>(s.convex_rejections),
+                static_cast<long long>(s.plane_rejections));
+  }
   std::printf(
-      "time [ms]: load %.1f, filter %.1f, mesh %.1f, unify %.1f, connect %.1f, graph %.1f, "
+      "time [ms]: load %.1f, filter %.1f, mesh %.1f, %s %.1f, connect %.1f, graph %.1f, "
       "write %.1f, total %.1f\n",
-      s.ms.load, s.ms.filter, s.ms.mesh, s.ms.unify, s.ms.connect, s.ms.graph, write_ms,
+      s.ms.load, s.ms.filter, s.ms.mesh, regions ? "regions" : "unify", s.ms.unify, s.ms.connect,
+      s.ms.graph, write_ms,
       s.ms.load + s.ms.filter + s.ms.mesh + s.ms.unify + s.ms.connect + s.ms.graph + write_ms);
 }
 
@@ -241,7 +249,7 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
   const dn::InputInfo in{a.input, "depth-png", a.depth_scale};
   const double write_ms = write_outputs(r, c, in, a.output, a.obj, a.adjacency, !a.reproducible);
   if (!a.quiet) {
-    print_summary(r, write_ms);
+    print_summary(r, c, write_ms);
     std::printf("wrote %s", a.output.c_str());
     if (!a.obj.empty()) std::printf(", %s", a.obj.c_str());
     if (!a.adjacency.empty()) std::printf(", %s", a.adjacency.c_str());
