@@ -13,6 +13,7 @@ using namespace depthnav;
 namespace {
 
 struct RealFrame {
+  const char* name;
   const char* path;
   double depth_scale;
   Intrinsics intrinsics;
@@ -52,15 +53,19 @@ TEST_P(RealFrames, BuildsConvexNavmesh) {
 
 INSTANTIATE_TEST_SUITE_P(
     SharedData, RealFrames,
-    ::testing::Values(RealFrame{"tum_fr1_xyz_pair/depth/1305031102.160407.png",
+    ::testing::Values(RealFrame{"tum_fr1",
+                                "tum_fr1_xyz_pair/depth/1305031102.160407.png",
                                 5000.0,
                                 {640, 480, 517.3, 516.5, 318.6, 255.3}},
-                      RealFrame{"tum_fr2_desk_pair_slambook/1_depth.png",
+                      RealFrame{"tum_fr2",
+                                "tum_fr2_desk_pair_slambook/1_depth.png",
                                 5000.0,
                                 {640, 480, 520.9, 521.0, 325.1, 249.7}},
-                      RealFrame{"sevenscenes_redkitchen_f000000-000199/frame-000000.depth.png",
+                      RealFrame{"sevenscenes",
+                                "sevenscenes_redkitchen_f000000-000199/frame-000000.depth.png",
                                 1000.0,
-                                {640, 480, 585.0, 585.0, 320.0, 240.0}}));
+                                {640, 480, 585.0, 585.0, 320.0, 240.0}}),
+    [](const ::testing::TestParamInfo<RealFrame>& info) { return std::string(info.param.name); });
 
 TEST(RealFramesPosed, SevenScenesInTheWorldFrame) {
   const std::string dir = test::shared_data("sevenscenes_redkitchen_f000000-000199");

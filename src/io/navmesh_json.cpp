@@ -10,6 +10,7 @@
 #include "depthnav/navmesh.hpp"
 #include "depthnav/pipeline.hpp"
 #include "io/text_writer.hpp"
+#include "navmesh/geometry.hpp"
 
 namespace depthnav {
 namespace {
@@ -395,49 +396,21 @@ LoadedNavMesh load_navmesh_json(const std::string& path, double tolerance) {
     q.walkable = p["walkable"].get<bool>();
     q.area = p.value("area", 0.0f);
   }
-  // Portals: runs of edges whose reverse belongs to a connected neighbour, numbered as
-  // connect_polygons numbers them (polygon order, then loop order from the run's start).
-  std::unordered_map<uint64_t, int32_t> owner;
-  owner.reserve(m.polygon_vertices.size());
-  auto key = [](int32_t a, int32_t b) {
-    return (static_cast<uint64_t>(static_cast<uint32_t>(a)) << 32) | static_cast<uint32_t>(b);
-  };
-  const int32_t n = static_cast<int32_t>(m.polygons.size());
-  for (int32_t p = 0; p < n; ++p) {
-    const auto vs = m.vertices_of(p);
-    for (size_t i = 0; i < vs.size(); ++i) owner[key(vs[i], vs[(i + 1) % vs.size()])] = p;
+  // Portals from the shared edges of the listed neighbours (numbered as connect_polygons does);
+  // every listed neighbour must share an edge.
+  std::vector<std::vector<int32_t>> listed(m.polygons.size());
+  for (size_t p = 0; p < m.polygons.size(); ++p) {
+    const auto nb = m.neighbors_of(static_cast<int32_t>(p));
+    listed[p].assign(nb.begin(), nb.end());
   }
-  std::vector<int32_t> across;
-  for (int32_t p = 0; p < n; ++p) {
-    const auto vs = m.vertices_of(p);
-    const auto nbs = m.neighbors_of(p);
-    const size_t k = vs.size();
-    across.assign(k, -1);
-    for (size_t i = 0; i < k; ++i) {
-      const auto it = owner.find(key(vs[(i + 1) % k], vs[i]));
-      if (it != owner.end() && std::binary_search(nbs.begin(), nbs.end(), it->second)) {
-        across[i] = it->second;
-      }
-    }
-    for (size_t i = 0; i < k; ++i) {
-      const int32_t q = across[i];
-      if (q <= p || across[(i + k - 1) % k] == q) continue;
-      size_t e = i;
-      while (across[(e + 1) % k] == q && (e + 1) % k != i) e = (e + 1) % k;
-      m.portals.push_back({p, q, vs[i], vs[(e + 1) % k]});
-    }
-  }
-  // Every listed neighbour pair must have a portal (else the file is inconsistent).
-  std::vector<uint64_t> pairs;
-  pairs.reserve(m.portals.size());
-  for (const Portal& x : m.portals) pairs.push_back(key(x.a, x.b));
-  std::sort(pairs.begin(), pairs.end());
-  for (int32_t p = 0; p < n; ++p) {
-    for (int32_t q : m.neighbors_of(p)) {
-      if (p < q && !std::binary_search(pairs.begin(), pairs.end(), key(p, q))) {
-        throw Error(path + ": polygons " + std::to_string(p) + " and " + std::to_string(q) +
-                    " are listed as neighbours but share no edge");
-      }
+  detail::link_shared_edges(m, [&listed](int32_t p, int32_t q) {
+    return std::binary_search(listed[p].begin(), listed[p].end(), q);
+  });
+  for (size_t p = 0; p < m.polygons.size(); ++p) {
+    const auto nb = m.neighbors_of(static_cast<int32_t>(p));
+    if (!std::equal(nb.begin(), nb.end(), listed[p].begin(), listed[p].end())) {
+      throw Error(path + ": polygon " + std::to_string(p) +
+                  " lists a neighbour it shares no edge with");
     }
   }
   out.graph = build_search_graph(m);

@@ -5,34 +5,10 @@
 #include <numbers>
 
 #include "depthnav/navmesh.hpp"
+#include "navmesh/geometry.hpp"
 
 namespace depthnav {
 namespace {
-
-// Point-to-segment distance [m].
-double segment_distance(const Vec3f& p, const Vec3f& a, const Vec3f& b) {
-  const Vec3f ab = b - a;
-  const float len2 = ab.squaredNorm();
-  const float t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
-  return (a + t * ab - p).norm();
-}
-
-// Douglas-Peucker over chain[first..last]: marks the vertices to keep.
-void simplify_chain(const std::vector<Vec3f>& vertices, const std::vector<int32_t>& chain,
-                    size_t first, size_t last, double tolerance, std::vector<uint8_t>& keep) {
-  if (last <= first + 1) return;
-  double worst = -1;
-  size_t worst_at = first;
-  for (size_t i = first + 1; i < last; ++i) {
-    const double d =
-        segment_distance(vertices[chain[i]], vertices[chain[first]], vertices[chain[last]]);
-    if (d > worst) worst = d, worst_at = i;
-  }
-  if (worst <= tolerance) return;
-  keep[chain[worst_at]] = 1;
-  simplify_chain(vertices, chain, first, worst_at, tolerance, keep);
-  simplify_chain(vertices, chain, worst_at, last, tolerance, keep);
-}
 
 struct Components {
   std::vector<int32_t> of_polygon;
@@ -172,7 +148,8 @@ NavMesh connect_polygons(const PolygonSet& ps, const SurfaceMesh& mesh, const Un
         chain.push_back(lv[o + i]);
         if (i == to && chain.size() > 1) break;
       }
-      simplify_chain(mesh.vertices, chain, 0, chain.size() - 1, unify.convex_tolerance, keep);
+      detail::simplify_chain(mesh.vertices, chain, 0, chain.size() - 1, unify.convex_tolerance,
+                             keep);
     }
   }
   // A polygon that simplification left with fewer than 3 corners, or not convex (noisy chains),

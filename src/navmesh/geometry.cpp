@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <unordered_map>
 
 #include "depthnav/navmesh.hpp"
 
@@ -52,6 +53,73 @@ bool is_convex(std::span<const Vec3f> loop, const Vec3f& normal, double toleranc
   // One counter-clockwise turn is four quarter turns; a star or a doubled loop has more.
   return quarter_turns == 4;
 }
+
+namespace detail {
+
+void simplify_chain(const std::vector<Vec3f>& v, const std::vector<int32_t>& chain, size_t first,
+                    size_t last, double tolerance, std::vector<uint8_t>& keep) {
+  if (last <= first + 1) return;
+  double worst = -1;
+  size_t at = first;
+  const Vec3f &a = v[chain[first]], &b = v[chain[last]];
+  const Vec3f ab = b - a;
+  const float len2 = ab.squaredNorm();
+  for (size_t i = first + 1; i < last; ++i) {
+    const Vec3f& p = v[chain[i]];
+    const float t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
+    const double d = (a + t * ab - p).norm();
+    if (d > worst) worst = d, at = i;
+  }
+  if (worst <= tolerance) return;
+  keep[chain[at]] = 1;
+  simplify_chain(v, chain, first, at, tolerance, keep);
+  simplify_chain(v, chain, at, last, tolerance, keep);
+}
+
+void link_shared_edges(NavMesh& m, const std::function<bool(int32_t, int32_t)>& connected) {
+  auto key = [](int32_t a, int32_t b) {
+    return (static_cast<uint64_t>(static_cast<uint32_t>(a)) << 32) | static_cast<uint32_t>(b);
+  };
+  const int32_t n = static_cast<int32_t>(m.polygons.size());
+  std::unordered_map<uint64_t, int32_t> owner;
+  owner.reserve(m.polygon_vertices.size());
+  for (int32_t p = 0; p < n; ++p) {
+    const auto vs = m.vertices_of(p);
+    for (size_t i = 0; i < vs.size(); ++i) owner[key(vs[i], vs[(i + 1) % vs.size()])] = p;
+  }
+  std::vector<std::vector<int32_t>> nbrs(n);
+  std::vector<int32_t> across;
+  m.portals.clear();
+  for (int32_t p = 0; p < n; ++p) {
+    const auto vs = m.vertices_of(p);
+    const size_t k = vs.size();
+    across.assign(k, -1);
+    for (size_t i = 0; i < k; ++i) {
+      const auto it = owner.find(key(vs[(i + 1) % k], vs[i]));
+      if (it != owner.end() && it->second != p && connected(p, it->second)) {
+        across[i] = it->second;
+        nbrs[p].push_back(it->second);
+      }
+    }
+    for (size_t i = 0; i < k; ++i) {
+      const int32_t q = across[i];
+      if (q <= p || across[(i + k - 1) % k] == q) continue;
+      size_t e = i;
+      while (across[(e + 1) % k] == q && (e + 1) % k != i) e = (e + 1) % k;
+      m.portals.push_back({p, q, vs[i], vs[(e + 1) % k]});
+    }
+  }
+  m.polygon_neighbors.clear();
+  for (int32_t p = 0; p < n; ++p) {
+    std::sort(nbrs[p].begin(), nbrs[p].end());
+    nbrs[p].erase(std::unique(nbrs[p].begin(), nbrs[p].end()), nbrs[p].end());
+    m.polygons[p].first_neighbor = static_cast<int32_t>(m.polygon_neighbors.size());
+    m.polygons[p].neighbor_count = static_cast<int32_t>(nbrs[p].size());
+    m.polygon_neighbors.insert(m.polygon_neighbors.end(), nbrs[p].begin(), nbrs[p].end());
+  }
+}
+
+}  // namespace detail
 
 double plane_error(std::span<const Vec3f> points, const Vec3f& normal) {
   if (points.empty()) return 0.0;

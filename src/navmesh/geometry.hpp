@@ -1,5 +1,8 @@
 // Small geometry helpers shared by the navmesh stages (not public API).
 #pragma once
+#include <functional>
+#include <vector>
+
 #include "depthnav/types.hpp"
 
 namespace depthnav::detail {
@@ -19,5 +22,16 @@ inline bool convex_corner(const Vec3f& u, const Vec3f& v, const Vec3f& w, const 
   const float tol = static_cast<float>(tolerance);
   return cross_n * cross_n <= tol * tol * (w - u).squaredNorm();
 }
+
+// Douglas-Peucker over chain[first..last] (vertex ids into `vertices`): marks in `keep` the
+// interior vertices needed to stay within `tolerance` [m] (3D point-to-segment distance).
+void simplify_chain(const std::vector<Vec3f>& vertices, const std::vector<int32_t>& chain,
+                    size_t first, size_t last, double tolerance, std::vector<uint8_t>& keep);
+
+// Fills the mesh's neighbour lists and portals from the polygons' shared edges: polygons p and q
+// are neighbours when they share an edge (as u -> v on one and v -> u on the other) and
+// connected(p, q) holds; one portal per run of consecutive edges shared with the same neighbour,
+// numbered in polygon order, then loop order (as connect_polygons numbers them).
+void link_shared_edges(NavMesh& mesh, const std::function<bool(int32_t, int32_t)>& connected);
 
 }  // namespace depthnav::detail

@@ -11,6 +11,7 @@
 #include "depthnav/error.hpp"
 #include "depthnav/navmesh.hpp"
 #include "depthnav/surface.hpp"
+#include "navmesh/geometry.hpp"
 
 namespace depthnav {
 namespace {
@@ -149,26 +150,6 @@ bool bridge_holes(const std::vector<P2>& pts, std::vector<int32_t>& ring,
     ring.swap(merged);
   }
   return true;
-}
-
-void simplify_chain(const std::vector<Vec3f>& v, const std::vector<int32_t>& chain, size_t first,
-                    size_t last, double tolerance, std::vector<uint8_t>& keep) {
-  if (last <= first + 1) return;
-  double worst = -1;
-  size_t at = first;
-  const Vec3f &a = v[chain[first]], &b = v[chain[last]];
-  const Vec3f ab = b - a;
-  const float len2 = ab.squaredNorm();
-  for (size_t i = first + 1; i < last; ++i) {
-    const Vec3f& p = v[chain[i]];
-    const float t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
-    const double d = (a + t * ab - p).norm();
-    if (d > worst) worst = d, at = i;
-  }
-  if (worst <= tolerance) return;
-  keep[chain[at]] = 1;
-  simplify_chain(v, chain, first, at, tolerance, keep);
-  simplify_chain(v, chain, at, last, tolerance, keep);
 }
 
 struct Region {
@@ -379,7 +360,8 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
           chain.push_back(loop[i]);
           if (i == to && chain.size() > 1) break;
         }
-        simplify_chain(V, chain, 0, chain.size() - 1, config.max_simplification_error, keep);
+        detail::simplify_chain(V, chain, 0, chain.size() - 1, config.max_simplification_error,
+                               keep);
       }
     }
   }
@@ -641,46 +623,10 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
     q.area = 0.5f * std::abs(sum.dot(q.normal));
     out.polygons.push_back(q);
   }
-  // Portals: edges shared by two polygons of the same disjoint mesh (polygon order, loop order).
-  const int32_t n = static_cast<int32_t>(out.polygons.size());
-  std::unordered_map<uint64_t, int32_t> edge_owner;
-  auto key = [](int32_t a, int32_t b) {
-    return (static_cast<uint64_t>(static_cast<uint32_t>(a)) << 32) | static_cast<uint32_t>(b);
-  };
-  for (int32_t p = 0; p < n; ++p) {
-    const auto vs = out.vertices_of(p);
-    for (size_t i = 0; i < vs.size(); ++i) edge_owner[key(vs[i], vs[(i + 1) % vs.size()])] = p;
-  }
-  std::vector<std::vector<int32_t>> nbrs(n);
-  std::vector<int32_t> across;
-  for (int32_t p = 0; p < n; ++p) {
-    const auto vs = out.vertices_of(p);
-    const size_t k = vs.size();
-    across.assign(k, -1);
-    for (size_t i = 0; i < k; ++i) {
-      const auto it = edge_owner.find(key(vs[(i + 1) % k], vs[i]));
-      if (it != edge_owner.end() &&
-          out.polygons[it->second].component == out.polygons[p].component) {
-        across[i] = it->second;
-        nbrs[p].push_back(it->second);
-      }
-    }
-    // One portal per run of edges shared with the same polygon (as connect_polygons does).
-    for (size_t i = 0; i < k; ++i) {
-      const int32_t q = across[i];
-      if (q <= p || across[(i + k - 1) % k] == q) continue;
-      size_t e = i;
-      while (across[(e + 1) % k] == q && (e + 1) % k != i) e = (e + 1) % k;
-      out.portals.push_back({p, q, vs[i], vs[(e + 1) % k]});
-    }
-  }
-  for (int32_t p = 0; p < n; ++p) {
-    std::sort(nbrs[p].begin(), nbrs[p].end());
-    nbrs[p].erase(std::unique(nbrs[p].begin(), nbrs[p].end()), nbrs[p].end());
-    out.polygons[p].first_neighbor = static_cast<int32_t>(out.polygon_neighbors.size());
-    out.polygons[p].neighbor_count = static_cast<int32_t>(nbrs[p].size());
-    out.polygon_neighbors.insert(out.polygon_neighbors.end(), nbrs[p].begin(), nbrs[p].end());
-  }
+  // Neighbours and portals: edges shared by two polygons of the same disjoint mesh.
+  detail::link_shared_edges(out, [&out](int32_t p, int32_t q) {
+    return out.polygons[p].component == out.polygons[q].component;
+  });
   return out;
 }
 
