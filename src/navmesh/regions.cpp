@@ -159,20 +159,18 @@ struct Region {
   std::vector<std::vector<int32_t>> neighbors;  // region across each loop edge, -1 none
 };
 
-}  // namespace
+// A convex polygon of one region (mesh vertex ids, counter-clockwise in image space).
+struct Poly {
+  std::vector<int32_t> verts;
+  int32_t region;
+};
 
-NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& camera,
-                      const RegionsConfig& config, const UnifyConfig& unify,
-                      const ConnectConfig& connect, RegionStats* stats) {
-  require(grid_width > 0, "regions: the mesh must come from a depth frame (grid width unknown)");
-  require(config.max_verts_per_poly == 0 || config.max_verts_per_poly >= 3,
-          "--max-verts-per-poly: must be 0 (unlimited) or at least 3");
+// 1. Planar regions: region[t] is triangle t's region, or -1.
+std::vector<Region> grow_regions(const SurfaceMesh& mesh, const Vec3f& camera,
+                                 const RegionsConfig& config, std::vector<int32_t>& region,
+                                 RegionStats& st) {
   const int32_t t_count = static_cast<int32_t>(mesh.triangles.size());
   const auto& V = mesh.vertices;
-  RegionStats local;
-  RegionStats& st = stats ? *stats : local;
-  st = RegionStats{};
-
   // 1. Region growing, each triangle tested against the region's fitted plane. Seeds go from the
   //    smoothest triangles (normal closest to its neighbours') to the roughest.
   std::vector<Vec3f> centre(t_count);
@@ -193,7 +191,7 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
     buckets[std::clamp(static_cast<int>(roughness * 4 * kBuckets), 0, kBuckets - 1)].push_back(t);
   }
   const float cos_angle = static_cast<float>(std::cos(config.max_angle * std::numbers::pi / 180));
-  std::vector<int32_t> region(t_count, -1);  // -1 unassigned, -2 in a dropped region
+  region.assign(t_count, -1);  // -1 unassigned, -2 in a dropped region
   std::vector<Region> regions;
   std::vector<int32_t> queue, members;
   for (const auto& bucket : buckets) {
@@ -284,9 +282,14 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
     }
     if (!changed) break;
   }
-  const int32_t r_count = static_cast<int32_t>(regions.size());
-  st.regions = r_count;
+  st.regions = static_cast<int64_t>(regions.size());
+  return regions;
+}
 
+// 2. Boundary loops of every region, with the region across each loop edge.
+void trace_loops(const SurfaceMesh& mesh, const std::vector<int32_t>& region,
+                 std::vector<Region>& regions) {
+  const int32_t t_count = static_cast<int32_t>(mesh.triangles.size());
   // 2. Boundary loops of every region (counter-clockwise about its normal, holes clockwise).
   auto next_in_tri = [](int32_t h) { return 3 * (h / 3) + (h % 3 + 1) % 3; };
   auto region_across = [&](int32_t h) {
@@ -317,10 +320,15 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
       regions[r].neighbors.push_back(std::move(nbrs));
     }
   }
+}
 
+// 3. The vertices kept on the simplified boundaries (keep[v] != 0).
+std::vector<uint8_t> simplify_boundaries(const std::vector<Vec3f>& V,
+                                         const std::vector<Region>& regions, double tolerance) {
   // 3. Simplify the boundaries: corners where the neighbour changes or three loops meet; each
   //    chain between corners is simplified once (by the lower region id), so both sides agree.
   std::vector<uint8_t> usage(V.size(), 0), keep(V.size(), 0);
+  const int32_t r_count = static_cast<int32_t>(regions.size());
   for (const Region& r : regions) {
     for (const auto& loop : r.loops) {
       for (int32_t v : loop) usage[v] = static_cast<uint8_t>(std::min(usage[v] + 1, 3));
@@ -360,33 +368,42 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
           chain.push_back(loop[i]);
           if (i == to && chain.size() > 1) break;
         }
-        detail::simplify_chain(V, chain, 0, chain.size() - 1, config.max_simplification_error,
-                               keep);
+        detail::simplify_chain(V, chain, 0, chain.size() - 1, tolerance, keep);
       }
     }
   }
+  return keep;
+}
 
+// A mesh vertex in image coordinates (y up, so that counter-clockwise is positive).
+P2 image_point(int32_t v, int grid_width) {
+  return P2(static_cast<double>(v % grid_width), -static_cast<double>(v / grid_width));
+}
+
+// A loop reduced to its kept vertices (no repeats).
+std::vector<int32_t> kept_loop(const std::vector<int32_t>& loop, const std::vector<uint8_t>& keep) {
+  std::vector<int32_t> out;
+  for (int32_t v : loop) {
+    if (keep[v] && (out.empty() || out.back() != v)) out.push_back(v);
+  }
+  while (out.size() > 1 && out.front() == out.back()) out.pop_back();
+  return out;
+}
+
+// 4. Undo the simplification of regions whose loops would cross in the image.
+void restore_crossing_regions(const std::vector<Region>& regions, int grid_width,
+                              std::vector<uint8_t>& keep, RegionStats& st) {
   // 4. Per region, in image space (y up so that counter-clockwise is positive): the simplified
   //    loops must not cross. A region whose loops would cross gets its vertices back (and so do
   //    its neighbours' copies); repeat until stable.
-  auto image = [grid_width](int32_t v) {
-    return P2(static_cast<double>(v % grid_width), -static_cast<double>(v / grid_width));
-  };
-  auto kept_loop = [&](const std::vector<int32_t>& loop) {
-    std::vector<int32_t> out;
-    for (int32_t v : loop) {
-      if (keep[v] && (out.empty() || out.back() != v)) out.push_back(v);
-    }
-    while (out.size() > 1 && out.front() == out.back()) out.pop_back();
-    return out;
-  };
   auto loops_cross = [&](const Region& r) {
     std::vector<std::pair<P2, P2>> segs;
     for (const auto& loop : r.loops) {
-      const auto k = kept_loop(loop);
+      const auto k = kept_loop(loop, keep);
       if (k.size() < 3) continue;
       for (size_t i = 0; i < k.size(); ++i)
-        segs.emplace_back(image(k[i]), image(k[(i + 1) % k.size()]));
+        segs.emplace_back(image_point(k[i], grid_width),
+                          image_point(k[(i + 1) % k.size()], grid_width));
     }
     for (size_t i = 0; i < segs.size(); ++i) {
       for (size_t j = i + 1; j < segs.size(); ++j) {
@@ -397,7 +414,7 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
   };
   for (bool changed = true; changed;) {
     changed = false;
-    for (Region& r : regions) {
+    for (const Region& r : regions) {
       if (!loops_cross(r)) continue;
       for (const auto& loop : r.loops) {
         for (int32_t v : loop) {
@@ -407,29 +424,30 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
       ++st.restored_regions;
     }
   }
+}
 
+// 5. Convex polygons: each region triangulated with its holes, then merged (Hertel-Mehlhorn).
+std::vector<Poly> convex_polygons(const std::vector<Region>& regions,
+                                  const std::vector<uint8_t>& keep, int grid_width,
+                                  int max_verts_per_poly, RegionStats& st) {
   // 5. Triangulate each region (outer loops with their holes), then merge into convex polygons.
-  struct Poly {
-    std::vector<int32_t> verts;  // mesh vertex ids, counter-clockwise in image space
-    int32_t region;
-  };
   std::vector<Poly> polys;
-  const size_t max_verts = config.max_verts_per_poly > 0
-                               ? static_cast<size_t>(config.max_verts_per_poly)
-                               : std::numeric_limits<size_t>::max();
+  const int32_t r_count = static_cast<int32_t>(regions.size());
+  const size_t max_verts = max_verts_per_poly > 0 ? static_cast<size_t>(max_verts_per_poly)
+                                                  : std::numeric_limits<size_t>::max();
   for (int32_t r = 0; r < r_count; ++r) {
     std::vector<int32_t> ids;  // local point index -> mesh vertex
     std::vector<P2> pts;
     std::vector<std::vector<int32_t>> outers, holes;
     std::vector<double> outer_area;
     for (const auto& loop : regions[r].loops) {
-      const auto k = kept_loop(loop);
+      const auto k = kept_loop(loop, keep);
       if (k.size() < 3) continue;
       std::vector<int32_t> local;
       std::vector<P2> ring;
       for (int32_t v : k) {
         local.push_back(static_cast<int32_t>(pts.size()));
-        pts.push_back(image(v));
+        pts.push_back(image_point(v, grid_width));
         ids.push_back(v);
         ring.push_back(pts.back());
       }
@@ -521,10 +539,22 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
       }
     }
   }
+  return polys;
+}
 
+struct RegionComponents {
+  std::vector<int32_t> of_region;  // disjoint mesh of each region
+  std::vector<int32_t> kept_id;    // per mesh: its id in the output, -1 if dropped
+  int32_t count = 0, kept = 0;
+};
+
+// 6. Disjoint meshes over the region adjacency.
+RegionComponents region_components(const std::vector<Region>& regions, double phi_obstacle,
+                                   double min_component_area) {
   // 6. Disjoint meshes over the region adjacency (the region rule of connect_polygons: joined if
   //    the neighbour and the mesh's mean normal are both within phi_obstacle), small ones dropped.
-  const double cos_obstacle = std::cos(unify.phi_obstacle * std::numbers::pi / 180.0);
+  const double cos_obstacle = std::cos(phi_obstacle * std::numbers::pi / 180.0);
+  const int32_t r_count = static_cast<int32_t>(regions.size());
   std::vector<std::vector<int32_t>> adjacent(r_count);
   for (int32_t r = 0; r < r_count; ++r) {
     for (const auto& nb : regions[r].neighbors) {
@@ -566,14 +596,25 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
   std::vector<int32_t> comp_id(comp_count, -1);
   int32_t kept_components = 0;
   for (int32_t c = 0; c < comp_count; ++c) {
-    if (comp_area[c] >= connect.min_component_area) comp_id[c] = kept_components++;
+    if (comp_area[c] >= min_component_area) comp_id[c] = kept_components++;
   }
+  RegionComponents out;
+  out.of_region = std::move(comp);
+  out.kept_id = std::move(comp_id);
+  out.count = comp_count;
+  out.kept = kept_components;
+  return out;
+}
 
+// 7. The navmesh: vertices on their (lowest-numbered) region's plane along the camera ray.
+NavMesh emit_navmesh(const std::vector<Vec3f>& V, const Vec3f& camera,
+                     const std::vector<Region>& regions, const std::vector<Poly>& polys,
+                     const RegionComponents& comps, double convex_tolerance, RegionStats& st) {
   // 7. The navmesh: vertices on their (lowest-numbered) region's plane along the camera ray.
   NavMesh out;
   std::vector<int32_t> owner(V.size(), -1), remap(V.size(), -1);
   for (const Poly& p : polys) {
-    if (comp_id[comp[p.region]] < 0) continue;
+    if (comps.kept_id[comps.of_region[p.region]] < 0) continue;
     for (int32_t v : p.verts) {
       if (owner[v] < 0 || p.region < owner[v]) owner[v] = p.region;
     }
@@ -591,11 +632,11 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
     remap[v] = static_cast<int32_t>(out.vertices.size());
     out.vertices.push_back(pos);
   }
-  out.components = kept_components;
-  out.dropped_components = comp_count - kept_components;
+  out.components = comps.kept;
+  out.dropped_components = comps.count - comps.kept;
   std::vector<Vec3f> placed;
   for (const Poly& p : polys) {
-    const int32_t c = comp_id[comp[p.region]];
+    const int32_t c = comps.kept_id[comps.of_region[p.region]];
     if (c < 0) {
       ++out.dropped_polygons;
       continue;
@@ -604,7 +645,7 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
     // corners) can fold a polygon: such slivers are left out.
     placed.clear();
     for (int32_t v : p.verts) placed.push_back(out.vertices[remap[v]]);
-    if (!is_convex(placed, regions[p.region].normal.cast<float>(), unify.convex_tolerance)) {
+    if (!is_convex(placed, regions[p.region].normal.cast<float>(), convex_tolerance)) {
       ++st.folded_polygons;
       continue;
     }
@@ -628,6 +669,30 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
     return out.polygons[p].component == out.polygons[q].component;
   });
   return out;
+}
+
+}  // namespace
+
+NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& camera,
+                      const RegionsConfig& config, const UnifyConfig& unify,
+                      const ConnectConfig& connect, RegionStats* stats) {
+  require(grid_width > 0, "regions: the mesh must come from a depth frame (grid width unknown)");
+  require(config.max_verts_per_poly == 0 || config.max_verts_per_poly >= 3,
+          "--max-verts-per-poly: must be 0 (unlimited) or at least 3");
+  RegionStats local;
+  RegionStats& st = stats ? *stats : local;
+  st = RegionStats{};
+  std::vector<int32_t> region;
+  std::vector<Region> regions = grow_regions(mesh, camera, config, region, st);
+  trace_loops(mesh, region, regions);
+  std::vector<uint8_t> keep =
+      simplify_boundaries(mesh.vertices, regions, config.max_simplification_error);
+  restore_crossing_regions(regions, grid_width, keep, st);
+  const std::vector<Poly> polys =
+      convex_polygons(regions, keep, grid_width, config.max_verts_per_poly, st);
+  const RegionComponents c =
+      region_components(regions, unify.phi_obstacle, connect.min_component_area);
+  return emit_navmesh(mesh.vertices, camera, regions, polys, c, unify.convex_tolerance, st);
 }
 
 }  // namespace depthnav
