@@ -17,9 +17,6 @@ struct PathIndex {
   Vec3f up = Vec3f::Zero();  // unit; zero when the mesh has no up (projection per polygon normal)
   // Portals of polygon p: portal_ids[portal_offsets[p] .. portal_offsets[p+1]), into mesh->portals.
   std::vector<int32_t> portal_offsets, portal_ids;
-  // The walkable polygon across each polygon edge (aligned with mesh->polygon_vertices: edge i of
-  // polygon p runs from vertex i to i+1 of p), or -1 where the edge is a wall.
-  std::vector<int32_t> edge_neighbor;
   // Location grid over the walkable polygons' bounding boxes (axes ax, ay orthogonal to up).
   Vec3f ax = Vec3f::UnitX(), ay = Vec3f::UnitY();
   std::vector<Eigen::Vector2f> flat;  // every mesh vertex in (ax, ay)

@@ -97,23 +97,6 @@ PathIndex build_path_index(const NavMesh& mesh, const std::optional<Vec3f>& up) 
     index.portal_ids[fill[mesh.portals[i].a]++] = i;
     index.portal_ids[fill[mesh.portals[i].b]++] = i;
   }
-  // Edge neighbours: a portal covers the run of edges from va to vb on polygon a (and from vb to
-  // va on polygon b).
-  index.edge_neighbor.assign(mesh.polygon_vertices.size(), -1);
-  auto mark = [&](int32_t poly, int32_t from, int32_t to, int32_t other) {
-    if (!mesh.polygons[other].walkable) return;
-    const auto vs = mesh.vertices_of(poly);
-    const size_t k = vs.size();
-    size_t i = 0;
-    while (i < k && vs[i] != from) ++i;
-    for (size_t step = 0; i < k && step < k && vs[i] != to; ++step, i = (i + 1) % k) {
-      index.edge_neighbor[mesh.polygons[poly].first_vertex + i] = other;
-    }
-  };
-  for (const Portal& p : mesh.portals) {
-    mark(p.a, p.va, p.vb, p.b);
-    mark(p.b, p.vb, p.va, p.a);
-  }
   // Grid axes: orthogonal to up, or to the walkable area's mean normal without one.
   Vec3f axis = Vec3f::Zero();
   if (up && up->norm() > 0) {
