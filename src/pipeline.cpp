@@ -69,6 +69,11 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
   r.stats.ms.graph = ms_since(t);
   r.stats.triangles_in = static_cast<int64_t>(r.surface.triangles.size());
   r.stats.polygons_out = static_cast<int64_t>(r.navmesh.polygons.size());
+  require(!r.navmesh.polygons.empty(),
+          "empty navmesh: every surface found (" + std::to_string(r.stats.triangles_in) +
+              " triangles) is smaller than --min-component-area (" +
+              std::to_string(config.connect.min_component_area) + " m^2)" +
+              (config.method == Method::kRegions ? " or --min-region-triangles" : ""));
 }
 
 }  // namespace

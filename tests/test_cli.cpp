@@ -132,6 +132,18 @@ TEST_F(Cli, AllZeroDepth) {
   expect_bad("build " + path("zeros.png") + " -o " + path("out.json"), "zeros.png");
 }
 
+TEST_F(Cli, SceneWithOnlyASpeckIsAnEmptyScene) {
+  // A 5 x 5 pixel patch: everything it gives is below the speck limits.
+  DepthImage d{640, 480, std::vector<float>(640 * 480, 0.0f)};
+  for (int v = 201; v < 206; ++v) {
+    for (int u = 301; u < 306; ++u) d.depth[v * 640 + u] = 1.5f;
+  }
+  write_files_atomically({{path("speck.png"), encode_depth_png(d, 1000)}});
+  expect_bad("build " + path("speck.png") + " -o " + path("out.json"), "empty navmesh");
+  expect_bad("build " + path("speck.png") + " --method unify -o " + path("out.json"),
+             "empty navmesh");
+}
+
 TEST_F(Cli, AbsurdParameters) {
   make_table("t.png");
   const std::string base = "build " + path("t.png") + " -o " + path("out.json") + " ";
