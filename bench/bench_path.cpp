@@ -3,10 +3,10 @@
 // 10,000 random start/goal pairs on the walkable table top and floor, fixed seed; each benchmark
 // iteration answers one query, cycling through the pairs.
 #include <benchmark/benchmark.h>
-#include <malloc.h>
 
 #include <random>
 
+#include "bench_main.hpp"
 #include "depthnav/path.hpp"
 #include "depthnav/pipeline.hpp"
 #include "depthnav/synth.hpp"
@@ -85,11 +85,5 @@ BENCHMARK(BM_PolygonPath)->DenseRange(0, 3)->Iterations(10000)->Unit(benchmark::
 BENCHMARK(BM_EdgeAsNodePath)->DenseRange(0, 3)->Iterations(10000)->Unit(benchmark::kMicrosecond);
 
 int main(int argc, char** argv) {
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return run_benchmarks(argc, argv);
 }

@@ -1,8 +1,8 @@
 // Google Benchmark: each pipeline stage on a full 640x480 synthetic frame, and the whole
 // PNG -> navmesh JSON job. Run: build/bench/bench_pipeline --benchmark_repetitions=10
 #include <benchmark/benchmark.h>
-#include <malloc.h>
 
+#include "bench_main.hpp"
 #include "depthnav/graph.hpp"
 #include "depthnav/io.hpp"
 #include "depthnav/navmesh.hpp"
@@ -131,14 +131,6 @@ BENCHMARK(BM_ConnectAndGraph)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WriteJson)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PngToJson)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PngToJsonRegions)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
-// Freed memory stays in the heap: repeated frames reuse it instead of faulting in fresh pages
-// (a page fault costs ~10 us on the VMs we measure on; see README "Performance").
 int main(int argc, char** argv) {
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return run_benchmarks(argc, argv);
 }

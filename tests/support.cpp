@@ -52,6 +52,15 @@ SceneCase table_case(bool noise, uint64_t seed, Method method) {
   return c;
 }
 
+SceneCase scene_case(SceneKind scene) {
+  SceneCase c;
+  c.synth.scene = scene;
+  c.frame = render_scene(c.synth);
+  c.config.camera.camera_to_world = c.frame.camera_to_world;
+  c.config.connect.up = Vec3d::UnitZ();
+  return c;
+}
+
 double polygon_plane_error(const NavMesh& mesh, int32_t p) {
   std::vector<Vec3f> pts;
   for (int32_t v : mesh.vertices_of(p)) pts.push_back(mesh.vertices[v]);

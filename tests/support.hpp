@@ -25,6 +25,8 @@ struct SceneCase {
 };
 // The published method unless `method` says otherwise (the library default is regions).
 SceneCase table_case(bool noise, uint64_t seed = 1, Method method = Method::kUnify);
+// Any scene, noiseless, with the library's default method.
+SceneCase scene_case(SceneKind scene);
 
 // Largest distance of a polygon's vertices from its plane (normal through the middle).
 double polygon_plane_error(const NavMesh& mesh, int32_t p);

@@ -129,13 +129,8 @@ TEST(EndToEnd, ValidatorCatchesBrokenFiles) {
 }
 
 TEST(EndToEnd, FlatSceneIsOneMesh) {
-  SynthConfig s;
-  s.scene = SceneKind::kFlat;
-  const SynthFrame f = render_scene(s);
-  BuildConfig config;
-  config.camera.camera_to_world = f.camera_to_world;
-  config.connect.up = Vec3d::UnitZ();
-  const BuildResult r = build_from_depth(f.depth, config);
+  const SceneCase c = test::scene_case(SceneKind::kFlat);
+  const BuildResult r = build_from_depth(c.frame.depth, c.config);
   EXPECT_EQ(r.navmesh.components, 1);
   for (const NavPolygon& p : r.navmesh.polygons) {
     EXPECT_TRUE(p.walkable);

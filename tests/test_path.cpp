@@ -108,13 +108,8 @@ TEST(FindPath, NoPathBetweenFloorAndTableTop) {
 }
 
 TEST(FindPath, StraightLineInsideOneRegion) {
-  SynthConfig s;
-  s.scene = SceneKind::kFlat;
-  const SynthFrame f = render_scene(s);
-  BuildConfig config;
-  config.camera.camera_to_world = f.camera_to_world;
-  config.connect.up = Vec3d::UnitZ();
-  const BuildResult b = build_from_depth(f.depth, config);
+  const test::SceneCase c = test::scene_case(SceneKind::kFlat);
+  const BuildResult b = build_from_depth(c.frame.depth, c.config);
   const PathIndex index = build_path_index(b.navmesh, Vec3f::UnitZ());
   PathQuery q;
   q.from = {-0.5f, -0.35f, 0};
