@@ -31,8 +31,16 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
     require(camera.has_value() && grid_width > 0,
             "--method regions: needs a depth frame (meshes are not supported yet)");
     RegionStats rs;
+    // Up known before polygonisation (given, or world +Z with a pose) enables the clearance test.
+    std::optional<Vec3f> up_before;
+    if (config.connect.up) {
+      up_before = config.connect.up->normalized().cast<float>();
+    } else if (config.camera.camera_to_world) {
+      up_before = Vec3f::UnitZ();
+    }
     r.navmesh = build_regions(r.surface, grid_width, *camera, config.regions, config.unify,
-                              config.connect, &rs);
+                              config.connect, &rs, up_before);
+    r.stats.low_clearance_triangles = rs.low_clearance_triangles;
     r.stats.ms.unify = ms_since(t);
     r.stats.regions = rs.regions;
     t = Clock::now();
@@ -120,6 +128,8 @@ void validate(const BuildConfig& c) {
           "--max-simplification-error: must be finite and >= 0");
   require(c.regions.max_verts_per_poly == 0 || c.regions.max_verts_per_poly >= 3,
           "--max-verts-per-poly: must be 0 (unlimited) or at least 3");
+  require(finite_at_least(c.connect.agent_height, 0) && c.connect.agent_height < 100,
+          "--agent-height: must be finite and >= 0 m");
   require(finite_at_least(c.connect.min_component_area, 0),
           "--min-component-area: must be finite and >= 0");
   require(finite_at_least(c.connect.max_slope, 0) && c.connect.max_slope <= 90,

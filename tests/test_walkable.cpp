@@ -98,3 +98,33 @@ TEST(Walkability, SlopeLimitIsAParameter) {
   steep.connect.max_slope = 95;
   EXPECT_THROW(build_from_depth(c.frame.depth, steep), Error);
 }
+
+TEST(Walkability, AgentHeightNeedsClearance) {
+  // The floor under the table has 0.57 m of clearance (the slab's top is observed above it).
+  auto under_table_walkable = [](double agent_height) {
+    test::SceneCase c = test::table_case(true, 1, Method::kRegions);
+    c.config.connect.agent_height = agent_height;
+    const BuildResult r = build_from_depth(c.frame.depth, c.config);
+    double area = 0;
+    for (int32_t p = 0; p < static_cast<int32_t>(r.navmesh.polygons.size()); ++p) {
+      const NavPolygon& q = r.navmesh.polygons[p];
+      if (!q.walkable) continue;
+      Vec3f centre = Vec3f::Zero();
+      for (int32_t v : r.navmesh.vertices_of(p)) centre += r.navmesh.vertices[v];
+      centre /= static_cast<float>(q.vertex_count);
+      if (std::abs(centre.z()) < 0.05f && std::abs(centre.x()) < 0.535f &&
+          std::abs(centre.y()) < 0.345f) {
+        area += q.area;
+      }
+    }
+    return area;
+  };
+  const double none = under_table_walkable(0), short_agent = under_table_walkable(0.5),
+               tall_agent = under_table_walkable(1.0);
+  EXPECT_GT(none, 0.3);
+  EXPECT_NEAR(short_agent, none, 0.02);  // 0.5 m fits under 0.57 m
+  EXPECT_LT(tall_agent, 0.02);           // 1.0 m does not
+  test::SceneCase c = test::table_case(false, 1, Method::kRegions);
+  c.config.connect.agent_height = -1;
+  EXPECT_THROW(build_from_depth(c.frame.depth, c.config), Error);
+}

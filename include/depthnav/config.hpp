@@ -54,6 +54,9 @@ struct ConnectConfig {
   double min_component_area = 0.001;  // [m^2] [Limit: >= 0]
   std::optional<Vec3d> up;            // world up; enables walkability (slope limit)
   double max_slope = 45.0;  // [deg] walkable when the angle between normal and up is at most this
+  // Clearance (--method regions, with --up or --pose): no walkable surface where observed geometry
+  // lies between 5 cm and agent_height above it (under a low shelf or a table). 0 = off.
+  double agent_height = 0.0;  // [m] [Limit: >= 0]
 };
 
 // The regions polygonisation (--method regions): planar regions grown against their fitted plane,

@@ -63,11 +63,12 @@ void apply_slope_limit(NavMesh& navmesh, const Vec3f& up, double max_slope);
 namespace depthnav {
 
 struct RegionStats {
-  int64_t regions = 0;           // planar regions kept
-  int64_t dropped_regions = 0;   // smaller than min_region_triangles
-  int64_t restored_regions = 0;  // whose simplification had to be undone (self-intersection)
-  int64_t failed_regions = 0;    // that could not be triangulated (left out)
-  int64_t folded_polygons = 0;   // not convex once placed in 3D (edge-on slivers, left out)
+  int64_t regions = 0;                  // planar regions kept
+  int64_t dropped_regions = 0;          // smaller than min_region_triangles
+  int64_t restored_regions = 0;         // whose simplification had to be undone (self-intersection)
+  int64_t failed_regions = 0;           // that could not be triangulated (left out)
+  int64_t folded_polygons = 0;          // not convex once placed in 3D (edge-on slivers, left out)
+  int64_t low_clearance_triangles = 0;  // walkable triangles under geometry lower than agent_height
 };
 
 // The regions method on a per-frame mesh from `triangulate` (its vertex index is the pixel index,
@@ -76,8 +77,11 @@ struct RegionStats {
 // with holes in image space (where the loops are exact) and merged into convex polygons of at most
 // max_verts_per_poly vertices (Hertel-Mehlhorn). Vertices are placed on their region's plane along
 // the camera ray. Disjoint meshes, speck removal and portals as connect_polygons.
+// With an up vector known beforehand (`up`) and connect.agent_height > 0, triangles of walkable
+// regions with observed points between 5 cm and agent_height above them are left out first.
 NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& camera,
                       const RegionsConfig& config, const UnifyConfig& unify,
-                      const ConnectConfig& connect, RegionStats* stats = nullptr);
+                      const ConnectConfig& connect, RegionStats* stats = nullptr,
+                      const std::optional<Vec3f>& up = std::nullopt);
 
 }  // namespace depthnav

@@ -27,7 +27,8 @@ struct BuildStats {
   int64_t merges = 0;
   int64_t convex_rejections = 0;
   int64_t plane_rejections = 0;
-  int64_t regions = 0;  // planar regions (--method regions)
+  int64_t regions = 0;                  // planar regions (--method regions)
+  int64_t low_clearance_triangles = 0;  // left out by --agent-height (--method regions)
   StageTimes ms;
 };
 

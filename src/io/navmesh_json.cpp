@@ -57,6 +57,7 @@ nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input)
   p["components"] = c.connect.rule == ComponentRule::kEdge ? "edge" : "region";
   p["min_component_area"] = c.connect.min_component_area;
   p["max_slope"] = c.connect.max_slope;
+  p["agent_height"] = c.connect.agent_height;
   return p;
 }
 
@@ -132,6 +133,7 @@ void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildC
       {"plane_rejections", s.plane_rejections},
       {"merges", s.merges},
       {"regions", s.regions},
+      {"low_clearance_triangles", s.low_clearance_triangles},
       {"valid_pixels", s.valid_pixels},
       {"dropped_components", m.dropped_components},
       {"dropped_polygons", m.dropped_polygons},

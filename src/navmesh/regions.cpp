@@ -286,6 +286,62 @@ std::vector<Region> grow_regions(const SurfaceMesh& mesh, const Vec3f& camera,
   return regions;
 }
 
+// 1b. Clearance: walkable triangles with observed points between `kClearanceGap` and
+//     `agent_height` above their centre (in a 2 cm column along up) leave their region.
+void remove_low_clearance(const SurfaceMesh& mesh, const std::vector<Region>& regions,
+                          const Vec3f& up, double max_slope, double agent_height,
+                          std::vector<int32_t>& region, RegionStats& st) {
+  constexpr float kClearanceGap = 0.05f;  // [m] ignores the surface itself and its noise
+  constexpr float kCell = 0.02f;          // [m]
+  const Vec3f ax = up.unitOrthogonal(), ay = up.cross(ax);
+  const double cos_slope = std::cos(max_slope * std::numbers::pi / 180.0);
+  // Heights of the mesh's used vertices, binned in 2 cm columns along up.
+  std::vector<uint8_t> used(mesh.vertices.size(), 0);
+  for (const auto& tri : mesh.triangles) {
+    for (int32_t v : tri) used[v] = 1;
+  }
+  float x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+  for (size_t v = 0; v < used.size(); ++v) {
+    if (!used[v]) continue;
+    const float x = mesh.vertices[v].dot(ax), y = mesh.vertices[v].dot(ay);
+    x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  }
+  if (!(x1 >= x0)) return;
+  const int32_t nx = std::min<int32_t>(4096, static_cast<int32_t>((x1 - x0) / kCell) + 1);
+  const int32_t ny = std::min<int32_t>(4096, static_cast<int32_t>((y1 - y0) / kCell) + 1);
+  auto cell = [&](const Vec3f& p) {
+    const int32_t cx = std::clamp(static_cast<int32_t>((p.dot(ax) - x0) / kCell), 0, nx - 1);
+    const int32_t cy = std::clamp(static_cast<int32_t>((p.dot(ay) - y0) / kCell), 0, ny - 1);
+    return static_cast<size_t>(cy) * nx + cx;
+  };
+  std::vector<int32_t> start(static_cast<size_t>(nx) * ny + 1, 0);
+  for (size_t v = 0; v < used.size(); ++v) {
+    if (used[v]) ++start[cell(mesh.vertices[v]) + 1];
+  }
+  for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  std::vector<float> heights(start.back());
+  std::vector<int32_t> fill(start.begin(), start.end() - 1);
+  for (size_t v = 0; v < used.size(); ++v) {
+    if (used[v]) heights[fill[cell(mesh.vertices[v])]++] = mesh.vertices[v].dot(up);
+  }
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const int32_t r = region[t];
+    if (r < 0 || regions[r].normal.dot(up.cast<double>()) < cos_slope) continue;  // not walkable
+    const auto& tri = mesh.triangles[t];
+    const Vec3f c = (mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3.0f;
+    const float h = c.dot(up);
+    const size_t k = cell(c);
+    for (int32_t i = start[k]; i < start[k + 1]; ++i) {
+      const float above = heights[i] - h;
+      if (above > kClearanceGap && above < agent_height) {
+        region[t] = -1;
+        ++st.low_clearance_triangles;
+        break;
+      }
+    }
+  }
+}
+
 // 2. Boundary loops of every region, with the region across each loop edge.
 void trace_loops(const SurfaceMesh& mesh, const std::vector<int32_t>& region,
                  std::vector<Region>& regions) {
@@ -675,7 +731,8 @@ NavMesh emit_navmesh(const std::vector<Vec3f>& V, const Vec3f& camera,
 
 NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& camera,
                       const RegionsConfig& config, const UnifyConfig& unify,
-                      const ConnectConfig& connect, RegionStats* stats) {
+                      const ConnectConfig& connect, RegionStats* stats,
+                      const std::optional<Vec3f>& up) {
   require(grid_width > 0, "regions: the mesh must come from a depth frame (grid width unknown)");
   require(config.max_verts_per_poly == 0 || config.max_verts_per_poly >= 3,
           "--max-verts-per-poly: must be 0 (unlimited) or at least 3");
@@ -684,6 +741,10 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
   st = RegionStats{};
   std::vector<int32_t> region;
   std::vector<Region> regions = grow_regions(mesh, camera, config, region, st);
+  if (up && connect.agent_height > 0) {
+    remove_low_clearance(mesh, regions, up->normalized(), connect.max_slope, connect.agent_height,
+                         region, st);
+  }
   trace_loops(mesh, region, regions);
   std::vector<uint8_t> keep =
       simplify_boundaries(mesh.vertices, regions, config.max_simplification_error);

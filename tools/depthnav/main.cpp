@@ -107,6 +107,10 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
   cmd->add_option("--min-component-area", c.connect.min_component_area,
                   "drop disjoint meshes smaller than this [m^2], 0 = keep all")
       ->capture_default_str();
+  cmd->add_option("--agent-height", c.connect.agent_height,
+                  "regions, with --up or --pose: no walkable surface under geometry lower than "
+                  "this [m], 0 = off")
+      ->capture_default_str();
   cmd->add_option("--max-slope", c.connect.max_slope, "walkable slope limit with --up [deg]")
       ->capture_default_str();
   cmd->add_flag("--no-filter", a.no_filter, "skip the bilateral pre-filter");
