@@ -22,24 +22,29 @@ bool finite_at_least(double v, double lo) {
   return std::isfinite(v) && v >= lo;
 }
 
+// The up vector known before polygonisation: given (--up), else the world +Z of a posed frame.
+std::optional<std::pair<Vec3f, UpSource>> known_up(const BuildConfig& config) {
+  if (config.connect.up) {
+    return std::pair{Vec3f(config.connect.up->normalized().cast<float>()), UpSource::kGiven};
+  }
+  if (config.camera.camera_to_world) return std::pair{Vec3f(Vec3f::UnitZ()), UpSource::kPose};
+  return std::nullopt;
+}
+
 // Unify + connect + graph on a finished mesh. `camera`: the camera centre of a depth frame (for
 // estimating up), none for meshes.
 void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
                           const std::optional<Vec3f>& camera, int grid_width) {
+  const auto known = known_up(config);
   auto t = Clock::now();
   if (config.method == Method::kRegions) {
     require(camera.has_value() && grid_width > 0,
             "--method regions: needs a depth frame (meshes are not supported yet)");
     RegionStats rs;
-    // Up known before polygonisation (given, or world +Z with a pose) enables the clearance test.
-    std::optional<Vec3f> up_before;
-    if (config.connect.up) {
-      up_before = config.connect.up->normalized().cast<float>();
-    } else if (config.camera.camera_to_world) {
-      up_before = Vec3f::UnitZ();
-    }
-    r.navmesh = build_regions(r.surface, grid_width, *camera, config.regions, config.unify,
-                              config.connect, &rs, up_before);
+    // Up known before polygonisation enables the clearance test.
+    r.navmesh =
+        build_regions(r.surface, grid_width, *camera, config.regions, config.unify, config.connect,
+                      &rs, known ? std::optional<Vec3f>(known->first) : std::nullopt);
     r.stats.low_clearance_triangles = rs.low_clearance_triangles;
     r.stats.ms.unify = ms_since(t);
     r.stats.regions = rs.regions;
@@ -54,13 +59,9 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
     r.navmesh = connect_polygons(polygons, r.surface, config.unify, config.connect);
   }
   // Up: given, else the world +Z of a posed frame, else estimated from the scene.
-  if (config.connect.up) {
-    r.up = config.connect.up->normalized().cast<float>();
-    r.up_source = UpSource::kGiven;
-    r.up_confidence = 1;
-  } else if (config.camera.camera_to_world) {
-    r.up = Vec3f::UnitZ();
-    r.up_source = UpSource::kPose;
+  if (known) {
+    r.up = known->first;
+    r.up_source = known->second;
     r.up_confidence = 1;
   } else if (camera) {
     const UpEstimate e = estimate_up(r.navmesh, *camera);

@@ -122,7 +122,7 @@ PathIndex build_path_index(const NavMesh& mesh, const std::optional<Vec3f>& up) 
     ++walkable;
     area += mesh.polygons[p].area;
     for (int32_t v : mesh.vertices_of(p)) {
-      const float x = mesh.vertices[v].dot(index.ax), y = mesh.vertices[v].dot(index.ay);
+      const float x = index.flat[v].x(), y = index.flat[v].y();
       x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
     }
   }
@@ -144,7 +144,7 @@ PathIndex build_path_index(const NavMesh& mesh, const std::optional<Vec3f>& up) 
     if (!mesh.polygons[p].walkable) continue;
     float px0 = INFINITY, py0 = INFINITY, px1 = -INFINITY, py1 = -INFINITY;
     for (int32_t v : mesh.vertices_of(p)) {
-      const float x = mesh.vertices[v].dot(index.ax), y = mesh.vertices[v].dot(index.ay);
+      const float x = index.flat[v].x(), y = index.flat[v].y();
       px0 = std::min(px0, x), px1 = std::max(px1, x), py0 = std::min(py0, y),
       py1 = std::max(py1, y);
     }
