@@ -75,6 +75,26 @@ void BM_Regions(benchmark::State& state) {
   state.counters["regions"] = static_cast<double>(rs.regions);
 }
 
+// The regions method with an agent: up given, radius 0.05 m, height 1.0 m, step 0.15 m.
+void BM_RegionsAgent(benchmark::State& state) {
+  const Input& in = input(state.range(0));
+  const dn::DepthImage f = dn::bilateral_filter(in.frame.depth, in.config.filter);
+  dn::PointGrid g =
+      dn::backproject(f, in.config.camera.intrinsics, in.config.camera.camera_to_world);
+  const dn::Vec3f camera = g.camera_center;
+  const dn::SurfaceMesh mesh = dn::triangulate(std::move(g), f, in.config.triangulate);
+  dn::ConnectConfig connect = in.config.connect;
+  connect.agent_radius = 0.05;
+  connect.agent_height = 1.0;
+  connect.step_height = 0.15;
+  dn::RegionStats rs;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(dn::build_regions(mesh, f.width, camera, in.config.regions,
+                                               in.config.unify, connect, &rs, dn::Vec3f::UnitZ()));
+  }
+  state.counters["eroded"] = static_cast<double>(rs.eroded_triangles);
+}
+
 // The whole job with --method regions: decode the PNG, build, serialise the JSON.
 void BM_PngToJsonRegions(benchmark::State& state) {
   const Input& in = input(state.range(0));
@@ -127,6 +147,7 @@ BENCHMARK(BM_Filter)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Mesh)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Unify)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Regions)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RegionsAgent)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ConnectAndGraph)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WriteJson)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PngToJson)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);

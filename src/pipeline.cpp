@@ -46,9 +46,23 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
         build_regions(r.surface, grid_width, *camera, config.regions, config.unify, config.connect,
                       &rs, known ? std::optional<Vec3f>(known->first) : std::nullopt);
     r.stats.low_clearance_triangles = rs.low_clearance_triangles;
+    r.stats.eroded_triangles = rs.eroded_triangles;
+    r.stats.step_regions = rs.step_regions;
+    r.stats.folded_polygons = rs.folded_polygons;
+    r.stats.failed_regions = rs.failed_regions;
     r.stats.ms.unify = ms_since(t);
     r.stats.regions = rs.regions;
     t = Clock::now();
+    // build_regions set the walkable flags with the up vector it used.
+    if (known) {
+      r.up = known->first;
+      r.up_source = known->second;
+      r.up_confidence = 1;
+    } else if (rs.estimated_up) {
+      r.up = *rs.estimated_up;
+      r.up_source = UpSource::kEstimated;
+      r.up_confidence = rs.up_confidence;
+    }
   } else {
     const PolygonSet polygons = unify_surfaces(r.surface, config.unify);
     r.stats.ms.unify = ms_since(t);
@@ -57,21 +71,21 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
     r.stats.plane_rejections = polygons.plane_rejections;
     t = Clock::now();
     r.navmesh = connect_polygons(polygons, r.surface, config.unify, config.connect);
-  }
-  // Up: given, else the world +Z of a posed frame, else estimated from the scene.
-  if (known) {
-    r.up = known->first;
-    r.up_source = known->second;
-    r.up_confidence = 1;
-  } else if (camera) {
-    const UpEstimate e = estimate_up(r.navmesh, *camera);
-    if (e.found) {
-      r.up = e.up;
-      r.up_source = UpSource::kEstimated;
-      r.up_confidence = e.confidence;
+    // Up: given, else the world +Z of a posed frame, else estimated from the scene.
+    if (known) {
+      r.up = known->first;
+      r.up_source = known->second;
+      r.up_confidence = 1;
+    } else if (camera) {
+      const UpEstimate e = estimate_up(r.navmesh, *camera);
+      if (e.found) {
+        r.up = e.up;
+        r.up_source = UpSource::kEstimated;
+        r.up_confidence = e.confidence;
+      }
     }
+    if (r.up) apply_slope_limit(r.navmesh, *r.up, config.connect.max_slope);
   }
-  if (r.up) apply_slope_limit(r.navmesh, *r.up, config.connect.max_slope);
   r.stats.ms.connect = ms_since(t);
   t = Clock::now();
   r.graph = build_search_graph(r.navmesh);
@@ -130,7 +144,19 @@ void validate(const BuildConfig& c) {
   require(c.regions.max_verts_per_poly == 0 || c.regions.max_verts_per_poly >= 3,
           "--max-verts-per-poly: must be 0 (unlimited) or at least 3");
   require(finite_at_least(c.connect.agent_height, 0) && c.connect.agent_height < 100,
-          "--agent-height: must be finite and >= 0 m");
+          "--agent-height: must be finite and in 0..100 m");
+  require(finite_at_least(c.connect.agent_radius, 0) && c.connect.agent_radius < 10,
+          "--agent-radius: must be finite and in 0..10 m");
+  require(finite_at_least(c.connect.step_height, 0) && c.connect.step_height < 10,
+          "--step-height: must be finite and in 0..10 m");
+  if (c.method == Method::kUnify) {
+    for (const auto& [value, name] : {std::pair{c.connect.agent_height, "--agent-height"},
+                                      std::pair{c.connect.agent_radius, "--agent-radius"},
+                                      std::pair{c.connect.step_height, "--step-height"}}) {
+      require(value == 0,
+              std::string(name) + ": needs --method regions (the published method has no agent)");
+    }
+  }
   require(finite_at_least(c.connect.min_component_area, 0),
           "--min-component-area: must be finite and >= 0");
   require(finite_at_least(c.connect.max_slope, 0) && c.connect.max_slope <= 90,

@@ -161,6 +161,26 @@ TEST_F(Cli, AbsurdParameters) {
   expect_bad(base + "--components blob", "--components");
   expect_bad(base + "--phi-test banana", "--phi-test");
   expect_bad(base + "--no-such-option", "no-such-option");
+  expect_bad(base + "--agent-radius -0.1", "--agent-radius");
+  expect_bad(base + "--agent-height -1", "--agent-height");
+  expect_bad(base + "--step-height nan", "--step-height");
+  expect_bad(base + "--up nan,0,1", "--up");
+  expect_bad(base + "--method unify --agent-radius 0.05", "--method regions");
+}
+
+TEST_F(Cli, AgentOptionsAreRecorded) {
+  make_table("t.png");
+  ASSERT_EQ(
+      depthnav("build " + path("t.png") + " --pose " + path("t.png.gt.json") + " -o " +
+               path("out.json") + " --agent-radius 0.05 --agent-height 1.0 --step-height 0.1"),
+      0)
+      << output_;
+  EXPECT_NE(output_.find("agent: radius 0.050 m eroded"), std::string::npos) << output_;
+  std::ifstream in(path("out.json"));
+  const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("\"agent_radius\":0.05"), std::string::npos);
+  EXPECT_NE(json.find("\"step_height\":0.1"), std::string::npos);
+  EXPECT_NE(json.find("\"eroded_triangles\": "), std::string::npos);
 }
 
 TEST_F(Cli, BadSideFiles) {

@@ -3,9 +3,11 @@
 
 #include <cmath>
 #include <map>
+#include <numbers>
 
 #include "depthnav/error.hpp"
 #include "depthnav/navmesh.hpp"
+#include "depthnav/path.hpp"
 #include "depthnav/pipeline.hpp"
 #include "support.hpp"
 
@@ -127,4 +129,248 @@ TEST(Walkability, AgentHeightNeedsClearance) {
   test::SceneCase c = test::table_case(false, 1, Method::kRegions);
   c.config.connect.agent_height = -1;
   EXPECT_THROW(build_from_depth(c.frame.depth, c.config), Error);
+}
+
+namespace {
+
+// The table scene's ground truth (see synth.hpp), on the table-top plane z = 0.61 m.
+constexpr double kTableX = 0.535, kTableY = 0.345, kTableZ = 0.61;
+constexpr double kBoxX0 = 0.05, kBoxX1 = 0.35, kBoxY0 = -0.10, kBoxY1 = 0.20;
+
+// Distance from (x, y) to the box's footprint (0 inside it).
+double box_distance(double x, double y) {
+  const double dx = std::max({kBoxX0 - x, 0.0, x - kBoxX1});
+  const double dy = std::max({kBoxY0 - y, 0.0, y - kBoxY1});
+  return std::hypot(dx, dy);
+}
+
+// Distance from (x, y) inside the table top to its edge (negative outside).
+double table_edge_distance(double x, double y) {
+  return std::min({x + kTableX, kTableX - x, y + kTableY, kTableY - y});
+}
+
+// Points every `step` metres along the boundary of every walkable table-top polygon.
+std::vector<Vec3f> table_top_boundary(const NavMesh& m, float step) {
+  std::vector<Vec3f> out;
+  for (int32_t p = 0; p < static_cast<int32_t>(m.polygons.size()); ++p) {
+    if (!m.polygons[p].walkable) continue;
+    const auto vs = m.vertices_of(p);
+    if (std::abs(m.vertices[vs[0]].z() - kTableZ) > 0.03f) continue;
+    for (size_t i = 0; i < vs.size(); ++i) {
+      const Vec3f &a = m.vertices[vs[i]], &b = m.vertices[vs[(i + 1) % vs.size()]];
+      const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
+      for (int k = 0; k < n; ++k) out.push_back(a + (static_cast<float>(k) / n) * (b - a));
+    }
+  }
+  return out;
+}
+
+double walkable_area_at(const NavMesh& m, double z) {
+  double area = 0;
+  for (int32_t p = 0; p < static_cast<int32_t>(m.polygons.size()); ++p) {
+    if (m.polygons[p].walkable && std::abs(m.vertices[m.vertices_of(p)[0]].z() - z) < 0.03)
+      area += m.polygons[p].area;
+  }
+  return area;
+}
+
+// The true walkable table-top area after erosion by `radius`, as the camera sees it: points of
+// a 5 mm grid whose disc of that radius lies on the table top, clear of the box, and observed
+// (every one of 25 points of the disc projects onto a pixel that sees the table top).
+double true_eroded_table_area(const SynthFrame& f, double radius) {
+  int32_t top = -1;
+  for (size_t s = 0; s < f.surfaces.size(); ++s) {
+    if (f.surfaces[s].name == "table_top") top = static_cast<int32_t>(s);
+  }
+  const Eigen::Matrix4d to_camera = f.camera_to_world.inverse();
+  const Intrinsics& k = f.intrinsics;
+  auto sees_top = [&](double x, double y) {
+    const Eigen::Vector4d c = to_camera * Eigen::Vector4d(x, y, kTableZ, 1.0);
+    if (c.z() <= 0) return false;
+    const long u = std::lround(k.fx * c.x() / c.z() + k.cx);
+    const long v = std::lround(k.fy * c.y() / c.z() + k.cy);
+    if (u < 0 || v < 0 || u >= k.width || v >= k.height) return false;
+    return f.surface_of_pixel[static_cast<size_t>(v) * k.width + u] == top;
+  };
+  constexpr double kStep = 0.005;
+  double area = 0;
+  for (double x = -kTableX; x <= kTableX; x += kStep) {
+    for (double y = -kTableY; y <= kTableY; y += kStep) {
+      if (table_edge_distance(x, y) < radius || box_distance(x, y) < radius) continue;
+      bool seen = sees_top(x, y);
+      for (int a = 0; a < 16 && seen; ++a) {
+        const double t = a * std::numbers::pi / 8;
+        seen = sees_top(x + radius * std::cos(t), y + radius * std::sin(t));
+        if (seen && a % 2 == 0)
+          seen = sees_top(x + 0.5 * radius * std::cos(t), y + 0.5 * radius * std::sin(t));
+      }
+      if (seen) area += kStep * kStep;
+    }
+  }
+  return area;
+}
+
+// Shortest path from p to q around the front (y < 0) of the box footprint dilated by r: the
+// front chain of the convex hull of p, q and the rounded rectangle (arcs sampled finely).
+double shortest_around_box_front(Eigen::Vector2d p, Eigen::Vector2d q, double r) {
+  std::vector<Eigen::Vector2d> pts = {p, q};
+  const Eigen::Vector2d corners[4] = {
+      {kBoxX0, kBoxY0}, {kBoxX1, kBoxY0}, {kBoxX1, kBoxY1}, {kBoxX0, kBoxY1}};
+  for (const auto& c : corners) {
+    for (int a = 0; a < 3600; ++a) {
+      const double t = a * 2 * std::numbers::pi / 3600;
+      pts.push_back(c + r * Eigen::Vector2d(std::cos(t), std::sin(t)));
+    }
+  }
+  std::sort(pts.begin(), pts.end(), [](const auto& a, const auto& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+  };
+  // The lower hull (Andrew's monotone chain), from the leftmost to the rightmost point: p to q.
+  std::vector<Eigen::Vector2d> lower;
+  for (const auto& pt : pts) {
+    while (lower.size() >= 2 && cross(lower[lower.size() - 2], lower.back(), pt) <= 0)
+      lower.pop_back();
+    lower.push_back(pt);
+  }
+  double length = 0;
+  for (size_t i = 1; i < lower.size(); ++i) length += (lower[i] - lower[i - 1]).norm();
+  return length;
+}
+
+struct Pose {
+  bool noise;
+  uint64_t seed;
+  double yaw, pitch;
+};
+
+const Pose kPoses[] = {
+    {false, 1, 0, -1}, {true, 1, 0, -1}, {true, 2, 0, -1}, {true, 3, 12, 48}, {false, 1, -10, 35}};
+
+}  // namespace
+
+TEST(Walkability, AgentRadiusKeepsClearOfDropsAndTheBox) {
+  constexpr double kRadius = 0.05;
+  for (const Pose& pose : kPoses) {
+    SynthConfig s;
+    s.noise = pose.noise;
+    s.seed = pose.seed;
+    s.yaw_deg = pose.yaw;
+    s.pitch_deg = pose.pitch;
+    const SynthFrame f = render_scene(s);
+    BuildConfig config;
+    config.camera.camera_to_world = f.camera_to_world;
+    config.connect.agent_radius = kRadius;
+    const BuildResult r = build_from_depth(f.depth, config);
+    const std::string where = "noise " + std::to_string(pose.noise) + " seed " +
+                              std::to_string(pose.seed) + " yaw " + std::to_string(pose.yaw);
+    EXPECT_GT(r.stats.eroded_triangles, 0) << where;
+    EXPECT_LE(r.navmesh.polygons.size(), 200u) << where;
+    // No walkable table-top point within the radius (less 5 mm) of the edge or the box.
+    double nearest_edge = INFINITY, nearest_box = INFINITY;
+    for (const Vec3f& p : table_top_boundary(r.navmesh, 0.002f)) {
+      nearest_edge = std::min(nearest_edge, table_edge_distance(p.x(), p.y()));
+      nearest_box = std::min(nearest_box, box_distance(p.x(), p.y()));
+    }
+    EXPECT_GE(nearest_edge, kRadius - 0.005) << where;
+    EXPECT_GE(nearest_box, kRadius - 0.005) << where;
+    // It still covers the walkable area the camera sees, eroded.
+    const double truth = true_eroded_table_area(f, kRadius);
+    const double got = walkable_area_at(r.navmesh, kTableZ);
+    EXPECT_GT(got, 0.95 * truth) << where;
+    EXPECT_LT(got, 1.02 * truth) << where;
+    std::printf(
+        "[ radius  ] %s: %zu polygons, table top %.4f of %.4f m^2 (%.1f%%), nearest edge "
+        "%.4f m, box %.4f m\n",
+        where.c_str(), r.navmesh.polygons.size(), got, truth, 100 * got / truth, nearest_edge,
+        nearest_box);
+  }
+}
+
+TEST(Walkability, PathAroundTheBoxKeepsTheRadius) {
+  constexpr double kRadius = 0.05;
+  for (bool noise : {false, true}) {
+    test::SceneCase c = test::table_case(noise, 1, Method::kRegions);
+    c.config.connect.agent_radius = kRadius;
+    const BuildResult r = build_from_depth(c.frame.depth, c.config);
+    const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitZ());
+    PathQuery q;
+    q.from = {-0.05f, 0.05f, 0.61f};
+    q.to = {0.45f, 0.05f, 0.61f};
+    const PathResult p = find_path(index, q);
+    ASSERT_TRUE(p.found) << "noise " << noise;
+    double nearest = INFINITY;
+    for (size_t i = 1; i < p.points.size(); ++i) {
+      const Vec3f &a = p.points[i - 1], &b = p.points[i];
+      for (int k = 0; k <= 200; ++k) {
+        const Vec3f x = a + (k / 200.0f) * (b - a);
+        nearest = std::min(nearest, box_distance(x.x(), x.y()));
+      }
+    }
+    EXPECT_GE(nearest, kRadius - 0.005) << "noise " << noise;
+    const double truth =
+        shortest_around_box_front({q.from.x(), q.from.y()}, {q.to.x(), q.to.y()}, kRadius);
+    EXPECT_LE(p.length, 1.02 * truth) << "noise " << noise;
+    EXPECT_GE(p.length, 0.98 * truth) << "noise " << noise;
+    std::printf("[ path    ] noise %d: %.4f m (true %.4f m), nearest the box %.4f m\n", noise,
+                p.length, truth, nearest);
+    q.to = {0.0f, 1.5f, 0.0f};  // the floor: 0.61 m is not a step
+    EXPECT_FALSE(find_path(index, q).found);
+  }
+}
+
+TEST(Walkability, StepHeightConnectsTheLowPlatformOnly) {
+  for (bool noise : {false, true}) {
+    SynthConfig s;
+    s.scene = SceneKind::kSteps;
+    s.noise = noise;
+    const SynthFrame f = render_scene(s);
+    auto reachable = [&](double step_height, const Vec3f& from, const Vec3f& to, double radius = 0,
+                         double height = 0) {
+      BuildConfig config;
+      config.camera.camera_to_world = f.camera_to_world;
+      config.connect.step_height = step_height;
+      config.connect.agent_radius = radius;
+      config.connect.agent_height = height;
+      const BuildResult r = build_from_depth(f.depth, config);
+      const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitZ());
+      PathQuery q;
+      q.from = from;
+      q.to = to;
+      q.snap = 0.05;
+      return find_path(index, q).found;
+    };
+    const Vec3f floor(-0.3f, -0.7f, 0.0f), low(-0.3f, 0.0f, 0.1f), high(0.3f, 0.1f, 0.3f);
+    EXPECT_TRUE(reachable(0.15, floor, low)) << "noise " << noise;
+    EXPECT_FALSE(reachable(0.15, floor, high)) << "noise " << noise;
+    EXPECT_FALSE(reachable(0.15, low, high)) << "noise " << noise;
+    EXPECT_FALSE(reachable(0.0, floor, low)) << "noise " << noise;   // off: every riser cuts
+    EXPECT_FALSE(reachable(0.05, floor, low)) << "noise " << noise;  // 0.10 m is too tall
+    EXPECT_TRUE(reachable(0.35, low, high)) << "noise " << noise;    // 0.20 m is low enough
+    // A robot 0.8 m tall and 0.25 m across still climbs the step (and only that one).
+    EXPECT_TRUE(reachable(0.12, floor, low, 0.125, 0.8)) << "noise " << noise;
+    EXPECT_FALSE(reachable(0.12, floor, high, 0.125, 0.8)) << "noise " << noise;
+  }
+}
+
+TEST(Walkability, AgentOptionsNeedRegionsAndSaneValues) {
+  test::SceneCase c = test::table_case(false, 1, Method::kRegions);
+  auto fails = [&](auto edit) {
+    BuildConfig config = c.config;
+    edit(config);
+    EXPECT_THROW(build_from_depth(c.frame.depth, config), Error);
+  };
+  fails([](BuildConfig& b) { b.connect.agent_radius = -0.1; });
+  fails([](BuildConfig& b) { b.connect.step_height = -0.1; });
+  fails([](BuildConfig& b) { b.connect.agent_radius = std::nan(""); });
+  fails([](BuildConfig& b) {
+    b.method = Method::kUnify;
+    b.connect.agent_radius = 0.05;
+  });
+  fails([](BuildConfig& b) {
+    b.method = Method::kUnify;
+    b.connect.step_height = 0.1;
+  });
 }

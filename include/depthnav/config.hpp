@@ -54,9 +54,17 @@ struct ConnectConfig {
   double min_component_area = 0.001;  // [m^2] [Limit: >= 0]
   std::optional<Vec3d> up;            // world up; enables walkability (slope limit)
   double max_slope = 45.0;  // [deg] walkable when the angle between normal and up is at most this
-  // Clearance (--method regions, with --up or --pose): no walkable surface where observed geometry
+  // Clearance (--method regions, with an up vector): no walkable surface where observed geometry
   // lies between 5 cm and agent_height above it (under a low shelf or a table). 0 = off.
   double agent_height = 0.0;  // [m] [Limit: >= 0]
+  // Erosion (--method regions, with an up vector): walkable surfaces shrink by this, so an agent's
+  // centre stays at least agent_radius (measured across up) from every drop-off, obstacle, hole
+  // and unobserved area, like Recast's rcErodeWalkableArea. 0 = off.
+  double agent_radius = 0.0;  // [m] [Limit: >= 0]
+  // Steps (--method regions, with an up vector): a steep surface no taller than this (along up)
+  // between two walkable surfaces is a climbable step: it stays walkable and joins them into one
+  // disjoint mesh; taller ones cut the graph. 0 = off (every steep surface cuts).
+  double step_height = 0.0;  // [m] [Limit: >= 0]
 };
 
 // The regions polygonisation (--method regions): planar regions grown against their fitted plane,

@@ -69,6 +69,10 @@ struct RegionStats {
   int64_t failed_regions = 0;           // that could not be triangulated (left out)
   int64_t folded_polygons = 0;          // not convex once placed in 3D (edge-on slivers, left out)
   int64_t low_clearance_triangles = 0;  // walkable triangles under geometry lower than agent_height
+  int64_t eroded_triangles = 0;         // walkable triangles within agent_radius of an edge
+  int64_t step_regions = 0;             // steep regions that are climbable steps
+  std::optional<Vec3f> estimated_up;    // when no up was given: the one estimated from the regions
+  double up_confidence = 0;             // of estimated_up (as UpEstimate::confidence)
 };
 
 // The regions method on a per-frame mesh from `triangulate` (its vertex index is the pixel index,
@@ -77,8 +81,13 @@ struct RegionStats {
 // with holes in image space (where the loops are exact) and merged into convex polygons of at most
 // max_verts_per_poly vertices (Hertel-Mehlhorn). Vertices are placed on their region's plane along
 // the camera ray. Disjoint meshes, speck removal and portals as connect_polygons.
-// With an up vector known beforehand (`up`) and connect.agent_height > 0, triangles of walkable
-// regions with observed points between 5 cm and agent_height above them are left out first.
+// Up: `up` when given, else estimated from the regions (the largest one facing the camera, see
+// RegionStats::estimated_up). With an up vector, polygons are walkable within connect.max_slope,
+// and the agent options apply: agent_height (triangles of walkable regions with observed points
+// between 5 cm and agent_height above them are left out), step_height (climbable risers stay
+// walkable and join the surfaces they connect) and agent_radius (walkable surfaces eroded, their
+// eroded edges simplified at most 3 mm outwards). Throws Error if an agent option is set and no up
+// vector is known.
 NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& camera,
                       const RegionsConfig& config, const UnifyConfig& unify,
                       const ConnectConfig& connect, RegionStats* stats = nullptr,

@@ -58,6 +58,8 @@ nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input)
   p["min_component_area"] = c.connect.min_component_area;
   p["max_slope"] = c.connect.max_slope;
   p["agent_height"] = c.connect.agent_height;
+  p["agent_radius"] = c.connect.agent_radius;
+  p["step_height"] = c.connect.step_height;
   return p;
 }
 
@@ -134,6 +136,10 @@ void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildC
       {"merges", s.merges},
       {"regions", s.regions},
       {"low_clearance_triangles", s.low_clearance_triangles},
+      {"eroded_triangles", s.eroded_triangles},
+      {"step_regions", s.step_regions},
+      {"folded_polygons", s.folded_polygons},
+      {"failed_regions", s.failed_regions},
       {"valid_pixels", s.valid_pixels},
       {"dropped_components", m.dropped_components},
       {"dropped_polygons", m.dropped_polygons},

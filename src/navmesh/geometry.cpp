@@ -76,6 +76,29 @@ void simplify_chain(const std::vector<Vec3f>& v, const std::vector<int32_t>& cha
   simplify_chain(v, chain, at, last, tolerance, keep);
 }
 
+void simplify_chain_one_sided(const std::vector<Vec3f>& v, const std::vector<int32_t>& chain,
+                              size_t first, size_t last, double tolerance, double inner_tolerance,
+                              const Vec3f& normal, std::vector<uint8_t>& keep) {
+  if (last <= first + 1) return;
+  double worst = 0;
+  size_t at = first;
+  const Vec3f &a = v[chain[first]], &b = v[chain[last]];
+  const Vec3f ab = b - a;
+  const float len2 = ab.squaredNorm();
+  for (size_t i = first + 1; i < last; ++i) {
+    const Vec3f& p = v[chain[i]];
+    const float t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
+    const double d = (a + t * ab - p).norm();
+    const bool inside = normal.dot(ab.cross(p - a)) > 0;  // left of a -> b: the region's side
+    const double excess = d - (inside ? inner_tolerance : tolerance);
+    if (excess > worst) worst = excess, at = i;
+  }
+  if (at == first) return;
+  keep[chain[at]] = 1;
+  simplify_chain_one_sided(v, chain, first, at, tolerance, inner_tolerance, normal, keep);
+  simplify_chain_one_sided(v, chain, at, last, tolerance, inner_tolerance, normal, keep);
+}
+
 void link_shared_edges(NavMesh& m, const std::function<bool(int32_t, int32_t)>& connected) {
   auto key = [](int32_t a, int32_t b) {
     return (static_cast<uint64_t>(static_cast<uint32_t>(a)) << 32) | static_cast<uint32_t>(b);
@@ -95,6 +118,8 @@ void link_shared_edges(NavMesh& m, const std::function<bool(int32_t, int32_t)>& 
     const size_t k = vs.size();
     across.assign(k, -1);
     for (size_t i = 0; i < k; ++i) {
+      // Only mutual owners link (an edge used twice in one direction links once, symmetrically).
+      if (owner.at(key(vs[i], vs[(i + 1) % k])) != p) continue;
       const auto it = owner.find(key(vs[(i + 1) % k], vs[i]));
       if (it != owner.end() && it->second != p && connected(p, it->second)) {
         across[i] = it->second;

@@ -28,10 +28,20 @@ inline bool convex_corner(const Vec3f& u, const Vec3f& v, const Vec3f& w, const 
 void simplify_chain(const std::vector<Vec3f>& vertices, const std::vector<int32_t>& chain,
                     size_t first, size_t last, double tolerance, std::vector<uint8_t>& keep);
 
+// As simplify_chain, for a boundary with its region on the left (about `normal`, the chain running
+// counter-clockwise round the region): a dropped vertex may lie up to `tolerance` [m] outside the
+// simplified edge but only `inner_tolerance` inside it, so the simplified boundary moves at most
+// inner_tolerance outwards (towards what lies beyond it, e.g. an obstacle an eroded edge keeps
+// clear of).
+void simplify_chain_one_sided(const std::vector<Vec3f>& vertices, const std::vector<int32_t>& chain,
+                              size_t first, size_t last, double tolerance, double inner_tolerance,
+                              const Vec3f& normal, std::vector<uint8_t>& keep);
+
 // Fills the mesh's neighbour lists and portals from the polygons' shared edges: polygons p and q
 // are neighbours when they share an edge (as u -> v on one and v -> u on the other) and
 // connected(p, q) holds; one portal per run of consecutive edges shared with the same neighbour,
-// numbered in polygon order, then loop order (as connect_polygons numbers them).
+// numbered in polygon order, then loop order (as connect_polygons numbers them). An edge that
+// several polygons use in the same direction links only its last user, so links stay symmetric.
 void link_shared_edges(NavMesh& mesh, const std::function<bool(int32_t, int32_t)>& connected);
 
 }  // namespace depthnav::detail

@@ -5,7 +5,9 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numbers>
+#include <queue>
 #include <unordered_map>
 
 #include "depthnav/error.hpp"
@@ -55,8 +57,10 @@ bool in_triangle(const P2& p, const P2& a, const P2& b, const P2& c) {
 }
 
 // Ear clipping of a simple counter-clockwise polygon (indices into pts, duplicates allowed for hole
-// bridges). Returns false if it gets stuck (the polygon is not simple).
-bool ear_clip(const std::vector<P2>& pts, std::vector<int32_t> ring,
+// bridges). Ears for which `flat(a, b, c)` holds (no area once placed in 3D) are clipped but not
+// output. Returns false if it gets stuck (the polygon is not simple).
+template <class Flat>
+bool ear_clip(const std::vector<P2>& pts, std::vector<int32_t> ring, const Flat& flat,
               std::vector<std::array<int32_t, 3>>& out) {
   size_t guard = 0;
   while (ring.size() > 3) {
@@ -84,14 +88,15 @@ bool ear_clip(const std::vector<P2>& pts, std::vector<int32_t> ring,
         if (in_triangle(q, a, b, c)) ear = false;
       }
       if (!ear) continue;
-      out.push_back({ia, ib, ic});
+      if (!flat(ia, ib, ic)) out.push_back({ia, ib, ic});
       ring.erase(ring.begin() + static_cast<std::ptrdiff_t>(k));
       clipped = true;
       break;
     }
     if (!clipped || ++guard > 1000000) return false;
   }
-  if (ring.size() == 3 && cross2(pts[ring[0]], pts[ring[1]], pts[ring[2]]) > 0) {
+  if (ring.size() == 3 && cross2(pts[ring[0]], pts[ring[1]], pts[ring[2]]) > 0 &&
+      !flat(ring[0], ring[1], ring[2])) {
     out.push_back({ring[0], ring[1], ring[2]});
   }
   return true;
@@ -158,6 +163,29 @@ struct Region {
   std::vector<std::vector<int32_t>> loops;      // mesh vertex ids
   std::vector<std::vector<int32_t>> neighbors;  // region across each loop edge, -1 none
 };
+
+// What a region is to an agent (with an up vector; without one every region is kWalkable).
+enum class Walk : uint8_t {
+  kBlocked,   // steeper than max_slope: an obstacle
+  kWalkable,  // within max_slope of up
+  kStep,      // steep, but no taller than step_height between two walkable regions: climbable
+};
+
+// The signed distance of p from a region's plane [m] (positive on the normal's side).
+double plane_distance(const Region& r, const Vec3d& p) {
+  return r.normal.dot(p - r.centre);
+}
+
+// v moved along the camera ray onto region r's plane (v itself when the ray is nearly parallel to
+// the plane or the move would more than halve or double the range).
+Vec3f along_ray_onto(const Region& r, const Vec3f& v, const Vec3f& camera) {
+  const Vec3d d = (v - camera).cast<double>();
+  const double facing = r.normal.dot(d);
+  if (std::abs(facing) <= 1e-9 * d.norm()) return v;
+  const double t = r.normal.dot(r.centre - camera.cast<double>()) / facing;
+  if (!(t > 0.5 && t < 2.0)) return v;
+  return (camera.cast<double>() + t * d).cast<float>();
+}
 
 // A convex polygon of one region (mesh vertex ids, counter-clockwise in image space).
 struct Poly {
@@ -262,7 +290,8 @@ std::vector<Region> grow_regions(const SurfaceMesh& mesh, const Vec3f& camera,
     if (r < 0) r = -1;
   }
   // Fill pinholes and ragged rims left by noise: a triangle that no region took joins the region
-  // that at least two of its neighbours belong to (a few passes).
+  // that at least two of its neighbours belong to (a few passes), if its corners lie near that
+  // region's plane (not a triangle bridging a silhouette to the surface behind it).
   for (int pass = 0; pass < 4; ++pass) {
     bool changed = false;
     for (int32_t t = 0; t < t_count; ++t) {
@@ -276,6 +305,13 @@ std::vector<Region> grow_regions(const SurfaceMesh& mesh, const Vec3f& camera,
                            : n[1] >= 0 && n[1] == n[2]                 ? n[1]
                                                                        : -1;
       if (pick < 0) continue;
+      bool near = true;
+      for (int32_t v : mesh.triangles[t]) {
+        const double tol = 2 * (config.min_distance +
+                                config.noise_multiple * kinect_axial_sigma((V[v] - camera).norm()));
+        near = near && std::abs(plane_distance(regions[pick], V[v].cast<double>())) <= tol;
+      }
+      if (!near) continue;
       region[t] = pick;
       regions[pick].area += mesh.areas[t];
       changed = true;
@@ -286,19 +322,116 @@ std::vector<Region> grow_regions(const SurfaceMesh& mesh, const Vec3f& camera,
   return regions;
 }
 
-// 1b. Clearance: walkable triangles with observed points between `kClearanceGap` and
-//     `agent_height` above their centre (in a 2 cm column along up) leave their region.
-void remove_low_clearance(const SurfaceMesh& mesh, const std::vector<Region>& regions,
-                          const Vec3f& up, double max_slope, double agent_height,
-                          std::vector<int32_t>& region, RegionStats& st) {
-  constexpr float kClearanceGap = 0.05f;  // [m] ignores the surface itself and its noise
-  constexpr float kCell = 0.02f;          // [m]
-  const Vec3f ax = up.unitOrthogonal(), ay = up.cross(ax);
+// The up vector from the regions: the normal of the largest region that faces the camera (the
+// floor or a table top). Confidence: the share of all region area within 10 degrees of it.
+UpEstimate estimate_up_from_regions(const std::vector<Region>& regions, const Vec3f& camera) {
+  UpEstimate out;
+  int32_t best = -1;
+  double total = 0;
+  for (int32_t r = 0; r < static_cast<int32_t>(regions.size()); ++r) {
+    total += regions[r].area;
+    if (plane_distance(regions[r], camera.cast<double>()) <= 0) continue;  // faces away
+    if (best < 0 || regions[r].area > regions[best].area) best = r;
+  }
+  if (best < 0 || !(total > 0)) return out;
+  const Vec3d up = regions[best].normal;
+  const double cos10 = std::cos(10.0 * std::numbers::pi / 180.0);
+  double agree = 0;
+  for (const Region& r : regions) {
+    if (r.normal.dot(up) > cos10) agree += r.area;
+  }
+  out.up = up.cast<float>();
+  out.confidence = agree / total;
+  out.found = true;
+  return out;
+}
+
+// 1a. Walkability of every region: slope within max_slope of up, or a step (step_height > 0): a
+//     steeper region whose extent along up is at most step_height and that touches two walkable
+//     regions at heights at least half its extent apart (a riser between a lower and an upper
+//     surface).
+std::vector<Walk> classify_regions(const SurfaceMesh& mesh, const std::vector<int32_t>& region,
+                                   const std::vector<Region>& regions, const Vec3f& up,
+                                   double max_slope, double step_height, RegionStats& st) {
+  const int32_t r_count = static_cast<int32_t>(regions.size());
   const double cos_slope = std::cos(max_slope * std::numbers::pi / 180.0);
-  // Heights of the mesh's used vertices, binned in 2 cm columns along up.
+  std::vector<Walk> walk(r_count, Walk::kBlocked);
+  for (int32_t r = 0; r < r_count; ++r) {
+    if (regions[r].normal.dot(up.cast<double>()) >= cos_slope) walk[r] = Walk::kWalkable;
+  }
+  if (step_height <= 0) return walk;
+  // Per steep region: its height range, and the mean contact height with each walkable region.
+  std::vector<float> lo(r_count, INFINITY), hi(r_count, -INFINITY);
+  std::map<std::pair<int32_t, int32_t>, std::pair<double, int64_t>> contact;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const int32_t r = region[t];
+    if (r < 0 || walk[r] != Walk::kBlocked) continue;
+    const auto& tri = mesh.triangles[t];
+    for (int i = 0; i < 3; ++i) {
+      const float h = mesh.vertices[tri[i]].dot(up);
+      lo[r] = std::min(lo[r], h), hi[r] = std::max(hi[r], h);
+      const int32_t tw = mesh.twins[3 * t + i];
+      if (tw < 0 || region[tw / 3] < 0 || walk[region[tw / 3]] != Walk::kWalkable) continue;
+      auto& c = contact[{r, region[tw / 3]}];
+      c.first += 0.5 * (h + mesh.vertices[tri[(i + 1) % 3]].dot(up));
+      ++c.second;
+    }
+  }
+  std::vector<double> c_lo(r_count, INFINITY), c_hi(r_count, -INFINITY);
+  for (const auto& [key, sum] : contact) {
+    const double h = sum.first / static_cast<double>(sum.second);
+    c_lo[key.first] = std::min(c_lo[key.first], h);
+    c_hi[key.first] = std::max(c_hi[key.first], h);
+  }
+  for (int32_t r = 0; r < r_count; ++r) {
+    if (walk[r] != Walk::kBlocked || !(hi[r] >= lo[r])) continue;
+    const double extent = hi[r] - lo[r];
+    if (extent <= step_height && c_hi[r] - c_lo[r] >= 0.5 * extent) {
+      walk[r] = Walk::kStep;
+      ++st.step_regions;
+    }
+  }
+  return walk;
+}
+
+// Every vertex of a region triangle moved along its camera ray onto the plane of the lowest-
+// numbered region using it (other vertices stay put): the boundary geometry the erosion and the
+// simplification measure, free of the sensor's noise along the rays.
+std::vector<Vec3f> place_on_region_planes(const SurfaceMesh& mesh,
+                                          const std::vector<int32_t>& region,
+                                          const std::vector<Region>& regions, const Vec3f& camera) {
+  std::vector<int32_t> owner(mesh.vertices.size(), -1);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (region[t] < 0) continue;
+    for (int32_t v : mesh.triangles[t]) {
+      if (owner[v] < 0 || region[t] < owner[v]) owner[v] = region[t];
+    }
+  }
+  std::vector<Vec3f> placed = mesh.vertices;
+  for (size_t v = 0; v < placed.size(); ++v) {
+    if (owner[v] >= 0) placed[v] = along_ray_onto(regions[owner[v]], mesh.vertices[v], camera);
+  }
+  return placed;
+}
+
+// 1b. Clearance: walkable triangles with observed points between `gap` (5 cm, or 2 cm more than a
+//     step) and `agent_height` above their centre (in a 2 cm column along up) leave their region.
+//     Only points of surfaces facing within 60 degrees of up or down count (not walls beside them).
+void remove_low_clearance(const SurfaceMesh& mesh, std::vector<Region>& regions,
+                          const std::vector<Walk>& walk, const Vec3f& up, double agent_height,
+                          double step_height, std::vector<int32_t>& region,
+                          std::vector<uint8_t>& low_clearance, RegionStats& st) {
+  constexpr float kClearanceGap = 0.05f;  // [m] ignores the surface itself and its noise
+  // ...and the lip of a step beside it (2 cm columns reach across the riser).
+  const float gap = std::max(kClearanceGap, static_cast<float>(step_height) + 0.02f);
+  constexpr float kCell = 0.02f;  // [m]
+  const Vec3f ax = up.unitOrthogonal(), ay = up.cross(ax);
+  // Heights of the vertices of overhead-capable triangles (facing within 60 degrees of up or
+  // down; walls and risers beside a surface are not over it), binned in 2 cm columns along up.
   std::vector<uint8_t> used(mesh.vertices.size(), 0);
-  for (const auto& tri : mesh.triangles) {
-    for (int32_t v : tri) used[v] = 1;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (std::abs(mesh.normals[t].dot(up)) < 0.5f) continue;
+    for (int32_t v : mesh.triangles[t]) used[v] = 1;
   }
   float x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
   for (size_t v = 0; v < used.size(); ++v) {
@@ -324,22 +457,141 @@ void remove_low_clearance(const SurfaceMesh& mesh, const std::vector<Region>& re
   for (size_t v = 0; v < used.size(); ++v) {
     if (used[v]) heights[fill[cell(mesh.vertices[v])]++] = mesh.vertices[v].dot(up);
   }
+  for (size_t c = 0; c + 1 < start.size(); ++c) {
+    std::sort(heights.begin() + start[c], heights.begin() + start[c + 1]);
+  }
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const int32_t r = region[t];
-    if (r < 0 || regions[r].normal.dot(up.cast<double>()) < cos_slope) continue;  // not walkable
+    if (r < 0 || walk[r] != Walk::kWalkable) continue;
     const auto& tri = mesh.triangles[t];
     const Vec3f c = (mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3.0f;
     const float h = c.dot(up);
     const size_t k = cell(c);
-    for (int32_t i = start[k]; i < start[k + 1]; ++i) {
-      const float above = heights[i] - h;
-      if (above > kClearanceGap && above < agent_height) {
-        region[t] = -1;
-        ++st.low_clearance_triangles;
-        break;
+    // The lowest point of the column more than the gap above: is it lower than the agent?
+    const auto first =
+        std::upper_bound(heights.begin() + start[k], heights.begin() + start[k + 1], h + gap);
+    if (first != heights.begin() + start[k + 1] && *first - h < agent_height) {
+      regions[r].area -= mesh.areas[t];
+      region[t] = -1;
+      low_clearance[t] = 1;
+      ++st.low_clearance_triangles;
+    }
+  }
+}
+
+// 1c. Erosion by the agent radius (cf. Recast's rcErodeWalkableArea): triangles of walkable and
+//     step regions with a corner closer than `radius` (across up, on the region planes) to a
+//     blocking edge leave their region. Blocking: a mesh border (depth discontinuity, image
+//     border), a blocked region, a low-clearance triangle, or an unassigned triangle steeper than
+//     max_slope (unassigned level triangles are noise pinholes, and unassigned ones at the foot or
+//     lip of a step are its crease, not obstacles). The nearest
+//     blocking edge is propagated over the mesh from triangle to neighbour (Dijkstra), so the
+//     distance is measured along the walkable surface, within the radius only.
+void erode_walkable(const SurfaceMesh& mesh, const std::vector<Vec3f>& placed,
+                    const std::vector<Walk>& walk, const std::vector<uint8_t>& low_clearance,
+                    const Vec3f& up, double max_slope, double radius, double step_height,
+                    std::vector<int32_t>& region, std::vector<Region>& regions, RegionStats& st) {
+  const int32_t t_count = static_cast<int32_t>(mesh.triangles.size());
+  const Vec3f ax = up.unitOrthogonal(), ay = up.cross(ax);
+  const float cos_slope = static_cast<float>(std::cos(max_slope * std::numbers::pi / 180.0));
+  // Blocking edges within this height of a point count (a walkable surface rises at most
+  // radius * tan(slope) over the radius, plus a step and the noise).
+  const float max_rise = static_cast<float>(
+      radius * std::tan(std::min(max_slope, 60.0) * std::numbers::pi / 180.0) + step_height + 0.02);
+  auto open = [&](int32_t t) { return region[t] >= 0 && walk[region[t]] != Walk::kBlocked; };
+  // Unassigned triangles within 3 triangles of a step (the rounded, noisy creases at its foot and
+  // lip) belong to the step for this purpose: they are not obstacles.
+  std::vector<uint8_t> crease(t_count, 0);
+  {
+    std::vector<int32_t> ring, next;
+    for (int32_t t = 0; t < t_count; ++t) {
+      if (region[t] >= 0 && walk[region[t]] == Walk::kStep) ring.push_back(t);
+    }
+    for (int depth = 0; depth < 3 && !ring.empty(); ++depth) {
+      next.clear();
+      for (int32_t t : ring) {
+        for (int i = 0; i < 3; ++i) {
+          const int32_t tw = mesh.twins[3 * t + i];
+          if (tw < 0 || region[tw / 3] >= 0 || low_clearance[tw / 3] || crease[tw / 3]) continue;
+          crease[tw / 3] = 1;
+          next.push_back(tw / 3);
+        }
+      }
+      ring.swap(next);
+    }
+  }
+  auto blocking = [&](int32_t h) {
+    const int32_t tw = mesh.twins[h];
+    if (tw < 0) return true;
+    const int32_t u = tw / 3;
+    if (open(u) || crease[u]) return false;
+    if (region[u] >= 0 || low_clearance[u]) return true;
+    return mesh.normals[u].dot(up) < cos_slope;
+  };
+  struct Segment {
+    Eigen::Vector2f a, b;
+    float height;
+  };
+  std::vector<Segment> segments;
+  auto flat = [&](const Vec3f& p) { return Eigen::Vector2f(p.dot(ax), p.dot(ay)); };
+  // Every vertex across up (x, y) and along it (z).
+  std::vector<Vec3f> across(placed.size());
+  for (size_t v = 0; v < placed.size(); ++v) {
+    across[v] = Vec3f(placed[v].dot(ax), placed[v].dot(ay), placed[v].dot(up));
+  }
+  // Distance across up from triangle t's nearest corner to segment s (inf if far above/below).
+  auto distance = [&](int32_t t, const Segment& s) {
+    float best = INFINITY;
+    const Eigen::Vector2f ab = s.b - s.a;
+    const float len2 = ab.squaredNorm();
+    for (int32_t v : mesh.triangles[t]) {
+      if (std::abs(across[v].z() - s.height) > max_rise) continue;
+      const Eigen::Vector2f q = across[v].head<2>();
+      const float f = len2 > 0 ? std::clamp((q - s.a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
+      best = std::min(best, (s.a + f * ab - q).norm());
+    }
+    return best;
+  };
+  using Item = std::tuple<float, int32_t, int32_t>;  // distance, triangle, segment
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+  const float r = static_cast<float>(radius);
+  std::vector<float> best(t_count, r);
+  for (int32_t t = 0; t < t_count; ++t) {
+    if (!open(t)) continue;
+    const auto& tri = mesh.triangles[t];
+    for (int i = 0; i < 3; ++i) {
+      if (!blocking(3 * t + i)) continue;
+      const Vec3f &a = placed[tri[i]], &b = placed[tri[(i + 1) % 3]];
+      segments.push_back({flat(a), flat(b), 0.5f * (a + b).dot(up)});
+      best[t] = 0;
+      heap.emplace(0.0f, t, static_cast<int32_t>(segments.size() - 1));
+    }
+  }
+  std::vector<uint8_t> done(t_count, 0);
+  std::vector<int32_t> eroded;
+  while (!heap.empty()) {
+    const auto [d, t, s] = heap.top();
+    heap.pop();
+    if (done[t]) continue;
+    done[t] = 1;
+    eroded.push_back(t);
+    for (int i = 0; i < 3; ++i) {
+      const int32_t tw = mesh.twins[3 * t + i];
+      if (tw < 0) continue;
+      const int32_t u = tw / 3;
+      if (done[u] || !open(u)) continue;
+      const float du = distance(u, segments[s]);
+      if (du < best[u]) {
+        best[u] = du;
+        heap.emplace(du, u, s);
       }
     }
   }
+  for (int32_t t : eroded) {
+    regions[region[t]].area -= mesh.areas[t];
+    region[t] = -1;
+  }
+  st.eroded_triangles += static_cast<int64_t>(eroded.size());
 }
 
 // 2. Boundary loops of every region, with the region across each loop edge.
@@ -379,8 +631,13 @@ void trace_loops(const SurfaceMesh& mesh, const std::vector<int32_t>& region,
 }
 
 // 3. The vertices kept on the simplified boundaries (keep[v] != 0).
+// `hold_edge[r]`: region r's boundary to no region (an eroded edge) may move at most
+// kErodedEdgeError outwards.
+constexpr double kErodedEdgeError = 0.003;  // [m]
+
 std::vector<uint8_t> simplify_boundaries(const std::vector<Vec3f>& V,
-                                         const std::vector<Region>& regions, double tolerance) {
+                                         const std::vector<Region>& regions, double tolerance,
+                                         const std::vector<uint8_t>& hold_edge) {
   // 3. Simplify the boundaries: corners where the neighbour changes or three loops meet; each
   //    chain between corners is simplified once (by the lower region id), so both sides agree.
   std::vector<uint8_t> usage(V.size(), 0), keep(V.size(), 0);
@@ -424,7 +681,13 @@ std::vector<uint8_t> simplify_boundaries(const std::vector<Vec3f>& V,
           chain.push_back(loop[i]);
           if (i == to && chain.size() > 1) break;
         }
-        detail::simplify_chain(V, chain, 0, chain.size() - 1, tolerance, keep);
+        if (q < 0 && hold_edge[r]) {
+          detail::simplify_chain_one_sided(V, chain, 0, chain.size() - 1, tolerance,
+                                           std::min(tolerance, kErodedEdgeError),
+                                           regions[r].normal.cast<float>(), keep);
+        } else {
+          detail::simplify_chain(V, chain, 0, chain.size() - 1, tolerance, keep);
+        }
       }
     }
   }
@@ -483,9 +746,12 @@ void restore_crossing_regions(const std::vector<Region>& regions, int grid_width
 }
 
 // 5. Convex polygons: each region triangulated with its holes, then merged (Hertel-Mehlhorn).
+//    Triangles that are flat in 3D (a side's middle vertex within flat_tolerance of the line of the
+//    other two: three vertices of one crease) are left out; they have no area to walk on.
 std::vector<Poly> convex_polygons(const std::vector<Region>& regions,
-                                  const std::vector<uint8_t>& keep, int grid_width,
-                                  int max_verts_per_poly, RegionStats& st) {
+                                  const std::vector<uint8_t>& keep,
+                                  const std::vector<Vec3f>& position, int grid_width,
+                                  int max_verts_per_poly, double flat_tolerance, RegionStats& st) {
   // 5. Triangulate each region (outer loops with their holes), then merge into convex polygons.
   std::vector<Poly> polys;
   const int32_t r_count = static_cast<int32_t>(regions.size());
@@ -532,7 +798,16 @@ std::vector<Poly> convex_polygons(const std::vector<Region>& regions,
     for (size_t o = 0; o < outers.size(); ++o) {
       std::vector<int32_t> ring = outers[o];
       std::vector<std::array<int32_t, 3>> tris;
-      if (!bridge_holes(pts, ring, holes_of[o]) || !ear_clip(pts, ring, tris)) {
+      const Vec3f normal = regions[r].normal.cast<float>();
+      auto flat = [&](int32_t a, int32_t b, int32_t c) {
+        const Vec3f &A = position[ids[a]], &B = position[ids[b]], &C = position[ids[c]];
+        const float longest =
+            std::max({(B - A).squaredNorm(), (C - B).squaredNorm(), (A - C).squaredNorm()});
+        const float twice_area = (B - A).cross(C - A).norm();
+        // height over the longest side = twice_area / sqrt(longest)
+        return twice_area * twice_area <= flat_tolerance * flat_tolerance * longest;
+      };
+      if (!bridge_holes(pts, ring, holes_of[o]) || !ear_clip(pts, ring, flat, tris)) {
         ++st.failed_regions;
         continue;
       }
@@ -572,10 +847,14 @@ std::vector<Poly> convex_polygons(const std::vector<Region>& regions,
           std::vector<int32_t> loop;
           for (size_t k = 1; k < pv.size(); ++k) loop.push_back(pv[(i + k) % pv.size()]);
           for (size_t k = 1; k < qv.size(); ++k) loop.push_back(qv[(j + k) % qv.size()]);
+          // Convex in the image and once placed in 3D (vertices on creases sit off their rays).
           bool convex = true;
           for (size_t k = 0; k < loop.size() && convex; ++k) {
-            convex = cross2(pts[loop[(k + loop.size() - 1) % loop.size()]], pts[loop[k]],
-                            pts[loop[(k + 1) % loop.size()]]) > 0;
+            const int32_t a = loop[(k + loop.size() - 1) % loop.size()], b = loop[k],
+                          c = loop[(k + 1) % loop.size()];
+            convex = cross2(pts[a], pts[b], pts[c]) > 0 &&
+                     detail::convex_corner(position[ids[a]], position[ids[b]], position[ids[c]],
+                                           normal, flat_tolerance);
           }
           if (!convex) continue;
           local_polys[p] = loop;
@@ -605,10 +884,12 @@ struct RegionComponents {
 };
 
 // 6. Disjoint meshes over the region adjacency.
-RegionComponents region_components(const std::vector<Region>& regions, double phi_obstacle,
+RegionComponents region_components(const std::vector<Region>& regions,
+                                   const std::vector<Walk>& walk, double phi_obstacle,
                                    double min_component_area) {
   // 6. Disjoint meshes over the region adjacency (the region rule of connect_polygons: joined if
-  //    the neighbour and the mesh's mean normal are both within phi_obstacle), small ones dropped.
+  //    the neighbour and the mesh's mean normal are both within phi_obstacle; a step joins the
+  //    walkable regions and steps it touches, and only those), small ones dropped.
   const double cos_obstacle = std::cos(phi_obstacle * std::numbers::pi / 180.0);
   const int32_t r_count = static_cast<int32_t>(regions.size());
   std::vector<std::vector<int32_t>> adjacent(r_count);
@@ -638,11 +919,15 @@ RegionComponents region_components(const std::vector<Region>& regions, double ph
       for (int32_t nb : adjacent[q[head]]) {
         if (comp[nb] >= 0) continue;
         const Vec3d& n = regions[nb].normal;
-        if (n.dot(regions[q[head]].normal) <= cos_obstacle ||
-            n.dot(mean.normalized()) <= cos_obstacle)
+        const int32_t from = q[head];
+        if (walk[from] == Walk::kStep || walk[nb] == Walk::kStep) {
+          if (walk[from] == Walk::kBlocked || walk[nb] == Walk::kBlocked) continue;
+        } else if (n.dot(regions[from].normal) <= cos_obstacle ||
+                   n.dot(mean.normalized()) <= cos_obstacle) {
           continue;
+        }
         comp[nb] = id;
-        mean += n * regions[nb].area;
+        if (walk[nb] != Walk::kStep) mean += n * regions[nb].area;
         area += regions[nb].area;
         q.push_back(nb);
       }
@@ -663,33 +948,146 @@ RegionComponents region_components(const std::vector<Region>& regions, double ph
 }
 
 // 7. The navmesh: vertices on their (lowest-numbered) region's plane along the camera ray.
-NavMesh emit_navmesh(const std::vector<Vec3f>& V, const Vec3f& camera,
-                     const std::vector<Region>& regions, const std::vector<Poly>& polys,
-                     const RegionComponents& comps, double convex_tolerance, RegionStats& st) {
-  // 7. The navmesh: vertices on their (lowest-numbered) region's plane along the camera ray.
-  NavMesh out;
-  std::vector<int32_t> owner(V.size(), -1), remap(V.size(), -1);
-  for (const Poly& p : polys) {
-    if (comps.kept_id[comps.of_region[p.region]] < 0) continue;
-    for (int32_t v : p.verts) {
-      if (owner[v] < 0 || p.region < owner[v]) owner[v] = p.region;
+// Where a vertex used by the regions `used` (1..3 distinct, ascending) goes: on the crease of the
+// two most different planes (the point of it nearest the vertex), or the corner of three, when
+// the planes meet at more than 20 degrees and it moves at most `max_move`; else along its camera
+// ray onto the lowest-numbered region's plane. Vertices on a crease lie on both planes, so the
+// polygons either side stay planar and do not fold where they meet.
+Vec3f place_vertex(const Vec3f& v, const Vec3f& camera, const std::vector<Region>& regions,
+                   const std::array<int32_t, 3>& used, int count, double max_move) {
+  const Vec3f on_ray = along_ray_onto(regions[used[0]], v, camera);
+  if (count < 2) return on_ray;
+  const double min_sin = std::sin(20.0 * std::numbers::pi / 180.0);
+  int ia = 0, ib = 1;
+  double best = -1;
+  for (int i = 0; i < count; ++i) {
+    for (int j = i + 1; j < count; ++j) {
+      const double sn = regions[used[i]].normal.cross(regions[used[j]].normal).norm();
+      if (sn > best) best = sn, ia = i, ib = j;
     }
   }
-  for (size_t v = 0; v < V.size(); ++v) {
-    if (owner[v] < 0) continue;
-    const Region& r = regions[owner[v]];
-    const Vec3d d = (V[v] - camera).cast<double>();
-    const double facing = r.normal.dot(d);
-    Vec3f pos = V[v];
-    if (std::abs(facing) > 1e-9 * d.norm()) {
-      const double t = r.normal.dot(r.centre - camera.cast<double>()) / facing;
-      if (t > 0.5 && t < 2.0) pos = (camera.cast<double>() + t * d).cast<float>();
+  if (best < min_sin) return on_ray;
+  const Region &A = regions[used[ia]], &B = regions[used[ib]];
+  const Vec3d p = v.cast<double>();
+  Vec3d x;
+  const int ic = 3 - ia - ib;
+  if (count == 3 && std::abs(A.normal.cross(B.normal).dot(regions[used[ic]].normal)) > 0.3) {
+    const Region& C = regions[used[ic]];
+    Eigen::Matrix3d m;
+    m.row(0) = A.normal.transpose(), m.row(1) = B.normal.transpose(),
+    m.row(2) = C.normal.transpose();
+    x = m.inverse() * Vec3d(A.normal.dot(A.centre), B.normal.dot(B.centre), C.normal.dot(C.centre));
+  } else {
+    // Nearest point of the crease: p + a nA + b nB on both planes.
+    const double c = A.normal.dot(B.normal);
+    const double ra = -plane_distance(A, p), rb = -plane_distance(B, p);
+    const double det = 1 - c * c;
+    x = p + ((ra - c * rb) / det) * A.normal + ((rb - c * ra) / det) * B.normal;
+  }
+  if (!x.allFinite() || (x - p).norm() > max_move) return on_ray;
+  return x.cast<float>();
+}
+
+// 2b. The final position of every boundary vertex (place_vertex over the regions its loops
+//     separate); other vertices stay as measured. Simplification runs on these positions, so a
+//     chain along a crease is exactly straight and keeps no needless vertices.
+std::vector<Vec3f> place_boundary_vertices(const std::vector<Vec3f>& V, const Vec3f& camera,
+                                           const std::vector<Region>& regions) {
+  std::vector<int32_t> slot(V.size(), -1), boundary;  // boundary vertices, in compact slots
+  std::vector<std::array<int32_t, 3>> used;
+  std::vector<uint8_t> used_count;
+  auto add = [&](int32_t v, int32_t r) {
+    if (r < 0) return;
+    if (slot[v] < 0) {
+      slot[v] = static_cast<int32_t>(boundary.size());
+      boundary.push_back(v);
+      used.push_back({-1, -1, -1});
+      used_count.push_back(0);
     }
-    remap[v] = static_cast<int32_t>(out.vertices.size());
-    out.vertices.push_back(pos);
+    auto& u = used[slot[v]];
+    uint8_t& n = used_count[slot[v]];
+    if (std::find(u.begin(), u.begin() + n, r) != u.begin() + n) return;
+    if (n < 3) {
+      u[n++] = r;
+    } else if (r < u[2]) {
+      u[2] = r;
+    }
+    std::sort(u.begin(), u.begin() + n);
+  };
+  for (int32_t r = 0; r < static_cast<int32_t>(regions.size()); ++r) {
+    for (size_t l = 0; l < regions[r].loops.size(); ++l) {
+      const auto& loop = regions[r].loops[l];
+      const auto& nb = regions[r].neighbors[l];
+      for (size_t i = 0; i < loop.size(); ++i) {
+        add(loop[i], r);
+        add(loop[i], nb[i]);
+        add(loop[i], nb[(i + loop.size() - 1) % loop.size()]);
+      }
+    }
+  }
+  std::vector<Vec3f> out = V;
+  for (size_t i = 0; i < boundary.size(); ++i) {
+    const int32_t v = boundary[i];
+    // Moves beyond the noise band of region growing mean the planes do not describe the corner.
+    const double max_move = 0.01 + 3 * kinect_axial_sigma((V[v] - camera).norm());
+    out[v] = place_vertex(V[v], camera, regions, used[i], used_count[i], max_move);
+  }
+  return out;
+}
+
+NavMesh emit_navmesh(const std::vector<Vec3f>& V, const std::vector<Region>& regions,
+                     const std::vector<Walk>& walk, const std::vector<Poly>& polys,
+                     const RegionComponents& comps, double convex_tolerance, RegionStats& st) {
+  // 7. The navmesh: the polygons' vertices at their final positions `V`. Vertices within
+  //    kWeldDistance of each other (several pixels of one corner, placed on its planes) become
+  //    one, at the position of the lowest-numbered; polygons lose the edges that collapse.
+  constexpr float kWeldDistance = 0.002f;  // [m]
+  NavMesh out;
+  std::vector<int32_t> weld(V.size(), -1);  // mesh vertex -> representative mesh vertex
+  {
+    std::vector<int32_t> used;
+    for (const Poly& p : polys) {
+      if (comps.kept_id[comps.of_region[p.region]] < 0) continue;
+      used.insert(used.end(), p.verts.begin(), p.verts.end());
+    }
+    std::sort(used.begin(), used.end());
+    used.erase(std::unique(used.begin(), used.end()), used.end());
+    // Union-find over pairs closer than kWeldDistance (found through a hash grid of that size).
+    std::vector<int32_t> parent(used.size());
+    for (size_t i = 0; i < used.size(); ++i) parent[i] = static_cast<int32_t>(i);
+    auto find = [&](int32_t i) {
+      while (parent[i] != i) i = parent[i] = parent[parent[i]];
+      return i;
+    };
+    auto cell_of = [&](const Vec3f& p) {
+      return std::array<int64_t, 3>{static_cast<int64_t>(std::floor(p.x() / kWeldDistance)),
+                                    static_cast<int64_t>(std::floor(p.y() / kWeldDistance)),
+                                    static_cast<int64_t>(std::floor(p.z() / kWeldDistance))};
+    };
+    std::map<std::array<int64_t, 3>, std::vector<int32_t>> grid;
+    for (size_t i = 0; i < used.size(); ++i)
+      grid[cell_of(V[used[i]])].push_back(static_cast<int32_t>(i));
+    for (size_t i = 0; i < used.size(); ++i) {
+      const auto c = cell_of(V[used[i]]);
+      for (int64_t dx = -1; dx <= 1; ++dx) {
+        for (int64_t dy = -1; dy <= 1; ++dy) {
+          for (int64_t dz = -1; dz <= 1; ++dz) {
+            const auto it = grid.find({c[0] + dx, c[1] + dy, c[2] + dz});
+            if (it == grid.end()) continue;
+            for (int32_t j : it->second) {
+              if ((V[used[j]] - V[used[i]]).norm() > kWeldDistance) continue;
+              const int32_t a = find(static_cast<int32_t>(i)), b = find(j);
+              if (a != b) parent[std::max(a, b)] = std::min(a, b);  // the root is the lowest
+            }
+          }
+        }
+      }
+    }
+    for (size_t i = 0; i < used.size(); ++i) weld[used[i]] = used[find(static_cast<int32_t>(i))];
   }
   out.components = comps.kept;
   out.dropped_components = comps.count - comps.kept;
+  std::vector<int32_t> remap(V.size(), -1), verts;
   std::vector<Vec3f> placed;
   for (const Poly& p : polys) {
     const int32_t c = comps.kept_id[comps.of_region[p.region]];
@@ -697,25 +1095,36 @@ NavMesh emit_navmesh(const std::vector<Vec3f>& V, const Vec3f& camera,
       ++out.dropped_polygons;
       continue;
     }
-    // Seen nearly edge-on, placing vertices along the rays (or on a neighbour's plane at shared
-    // corners) can fold a polygon: such slivers are left out.
+    verts.clear();
+    for (int32_t v : p.verts) {
+      if (verts.empty() || verts.back() != weld[v]) verts.push_back(weld[v]);
+    }
+    while (verts.size() > 1 && verts.front() == verts.back()) verts.pop_back();
+    // Seen nearly edge-on, placing vertices on their planes can fold a sliver: such are left out.
     placed.clear();
-    for (int32_t v : p.verts) placed.push_back(out.vertices[remap[v]]);
-    if (!is_convex(placed, regions[p.region].normal.cast<float>(), convex_tolerance)) {
+    for (int32_t v : verts) placed.push_back(V[v]);
+    const Vec3f normal = regions[p.region].normal.cast<float>();
+    if (!is_convex(placed, normal, convex_tolerance)) {
       ++st.folded_polygons;
       continue;
     }
     NavPolygon q;
     q.first_vertex = static_cast<int32_t>(out.polygon_vertices.size());
-    for (int32_t v : p.verts) out.polygon_vertices.push_back(remap[v]);
-    q.vertex_count = static_cast<int32_t>(p.verts.size());
-    q.normal = regions[p.region].normal.cast<float>();
+    for (int32_t v : verts) {
+      if (remap[v] < 0) {
+        remap[v] = static_cast<int32_t>(out.vertices.size());
+        out.vertices.push_back(V[v]);
+      }
+      out.polygon_vertices.push_back(remap[v]);
+    }
+    q.vertex_count = static_cast<int32_t>(verts.size());
+    q.normal = normal;
     q.component = c;
+    q.walkable = walk[p.region] != Walk::kBlocked;
     // Area of the placed polygon (a fan; it is convex and planar up to shared vertices).
     Vec3f sum = Vec3f::Zero();
-    const Vec3f& o = out.vertices[remap[p.verts[0]]];
-    for (size_t i = 1; i + 1 < p.verts.size(); ++i) {
-      sum += (out.vertices[remap[p.verts[i]]] - o).cross(out.vertices[remap[p.verts[i + 1]]] - o);
+    for (size_t i = 1; i + 1 < placed.size(); ++i) {
+      sum += (placed[i] - placed[0]).cross(placed[i + 1] - placed[0]);
     }
     q.area = 0.5f * std::abs(sum.dot(q.normal));
     out.polygons.push_back(q);
@@ -741,19 +1150,45 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
   st = RegionStats{};
   std::vector<int32_t> region;
   std::vector<Region> regions = grow_regions(mesh, camera, config, region, st);
-  if (up && connect.agent_height > 0) {
-    remove_low_clearance(mesh, regions, up->normalized(), connect.max_slope, connect.agent_height,
-                         region, st);
+  // Up: given, else estimated from the regions; without one every region is walkable.
+  std::optional<Vec3f> u;
+  if (up) {
+    u = up->normalized();
+  } else {
+    const UpEstimate e = estimate_up_from_regions(regions, camera);
+    if (e.found) u = e.up, st.estimated_up = e.up, st.up_confidence = e.confidence;
+  }
+  const bool agent =
+      connect.agent_height > 0 || connect.agent_radius > 0 || connect.step_height > 0;
+  require(u.has_value() || !agent,
+          "--agent-radius/--agent-height/--step-height: need an up vector (give --up or --pose; "
+          "none could be estimated from the scene)");
+  std::vector<Walk> walk(regions.size(), Walk::kWalkable);
+  if (u) {
+    walk = classify_regions(mesh, region, regions, *u, connect.max_slope, connect.step_height, st);
+  }
+  std::vector<uint8_t> low_clearance(mesh.triangles.size(), 0);
+  if (u && connect.agent_height > 0) {
+    remove_low_clearance(mesh, regions, walk, *u, connect.agent_height, connect.step_height, region,
+                         low_clearance, st);
+  }
+  std::vector<uint8_t> hold_edge(regions.size(), 0);
+  if (u && connect.agent_radius > 0) {
+    erode_walkable(mesh, place_on_region_planes(mesh, region, regions, camera), walk, low_clearance,
+                   *u, connect.max_slope, connect.agent_radius, connect.step_height, region,
+                   regions, st);
+    for (size_t r = 0; r < regions.size(); ++r) hold_edge[r] = walk[r] != Walk::kBlocked;
   }
   trace_loops(mesh, region, regions);
+  const std::vector<Vec3f> position = place_boundary_vertices(mesh.vertices, camera, regions);
   std::vector<uint8_t> keep =
-      simplify_boundaries(mesh.vertices, regions, config.max_simplification_error);
+      simplify_boundaries(position, regions, config.max_simplification_error, hold_edge);
   restore_crossing_regions(regions, grid_width, keep, st);
-  const std::vector<Poly> polys =
-      convex_polygons(regions, keep, grid_width, config.max_verts_per_poly, st);
+  const std::vector<Poly> polys = convex_polygons(
+      regions, keep, position, grid_width, config.max_verts_per_poly, unify.convex_tolerance, st);
   const RegionComponents c =
-      region_components(regions, unify.phi_obstacle, connect.min_component_area);
-  return emit_navmesh(mesh.vertices, camera, regions, polys, c, unify.convex_tolerance, st);
+      region_components(regions, walk, unify.phi_obstacle, connect.min_component_area);
+  return emit_navmesh(position, regions, walk, polys, c, unify.convex_tolerance, st);
 }
 
 }  // namespace depthnav

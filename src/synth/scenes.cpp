@@ -42,10 +42,11 @@ Scene make_scene(SceneKind kind) {
     s.pitch = 40.0;
   } else if (kind == SceneKind::kSteps) {
     // Two platforms side by side on the floor, 0.6 m deep: 0.10 m high (a step an agent can climb
-    // with --step-height 0.15) and, right of it, 0.30 m high (one it cannot).
+    // with --step-height 0.15) and, right of it and 0.1 m further back, 0.30 m high (one it
+    // cannot). The camera looks from a little left of their common side, so it sees that side.
     s.boxes.push_back({"step_low", {-0.6, -0.3, 0.0}, {0.0, 0.3, 0.10}});
-    s.boxes.push_back({"step_high", {0.0, -0.3, 0.0}, {0.6, 0.3, 0.30}});
-    s.target = {0.0, -0.2, 0.0};
+    s.boxes.push_back({"step_high", {0.0, -0.2, 0.0}, {0.6, 0.4, 0.30}});
+    s.target = {-0.1, -0.2, 0.0};
     s.height = 1.3;
     s.pitch = 45.0;
   } else {

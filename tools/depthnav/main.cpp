@@ -108,10 +108,17 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
                   "drop disjoint meshes smaller than this [m^2], 0 = keep all")
       ->capture_default_str();
   cmd->add_option("--agent-height", c.connect.agent_height,
-                  "regions, with --up or --pose: no walkable surface under geometry lower than "
-                  "this [m], 0 = off")
+                  "regions: no walkable surface under geometry lower than this [m], 0 = off")
       ->capture_default_str();
-  cmd->add_option("--max-slope", c.connect.max_slope, "walkable slope limit with --up [deg]")
+  cmd->add_option("--agent-radius", c.connect.agent_radius,
+                  "regions: keep the agent's centre this far from drop-offs and obstacles [m], "
+                  "0 = off")
+      ->capture_default_str();
+  cmd->add_option("--step-height", c.connect.step_height,
+                  "regions: risers up to this tall stay walkable and connected [m], 0 = off")
+      ->capture_default_str();
+  cmd->add_option("--max-slope", c.connect.max_slope,
+                  "walkable slope limit about up (given, from the pose or estimated) [deg]")
       ->capture_default_str();
   cmd->add_flag("--no-filter", a.no_filter, "skip the bilateral pre-filter");
   cmd->add_option("--filter-radius", c.filter.radius, "bilateral window radius [px]")
@@ -198,6 +205,15 @@ void print_summary(const dn::BuildResult& r, const dn::BuildConfig& c, double wr
   }
   if (regions) {
     std::printf("method regions: %lld planar regions\n", static_cast<long long>(s.regions));
+    const dn::ConnectConfig& k = c.connect;
+    if (k.agent_radius > 0 || k.agent_height > 0 || k.step_height > 0) {
+      std::printf(
+          "agent: radius %.3f m eroded %lld triangles, height %.3f m left out %lld, step "
+          "%.3f m found %lld steps\n",
+          k.agent_radius, static_cast<long long>(s.eroded_triangles), k.agent_height,
+          static_cast<long long>(s.low_clearance_triangles), k.step_height,
+          static_cast<long long>(s.step_regions));
+    }
   } else {
     std::printf("method unify: merges %lld, convex rejections %lld, planarity rejections %lld\n",
                 static_cast<long long>(s.merges), static_cast<long long>(s.convex_rejections),
