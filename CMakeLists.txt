@@ -16,6 +16,10 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PNG REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
+# Debian's librecast-dev ships no CMake or pkg-config files: headers under recastnavigation/.
+find_path(RECAST_INCLUDE_DIR recastnavigation/Recast.h REQUIRED)
+find_library(RECAST_LIBRARY Recast REQUIRED)
+find_library(DETOUR_LIBRARY Detour REQUIRED)
 
 # Warnings as errors on our own code only.
 set(DEPTHNAV_WARNINGS -Wall -Wextra -Wpedantic -Werror)
@@ -46,10 +50,15 @@ add_library(depthnav
   src/path/astar.cpp
   src/synth/scenes.cpp
   src/pipeline.cpp
+  src/bench/recast_baseline.cpp
+  src/bench/bench.cpp
+  src/bench/thesis.cpp
 )
 target_include_directories(depthnav PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(depthnav PUBLIC Eigen3::Eigen PRIVATE PNG::PNG nlohmann_json::nlohmann_json)
+target_include_directories(depthnav SYSTEM PRIVATE ${RECAST_INCLUDE_DIR})
+target_link_libraries(depthnav PUBLIC Eigen3::Eigen ${RECAST_LIBRARY} ${DETOUR_LIBRARY}
+                               PRIVATE PNG::PNG nlohmann_json::nlohmann_json)
 target_compile_options(depthnav PRIVATE ${DEPTHNAV_WARNINGS})
 
 add_executable(depthnav_cli tools/depthnav/main.cpp)

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <map>
 #include <numbers>
-#include <queue>
 #include <unordered_map>
 
 #include "depthnav/error.hpp"
@@ -57,10 +56,8 @@ bool in_triangle(const P2& p, const P2& a, const P2& b, const P2& c) {
 }
 
 // Ear clipping of a simple counter-clockwise polygon (indices into pts, duplicates allowed for hole
-// bridges). Ears for which `flat(a, b, c)` holds (no area once placed in 3D) are clipped but not
-// output. Returns false if it gets stuck (the polygon is not simple).
-template <class Flat>
-bool ear_clip(const std::vector<P2>& pts, std::vector<int32_t> ring, const Flat& flat,
+// bridges). Returns false if it gets stuck (the polygon is not simple).
+bool ear_clip(const std::vector<P2>& pts, std::vector<int32_t> ring,
               std::vector<std::array<int32_t, 3>>& out) {
   size_t guard = 0;
   while (ring.size() > 3) {
@@ -88,15 +85,14 @@ bool ear_clip(const std::vector<P2>& pts, std::vector<int32_t> ring, const Flat&
         if (in_triangle(q, a, b, c)) ear = false;
       }
       if (!ear) continue;
-      if (!flat(ia, ib, ic)) out.push_back({ia, ib, ic});
+      out.push_back({ia, ib, ic});
       ring.erase(ring.begin() + static_cast<std::ptrdiff_t>(k));
       clipped = true;
       break;
     }
     if (!clipped || ++guard > 1000000) return false;
   }
-  if (ring.size() == 3 && cross2(pts[ring[0]], pts[ring[1]], pts[ring[2]]) > 0 &&
-      !flat(ring[0], ring[1], ring[2])) {
+  if (ring.size() == 3 && cross2(pts[ring[0]], pts[ring[1]], pts[ring[2]]) > 0) {
     out.push_back({ring[0], ring[1], ring[2]});
   }
   return true;
@@ -428,49 +424,59 @@ void remove_low_clearance(const SurfaceMesh& mesh, std::vector<Region>& regions,
   const Vec3f ax = up.unitOrthogonal(), ay = up.cross(ax);
   // Heights of the vertices of overhead-capable triangles (facing within 60 degrees of up or
   // down; walls and risers beside a surface are not over it), binned in 2 cm columns along up.
-  std::vector<uint8_t> used(mesh.vertices.size(), 0);
+  // proj[v]: vertex v across up (x, y) and along it (z), for the vertices triangles use.
+  const size_t v_count = mesh.vertices.size();
+  std::vector<uint8_t> used(v_count, 0);  // 1: used, 2: used by an overhead-capable triangle
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    if (std::abs(mesh.normals[t].dot(up)) < 0.5f) continue;
-    for (int32_t v : mesh.triangles[t]) used[v] = 1;
+    const uint8_t mark = std::abs(mesh.normals[t].dot(up)) < 0.5f ? 1 : 2;
+    for (int32_t v : mesh.triangles[t]) used[v] = std::max(used[v], mark);
   }
+  std::vector<Vec3f> proj(v_count);
   float x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
-  for (size_t v = 0; v < used.size(); ++v) {
+  for (size_t v = 0; v < v_count; ++v) {
     if (!used[v]) continue;
-    const float x = mesh.vertices[v].dot(ax), y = mesh.vertices[v].dot(ay);
-    x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    const Vec3f& p = mesh.vertices[v];
+    proj[v] = Vec3f(p.dot(ax), p.dot(ay), p.dot(up));
+    x0 = std::min(x0, proj[v].x()), x1 = std::max(x1, proj[v].x());
+    y0 = std::min(y0, proj[v].y()), y1 = std::max(y1, proj[v].y());
   }
   if (!(x1 >= x0)) return;
   const int32_t nx = std::min<int32_t>(4096, static_cast<int32_t>((x1 - x0) / kCell) + 1);
   const int32_t ny = std::min<int32_t>(4096, static_cast<int32_t>((y1 - y0) / kCell) + 1);
-  auto cell = [&](const Vec3f& p) {
-    const int32_t cx = std::clamp(static_cast<int32_t>((p.dot(ax) - x0) / kCell), 0, nx - 1);
-    const int32_t cy = std::clamp(static_cast<int32_t>((p.dot(ay) - y0) / kCell), 0, ny - 1);
+  auto cell = [&](const Vec3f& q) {
+    const int32_t cx = std::clamp(static_cast<int32_t>((q.x() - x0) / kCell), 0, nx - 1);
+    const int32_t cy = std::clamp(static_cast<int32_t>((q.y() - y0) / kCell), 0, ny - 1);
     return static_cast<size_t>(cy) * nx + cx;
   };
-  std::vector<int32_t> start(static_cast<size_t>(nx) * ny + 1, 0);
-  for (size_t v = 0; v < used.size(); ++v) {
-    if (used[v]) ++start[cell(mesh.vertices[v]) + 1];
+  // Heights per column (counting sort by column), and each column's highest point.
+  const size_t c_count = static_cast<size_t>(nx) * ny;
+  std::vector<int32_t> start(c_count + 1, 0), cell_of(v_count, 0);
+  std::vector<float> top(c_count, -INFINITY);
+  for (size_t v = 0; v < v_count; ++v) {
+    if (used[v] != 2) continue;
+    cell_of[v] = static_cast<int32_t>(cell(proj[v]));
+    ++start[cell_of[v] + 1];
+    top[cell_of[v]] = std::max(top[cell_of[v]], proj[v].z());
   }
   for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
   std::vector<float> heights(start.back());
   std::vector<int32_t> fill(start.begin(), start.end() - 1);
-  for (size_t v = 0; v < used.size(); ++v) {
-    if (used[v]) heights[fill[cell(mesh.vertices[v])]++] = mesh.vertices[v].dot(up);
-  }
-  for (size_t c = 0; c + 1 < start.size(); ++c) {
-    std::sort(heights.begin() + start[c], heights.begin() + start[c + 1]);
+  for (size_t v = 0; v < v_count; ++v) {
+    if (used[v] == 2) heights[fill[cell_of[v]]++] = proj[v].z();
   }
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const int32_t r = region[t];
     if (r < 0 || walk[r] != Walk::kWalkable) continue;
     const auto& tri = mesh.triangles[t];
-    const Vec3f c = (mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3.0f;
-    const float h = c.dot(up);
+    const Vec3f c = (proj[tri[0]] + proj[tri[1]] + proj[tri[2]]) / 3.0f;
+    const float lo = c.z() + gap, hi = c.z() + static_cast<float>(agent_height);
     const size_t k = cell(c);
-    // The lowest point of the column more than the gap above: is it lower than the agent?
-    const auto first =
-        std::upper_bound(heights.begin() + start[k], heights.begin() + start[k + 1], h + gap);
-    if (first != heights.begin() + start[k + 1] && *first - h < agent_height) {
+    if (top[k] <= lo) continue;  // nothing above (most of a floor)
+    bool blocked = false;
+    for (int32_t i = start[k]; i < start[k + 1] && !blocked; ++i) {
+      blocked = heights[i] > lo && heights[i] < hi;
+    }
+    if (blocked) {
       regions[r].area -= mesh.areas[t];
       region[t] = -1;
       low_clearance[t] = 1;
@@ -485,7 +491,8 @@ void remove_low_clearance(const SurfaceMesh& mesh, std::vector<Region>& regions,
 //     border), a blocked region, a low-clearance triangle, or an unassigned triangle steeper than
 //     max_slope (unassigned level triangles are noise pinholes, and unassigned ones at the foot or
 //     lip of a step are its crease, not obstacles). The nearest
-//     blocking edge is propagated over the mesh from triangle to neighbour (Dijkstra), so the
+//     blocking edge is propagated over the mesh from triangle to neighbour (Dijkstra's order, in
+//     0.5 mm buckets), so the
 //     distance is measured along the walkable surface, within the radius only.
 void erode_walkable(const SurfaceMesh& mesh, const std::vector<Vec3f>& placed,
                     const std::vector<Walk>& walk, const std::vector<uint8_t>& low_clearance,
@@ -498,7 +505,11 @@ void erode_walkable(const SurfaceMesh& mesh, const std::vector<Vec3f>& placed,
   // radius * tan(slope) over the radius, plus a step and the noise).
   const float max_rise = static_cast<float>(
       radius * std::tan(std::min(max_slope, 60.0) * std::numbers::pi / 180.0) + step_height + 0.02);
-  auto open = [&](int32_t t) { return region[t] >= 0 && walk[region[t]] != Walk::kBlocked; };
+  std::vector<uint8_t> is_open(t_count, 0);
+  for (int32_t t = 0; t < t_count; ++t) {
+    is_open[t] = region[t] >= 0 && walk[region[t]] != Walk::kBlocked;
+  }
+  auto open = [&](int32_t t) { return is_open[t] != 0; };
   // Unassigned triangles within 3 triangles of a step (the rounded, noisy creases at its foot and
   // lip) belong to the step for this purpose: they are not obstacles.
   std::vector<uint8_t> crease(t_count, 0);
@@ -539,8 +550,10 @@ void erode_walkable(const SurfaceMesh& mesh, const std::vector<Vec3f>& placed,
   for (size_t v = 0; v < placed.size(); ++v) {
     across[v] = Vec3f(placed[v].dot(ax), placed[v].dot(ay), placed[v].dot(up));
   }
-  // Distance across up from triangle t's nearest corner to segment s (inf if far above/below).
-  auto distance = [&](int32_t t, const Segment& s) {
+  // Squared distance across up from triangle t's nearest corner to segment s (inf if far above
+  // or below it): a triangle goes when any corner is within the radius, so every kept corner
+  // keeps it.
+  auto distance2 = [&](int32_t t, const Segment& s) {
     float best = INFINITY;
     const Eigen::Vector2f ab = s.b - s.a;
     const float len2 = ab.squaredNorm();
@@ -548,14 +561,24 @@ void erode_walkable(const SurfaceMesh& mesh, const std::vector<Vec3f>& placed,
       if (std::abs(across[v].z() - s.height) > max_rise) continue;
       const Eigen::Vector2f q = across[v].head<2>();
       const float f = len2 > 0 ? std::clamp((q - s.a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
-      best = std::min(best, (s.a + f * ab - q).norm());
+      best = std::min(best, (s.a + f * ab - q).squaredNorm());
     }
     return best;
   };
-  using Item = std::tuple<float, int32_t, int32_t>;  // distance, triangle, segment
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+  // A bucket queue (Dial's algorithm) on the distance, in kBucket steps: nearly Dijkstra's order
+  // at a fraction of a heap's cost.
+  constexpr float kBucket = 0.0005f;  // [m]
+  struct Item {
+    int32_t triangle, segment;
+  };
   const float r = static_cast<float>(radius);
-  std::vector<float> best(t_count, r);
+  const size_t bucket_count = static_cast<size_t>(std::ceil(r / kBucket)) + 1;
+  std::vector<std::vector<Item>> buckets(bucket_count);
+  auto bucket_of = [&](float d2) {
+    return std::min(bucket_count - 1, static_cast<size_t>(std::sqrt(d2) / kBucket));
+  };
+  const float r2 = r * r;
+  std::vector<float> best(t_count, r2);
   for (int32_t t = 0; t < t_count; ++t) {
     if (!open(t)) continue;
     const auto& tri = mesh.triangles[t];
@@ -564,26 +587,30 @@ void erode_walkable(const SurfaceMesh& mesh, const std::vector<Vec3f>& placed,
       const Vec3f &a = placed[tri[i]], &b = placed[tri[(i + 1) % 3]];
       segments.push_back({flat(a), flat(b), 0.5f * (a + b).dot(up)});
       best[t] = 0;
-      heap.emplace(0.0f, t, static_cast<int32_t>(segments.size() - 1));
+      buckets[0].push_back({t, static_cast<int32_t>(segments.size() - 1)});
     }
   }
   std::vector<uint8_t> done(t_count, 0);
   std::vector<int32_t> eroded;
-  while (!heap.empty()) {
-    const auto [d, t, s] = heap.top();
-    heap.pop();
-    if (done[t]) continue;
-    done[t] = 1;
-    eroded.push_back(t);
-    for (int i = 0; i < 3; ++i) {
-      const int32_t tw = mesh.twins[3 * t + i];
-      if (tw < 0) continue;
-      const int32_t u = tw / 3;
-      if (done[u] || !open(u)) continue;
-      const float du = distance(u, segments[s]);
-      if (du < best[u]) {
-        best[u] = du;
-        heap.emplace(du, u, s);
+  for (size_t k = 0; k < bucket_count; ++k) {
+    while (!buckets[k].empty()) {
+      const Item top = buckets[k].back();
+      buckets[k].pop_back();
+      const int32_t t = top.triangle;
+      if (done[t]) continue;
+      done[t] = 1;
+      eroded.push_back(t);
+      const Segment& seg = segments[top.segment];
+      for (int i = 0; i < 3; ++i) {
+        const int32_t tw = mesh.twins[3 * t + i];
+        if (tw < 0) continue;
+        const int32_t u = tw / 3;
+        if (done[u] || !is_open[u]) continue;
+        const float du = distance2(u, seg);
+        if (du < best[u]) {
+          best[u] = du;
+          buckets[std::max(k, bucket_of(du))].push_back({u, top.segment});
+        }
       }
     }
   }
@@ -746,8 +773,8 @@ void restore_crossing_regions(const std::vector<Region>& regions, int grid_width
 }
 
 // 5. Convex polygons: each region triangulated with its holes, then merged (Hertel-Mehlhorn).
-//    Triangles that are flat in 3D (a side's middle vertex within flat_tolerance of the line of the
-//    other two: three vertices of one crease) are left out; they have no area to walk on.
+//    Triangles flat in 3D (three vertices of one crease) are kept: Hertel-Mehlhorn merges them
+//    into a neighbour (collinear within flat_tolerance is convex), which keeps it linked.
 std::vector<Poly> convex_polygons(const std::vector<Region>& regions,
                                   const std::vector<uint8_t>& keep,
                                   const std::vector<Vec3f>& position, int grid_width,
@@ -799,15 +826,7 @@ std::vector<Poly> convex_polygons(const std::vector<Region>& regions,
       std::vector<int32_t> ring = outers[o];
       std::vector<std::array<int32_t, 3>> tris;
       const Vec3f normal = regions[r].normal.cast<float>();
-      auto flat = [&](int32_t a, int32_t b, int32_t c) {
-        const Vec3f &A = position[ids[a]], &B = position[ids[b]], &C = position[ids[c]];
-        const float longest =
-            std::max({(B - A).squaredNorm(), (C - B).squaredNorm(), (A - C).squaredNorm()});
-        const float twice_area = (B - A).cross(C - A).norm();
-        // height over the longest side = twice_area / sqrt(longest)
-        return twice_area * twice_area <= flat_tolerance * flat_tolerance * longest;
-      };
-      if (!bridge_holes(pts, ring, holes_of[o]) || !ear_clip(pts, ring, flat, tris)) {
+      if (!bridge_holes(pts, ring, holes_of[o]) || !ear_clip(pts, ring, tris)) {
         ++st.failed_regions;
         continue;
       }

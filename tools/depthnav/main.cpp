@@ -10,6 +10,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "depthnav/bench.hpp"
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
 #include "depthnav/path.hpp"
@@ -390,6 +391,38 @@ int main(int argc, char** argv) {
   path->add_flag("--graph", path_args.graph,
                  "search the thesis' edge-as-node graph instead (no string-pulling)");
 
+  dn::BenchConfig bench_config;
+  std::string bench_output, bench_inputs;
+  bool bench_no_compare = false, bench_no_memory = false;
+  CLI::App* bench = app.add_subcommand(
+      "bench", "depthnav vs Recast & Detour on the same triangles; scaling; thesis tables");
+  bench->add_option("--runs", bench_config.runs, "builds per side and input, interleaved A/B")
+      ->capture_default_str();
+  bench->add_option("--queries", bench_config.queries, "random start/goal pairs per input")
+      ->capture_default_str();
+  bench->add_option("--seed", bench_config.seed, "seed of the query pairs")->capture_default_str();
+  bench->add_option("--inputs", bench_inputs,
+                    "comma-separated: table, table-noisy, flat, steps, real (default: all)");
+  bench->add_option("--data", bench_config.data_dir, "shared data folder for the real frames")
+      ->capture_default_str();
+  bench->add_option("--cell-size", bench_config.cell_size, "Recast cell size [m] (ch = cs / 2)")
+      ->capture_default_str();
+  bench->add_option("--max-slope", bench_config.max_slope, "agent: walkable slope [deg]")
+      ->capture_default_str();
+  bench->add_option("--agent-radius", bench_config.agent_radius, "agent radius [m]")
+      ->capture_default_str();
+  bench->add_option("--agent-height", bench_config.agent_height, "agent height [m]")
+      ->capture_default_str();
+  bench
+      ->add_option("--step-height", bench_config.agent_climb,
+                   "agent climb [m] (Recast's walkableClimb)")
+      ->capture_default_str();
+  bench->add_flag("--scaling", bench_config.scaling, "also time 160x120 ... 1280x960 frames");
+  bench->add_flag("--thesis", bench_config.thesis, "also reproduce the thesis' tables 5.10-5.15");
+  bench->add_flag("--no-compare", bench_no_compare, "skip the side-by-side comparison");
+  bench->add_flag("--no-memory", bench_no_memory, "skip the peak memory measurements");
+  bench->add_option("-o,--output", bench_output, "write the results as JSON");
+
   std::string validate_path;
   CLI::App* validate = app.add_subcommand("validate", "check a navmesh JSON against formats.md");
   validate->add_option("navmesh", validate_path, "navmesh JSON")->required();
@@ -405,6 +438,25 @@ int main(int argc, char** argv) {
   try {
     if (*build) return run_build(build_args, build_config);
     if (*path) return run_path(path_args);
+    if (*bench) {
+      check_writable(bench_output, "-o");
+      if (!bench_inputs.empty()) {
+        bench_config.inputs.clear();
+        std::stringstream list(bench_inputs);
+        for (std::string item; std::getline(list, item, ',');) bench_config.inputs.push_back(item);
+      }
+      bench_config.compare = !bench_no_compare;
+      bench_config.memory = !bench_no_memory;
+      const std::string json = dn::run_bench(bench_config, [](const std::string& line) {
+        std::printf("%s\n", line.c_str());
+        std::fflush(stdout);
+      });
+      if (!bench_output.empty()) {
+        dn::write_files_atomically({{bench_output, json}});
+        std::printf("wrote %s\n", bench_output.c_str());
+      }
+      return 0;
+    }
     if (*synth) {
       check_writable(synth_args.output, "-o");
       check_writable(synth_args.ground_truth, "--ground-truth");

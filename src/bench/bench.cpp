@@ -1,0 +1,735 @@
+// depthnav bench: depthnav and Recast & Detour side by side on the same triangles, scaling with
+// the frame size, and the thesis' tables.
+#include "depthnav/bench.hpp"
+
+#include <malloc.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "bench/thesis.hpp"
+#include "depthnav/error.hpp"
+#include "depthnav/io.hpp"
+#include "depthnav/path.hpp"
+#include "depthnav/pipeline.hpp"
+#include "depthnav/recast_baseline.hpp"
+#include "depthnav/synth.hpp"
+
+namespace depthnav {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Json = nlohmann::ordered_json;
+using Log = std::function<void(const std::string&)>;
+
+double ms_since(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+// Median, min and max of a sample.
+struct Spread {
+  double median = 0, min = 0, max = 0;
+};
+
+Spread spread(std::vector<double> v) {
+  if (v.empty()) return {};
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  const double med = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  return {med, v.front(), v.back()};
+}
+
+Json to_json(const Spread& s) {
+  return {{"median", s.median}, {"min", s.min}, {"max", s.max}};
+}
+
+std::string format(const char* fmt, auto... args) {
+  char buf[1024];
+  std::snprintf(buf, sizeof buf, fmt, args...);
+  return buf;
+}
+
+// One input of the comparison: a depth frame, how to build it, and (synthetic) its truth.
+struct Input {
+  std::string name;
+  DepthImage depth;
+  BuildConfig config;
+  std::optional<SynthFrame> truth;  // synthetic inputs: for the IoU
+};
+
+BuildConfig agent_config(const BenchConfig& b) {
+  BuildConfig c;
+  c.connect.max_slope = b.max_slope;
+  c.connect.agent_radius = b.agent_radius;
+  c.connect.agent_height = b.agent_height;
+  c.connect.step_height = b.agent_climb;
+  return c;
+}
+
+RecastConfig recast_config(const BenchConfig& b) {
+  RecastConfig r;
+  r.cell_size = b.cell_size;
+  r.cell_height = b.cell_size / 2;
+  r.max_slope = b.max_slope;
+  r.agent_radius = b.agent_radius;
+  r.agent_height = std::max(b.agent_height, 3 * r.cell_height);
+  r.agent_climb = b.agent_climb;
+  return r;
+}
+
+Input synth_input(const std::string& name, SynthConfig s, const BenchConfig& b) {
+  Input in;
+  in.name = name;
+  SynthFrame f = render_scene(s);
+  in.depth = f.depth;
+  in.config = agent_config(b);
+  in.config.camera.intrinsics = f.intrinsics;
+  in.config.camera.intrinsics_from_user = true;
+  in.config.camera.camera_to_world = f.camera_to_world;
+  in.truth = std::move(f);
+  return in;
+}
+
+// The centre w x h of a synthetic frame (the thesis' 100x100 block), truth cropped alike.
+Input crop(Input in, int w, int h) {
+  const int x0 = (in.depth.width - w) / 2, y0 = (in.depth.height - h) / 2;
+  DepthImage d{w, h, std::vector<float>(static_cast<size_t>(w) * h)};
+  std::vector<int32_t> surface(d.depth.size());
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const size_t from = static_cast<size_t>(y0 + v) * in.depth.width + x0 + u;
+      d.depth[static_cast<size_t>(v) * w + u] = in.depth.depth[from];
+      surface[static_cast<size_t>(v) * w + u] = in.truth->surface_of_pixel[from];
+    }
+  }
+  in.depth = std::move(d);
+  Intrinsics& k = in.config.camera.intrinsics;
+  k.width = w, k.height = h, k.cx -= x0, k.cy -= y0;
+  in.truth->intrinsics = k;
+  in.truth->depth = in.depth;
+  in.truth->surface_of_pixel = std::move(surface);
+  return in;
+}
+
+struct RealFrame {
+  const char* name;
+  const char* path;
+  double scale;
+  Intrinsics k;
+  const char* pose;  // 7-Scenes camera-to-world text, or nullptr
+};
+
+const RealFrame kRealFrames[] = {
+    {"TUM fr1_xyz 1305031102.160407", "tum_fr1_xyz_pair/depth/1305031102.160407.png", 5000,
+     {640, 480, 517.3, 516.5, 318.6, 255.3}, nullptr},
+    {"TUM fr2_desk (slambook)", "tum_fr2_desk_pair_slambook/1_depth.png", 5000,
+     {640, 480, 520.9, 521.0, 325.1, 249.7}, nullptr},
+    {"7-Scenes redkitchen frame 0",
+     "sevenscenes_redkitchen_f000000-000199/frame-000000.depth.png", 1000,
+     {640, 480, 585, 585, 320, 240},
+     "sevenscenes_redkitchen_f000000-000199/frame-000000.pose.txt"},
+};
+
+std::vector<Input> make_inputs(const BenchConfig& b, std::vector<std::string>& skipped,
+                               const Log& log) {
+  std::vector<Input> out;
+  for (const std::string& name : b.inputs) {
+    if (name == "table" || name == "table-noisy") {
+      SynthConfig s;
+      s.noise = name == "table-noisy";
+      out.push_back(synth_input(s.noise ? "synth table, noisy" : "synth table, noiseless", s, b));
+    } else if (name == "flat") {
+      SynthConfig s;
+      s.scene = SceneKind::kFlat;
+      s.noise = true;
+      out.push_back(crop(synth_input("synth flat, noisy, 100x100 crop", s, b), 100, 100));
+    } else if (name == "steps") {
+      SynthConfig s;
+      s.scene = SceneKind::kSteps;
+      s.noise = true;
+      out.push_back(synth_input("synth steps, noisy", s, b));
+    } else if (name == "real") {
+      for (const RealFrame& r : kRealFrames) {
+        const std::filesystem::path p = std::filesystem::path(b.data_dir) / r.path;
+        if (!std::filesystem::exists(p)) {
+          skipped.push_back(std::string(r.name) + ": " + p.string() + " not found");
+          log("skipped " + skipped.back());
+          continue;
+        }
+        Input in;
+        in.name = r.name;
+        in.depth = load_depth_png(p.string(), r.scale);
+        in.config = agent_config(b);
+        in.config.camera.intrinsics = r.k;
+        in.config.camera.intrinsics_from_user = true;
+        if (r.pose) {
+          // 7-Scenes: the pose, and up against the gravity direction shipped beside the frames.
+          const std::filesystem::path pp = std::filesystem::path(b.data_dir) / r.pose;
+          std::ifstream f(pp), g(pp.parent_path() / "gravity-direction.txt");
+          Mat4d m;
+          for (int i = 0; i < 16; ++i) f >> m(i / 4, i % 4);
+          Vec3d gravity;
+          g >> gravity.x() >> gravity.y() >> gravity.z();
+          if (!f || !g || !(gravity.norm() > 0.5)) {
+            skipped.push_back(std::string(r.name) + ": " + pp.string() +
+                              " or its gravity-direction.txt unreadable");
+            log("skipped " + skipped.back());
+            continue;
+          }
+          in.config.camera.camera_to_world = m;
+          in.config.connect.up = -gravity.normalized();
+        }
+        out.push_back(std::move(in));
+      }
+    } else {
+      throw Error("bench: unknown input '" + name +
+                  "' (choose table, table-noisy, flat, steps, real)");
+    }
+  }
+  return out;
+}
+
+// ---- Footprints: walkable cells of a 1 cm grid across up, per 5 cm height level. ----
+
+struct Footprint {
+  Vec3f ax, ay, up;
+  float cell = 0.01f;
+  std::map<std::array<int32_t, 3>, float> cells;  // (ix, iy, level) -> surface height [m]
+};
+
+std::array<int32_t, 3> cell_key(const Footprint& f, const Vec3f& p) {
+  return {static_cast<int32_t>(std::floor(p.dot(f.ax) / f.cell)),
+          static_cast<int32_t>(std::floor(p.dot(f.ay) / f.cell)),
+          static_cast<int32_t>(std::lround(p.dot(f.up) / 0.05f))};
+}
+
+// Marks the cells whose centre lies inside the convex polygon `loop` (projected along up).
+void rasterize(Footprint& f, const std::vector<Vec3f>& loop) {
+  if (loop.size() < 3) return;
+  std::vector<Eigen::Vector2f> q;
+  float h = 0, x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+  for (const Vec3f& p : loop) {
+    q.emplace_back(p.dot(f.ax), p.dot(f.ay));
+    h += p.dot(f.up) / static_cast<float>(loop.size());
+    x0 = std::min(x0, q.back().x()), x1 = std::max(x1, q.back().x());
+    y0 = std::min(y0, q.back().y()), y1 = std::max(y1, q.back().y());
+  }
+  double area2 = 0;
+  for (size_t i = 0; i < q.size(); ++i) {
+    const auto &a = q[i], &b = q[(i + 1) % q.size()];
+    area2 += a.x() * b.y() - b.x() * a.y();
+  }
+  if (std::abs(area2) < 1e-8) return;  // vertical (a riser): no footprint
+  const float sign = area2 > 0 ? 1.0f : -1.0f;
+  const int32_t level = static_cast<int32_t>(std::lround(h / 0.05f));
+  for (int32_t ix = static_cast<int32_t>(std::floor(x0 / f.cell));
+       ix <= static_cast<int32_t>(std::floor(x1 / f.cell)); ++ix) {
+    for (int32_t iy = static_cast<int32_t>(std::floor(y0 / f.cell));
+         iy <= static_cast<int32_t>(std::floor(y1 / f.cell)); ++iy) {
+      const Eigen::Vector2f c((ix + 0.5f) * f.cell, (iy + 0.5f) * f.cell);
+      bool inside = true;
+      for (size_t i = 0; i < q.size() && inside; ++i) {
+        const auto &a = q[i], &b = q[(i + 1) % q.size()];
+        inside = sign * ((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x()) >= 0;
+      }
+      if (inside) f.cells.try_emplace({ix, iy, level}, h);
+    }
+  }
+}
+
+Footprint navmesh_footprint(const NavMesh& m, const Vec3f& up) {
+  Footprint f;
+  f.up = up.normalized();
+  f.ax = f.up.unitOrthogonal();
+  f.ay = f.up.cross(f.ax);
+  for (int32_t p = 0; p < static_cast<int32_t>(m.polygons.size()); ++p) {
+    if (!m.polygons[p].walkable) continue;
+    std::vector<Vec3f> loop;
+    for (int32_t v : m.vertices_of(p)) loop.push_back(m.vertices[v]);
+    rasterize(f, loop);
+  }
+  return f;
+}
+
+Footprint recast_footprint(const RecastResult& r, const Footprint& like) {
+  Footprint f;
+  f.up = like.up, f.ax = like.ax, f.ay = like.ay;
+  for (const auto& loop : r.walkable) rasterize(f, loop);
+  return f;
+}
+
+// The true walkable footprint of a synthetic frame for the agent: cells of a horizontal surface
+// whose disc of the agent radius is observed (every one of 25 points of it projects onto a pixel
+// that sees this surface, or one within the climb of it), with no horizontal surface lower than
+// the agent above.
+Footprint truth_footprint(const SynthFrame& f, const BenchConfig& b, const Footprint& like) {
+  Footprint out;
+  out.up = like.up, out.ax = like.ax, out.ay = like.ay;
+  const Eigen::Matrix4d to_camera = f.camera_to_world.inverse();
+  const Intrinsics& k = f.intrinsics;
+  auto surface_seen = [&](const Vec3d& p) -> int32_t {
+    const Eigen::Vector4d c = to_camera * Eigen::Vector4d(p.x(), p.y(), p.z(), 1.0);
+    if (c.z() <= 0) return -1;
+    const long u = std::lround(k.fx * c.x() / c.z() + k.cx);
+    const long v = std::lround(k.fy * c.y() / c.z() + k.cy);
+    if (u < 0 || v < 0 || u >= k.width || v >= k.height) return -1;
+    return f.surface_of_pixel[static_cast<size_t>(v) * k.width + u];
+  };
+  auto height_range = [](const SynthSurface& s) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (const Vec3d& c : s.corners) lo = std::min(lo, c.z()), hi = std::max(hi, c.z());
+    return std::pair{lo, hi};
+  };
+  auto inside = [](const SynthSurface& s, double x, double y) {
+    for (size_t i = 0; i < s.corners.size(); ++i) {
+      const Vec3d &a = s.corners[i], &c = s.corners[(i + 1) % s.corners.size()];
+      if ((c.x() - a.x()) * (y - a.y()) - (c.y() - a.y()) * (x - a.x()) < 0) return false;
+    }
+    return true;
+  };
+  // Horizontal faces, wound counter-clockwise about +z (a bottom face's corners reversed).
+  std::vector<SynthSurface> overhead;
+  for (const SynthSurface& o : f.surfaces) {
+    if (!o.horizontal) continue;
+    overhead.push_back(o);
+    if (o.normal.z() < 0) std::reverse(overhead.back().corners.begin(), overhead.back().corners.end());
+  }
+  const double r = b.agent_radius, cell = out.cell;
+  for (size_t s = 0; s < f.surfaces.size(); ++s) {
+    const SynthSurface& surf = f.surfaces[s];
+    if (!surf.horizontal || surf.normal.z() <= 0 || surf.visible_pixels == 0) continue;
+    const double h = surf.corners[0].z();
+    // Bounds: where the surface's visible pixels' rays meet its plane.
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    const Eigen::Matrix3d rot = f.camera_to_world.block<3, 3>(0, 0);
+    const Vec3d centre = f.camera_to_world.block<3, 1>(0, 3);
+    for (int v = 0; v < k.height; ++v) {
+      for (int u = 0; u < k.width; ++u) {
+        if (f.surface_of_pixel[static_cast<size_t>(v) * k.width + u] != static_cast<int32_t>(s))
+          continue;
+        const Vec3d d = rot * Vec3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+        if (std::abs(d.z()) < 1e-12) continue;
+        const Vec3d p = centre + ((h - centre.z()) / d.z()) * d;
+        x0 = std::min(x0, p.x()), x1 = std::max(x1, p.x());
+        y0 = std::min(y0, p.y()), y1 = std::max(y1, p.y());
+      }
+    }
+    auto ok_at = [&](double x, double y) {
+      const int32_t seen = surface_seen({x, y, h});
+      if (seen < 0) return false;
+      if (seen != static_cast<int32_t>(s)) {  // climbable: a nearby level or a low riser
+        const auto [lo, hi] = height_range(f.surfaces[seen]);
+        if (!(hi - lo <= b.agent_climb + 1e-9 && std::abs(lo - h) <= b.agent_climb + 1e-9 &&
+              std::abs(hi - h) <= b.agent_climb + 1e-9))
+          return false;
+      }
+      for (const SynthSurface& o : overhead) {  // clearance
+        const double above = o.corners[0].z() - h;
+        if (above > 0.05 && above < b.agent_height && inside(o, x, y)) return false;
+      }
+      return true;
+    };
+    for (double x = std::floor(x0 / cell) * cell; x <= x1; x += cell) {
+      for (double y = std::floor(y0 / cell) * cell; y <= y1; y += cell) {
+        const double cx = x + 0.5 * cell, cy = y + 0.5 * cell;
+        bool ok = ok_at(cx, cy);
+        for (int a = 0; a < 16 && ok; ++a) {
+          const double t = a * std::numbers::pi / 8;
+          ok = ok_at(cx + r * std::cos(t), cy + r * std::sin(t));
+          if (ok && a % 2 == 0) ok = ok_at(cx + 0.5 * r * std::cos(t), cy + 0.5 * r * std::sin(t));
+        }
+        if (!ok) continue;
+        const Vec3f p(static_cast<float>(cx), static_cast<float>(cy), static_cast<float>(h));
+        out.cells.try_emplace(cell_key(out, p), static_cast<float>(h));
+      }
+    }
+  }
+  return out;
+}
+
+double area(const Footprint& f) {
+  return static_cast<double>(f.cells.size()) * f.cell * f.cell;
+}
+
+double iou(const Footprint& a, const Footprint& b) {
+  size_t both = 0;
+  for (const auto& [key, h] : a.cells) both += b.cells.count(key);
+  const size_t any = a.cells.size() + b.cells.size() - both;
+  return any ? static_cast<double>(both) / static_cast<double>(any) : 0.0;
+}
+
+// ---- Peak memory: one build in a forked child. The child returns its free heap to the system,
+//      resets its peak RSS (/proc/self/clear_refs, Linux >= 4.0), builds, and reports the peak
+//      above where it started. -1 where the kernel does not allow this. ----
+
+long proc_status_kib(const char* key) {
+  std::ifstream f("/proc/self/status");
+  for (std::string line; std::getline(f, line);) {
+    if (line.rfind(key, 0) == 0) return std::atol(line.c_str() + std::strlen(key));
+  }
+  return -1;
+}
+
+template <class F>
+double child_peak_mb(const F& work) {
+  int fd[2];
+  if (::pipe(fd) != 0) return -1;
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fd[0]), ::close(fd[1]);
+    return -1;
+  }
+  if (pid == 0) {
+    ::close(fd[0]);
+    long result = -1;
+    try {
+      malloc_trim(0);
+      std::ofstream("/proc/self/clear_refs") << "5";
+      const long base = proc_status_kib("VmRSS:");
+      if (base >= 0 && proc_status_kib("VmHWM:") <= base + 1024) {  // the reset took
+        work();
+        const long peak = proc_status_kib("VmHWM:");
+        if (peak >= 0) result = std::max(0L, peak - base);
+      }
+    } catch (...) {
+      result = -1;
+    }
+    const ssize_t n = ::write(fd[1], &result, sizeof result);
+    ::_exit(n == sizeof result ? 0 : 1);
+  }
+  ::close(fd[1]);
+  long result = -1;
+  const ssize_t n = ::read(fd[0], &result, sizeof result);
+  ::close(fd[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  if (n != sizeof result || result < 0) return -1;
+  return static_cast<double>(result) / 1024.0;
+}
+
+// ---- Query pairs ----
+
+uint64_t splitmix(uint64_t& state) {
+  uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+Json compare_queries(const BuildResult& ours, const RecastResult& recast, const Footprint& a,
+                     const Footprint& b, const BenchConfig& cfg) {
+  // Start and goal points: centres of random cells walkable on both navmeshes.
+  std::vector<Vec3f> common;
+  for (const auto& [key, h] : a.cells) {
+    if (!b.cells.count(key)) continue;
+    common.push_back(a.ax * ((key[0] + 0.5f) * a.cell) + a.ay * ((key[1] + 0.5f) * a.cell) +
+                     a.up * h);
+  }
+  Json out;
+  out["pairs"] = common.empty() ? 0 : cfg.queries;
+  if (common.empty() || cfg.queries == 0 || !recast.detour) {
+    out["note"] = "no common walkable cell (or no query asked)";
+    return out;
+  }
+  const PathIndex index = build_path_index(ours.navmesh, a.up);
+  uint64_t state = cfg.seed;
+  std::vector<double> ours_us, detour_us, ratio;
+  int found_ours = 0, found_detour = 0, both = 0, longer = 0;
+  double len_ours = 0, len_detour = 0;
+  for (int i = 0; i < cfg.queries; ++i) {
+    const Vec3f from = common[splitmix(state) % common.size()];
+    const Vec3f to = common[splitmix(state) % common.size()];
+    PathQuery q;
+    q.from = from, q.to = to, q.snap = 0.05;
+    PathResult p;
+    const auto t0 = Clock::now();
+    try {
+      p = find_path(index, q);
+    } catch (const Error&) {  // not on the navmesh within the snap: counts as not found
+    }
+    ours_us.push_back(ms_since(t0) * 1000);
+    const DetourPath d = detour_find_path(recast, from, to, 0.05f);
+    detour_us.push_back(d.micros);
+    found_ours += p.found, found_detour += d.found;
+    if (p.found && d.found) {
+      ++both;
+      len_ours += p.length, len_detour += d.length;
+      if (d.length > 1e-6) ratio.push_back(p.length / d.length);
+      if (p.length > d.length * 1.01 + 1e-4) ++longer;
+    }
+  }
+  const Spread r = spread(ratio);
+  out["depthnav"] = {{"found", found_ours}, {"micros", to_json(spread(ours_us))}};
+  out["detour"] = {{"found", found_detour}, {"micros", to_json(spread(detour_us))}};
+  out["both_found"] = both;
+  out["mean_length_m"] = {{"depthnav", both ? len_ours / both : 0.0},
+                          {"detour", both ? len_detour / both : 0.0}};
+  out["length_ratio"] = to_json(r);
+  out["depthnav_longer_by_1pct"] = longer;
+  return out;
+}
+
+// ---- One input, both sides ----
+
+struct Sides {
+  std::vector<double> ours_total, filter, mesh, regions, graph, recast_total;
+  std::map<std::string, std::vector<double>> recast_stage;
+};
+
+Json compare_input(const Input& in, const BenchConfig& cfg, const Log& log) {
+  const RecastConfig rc = recast_config(cfg);
+  Sides s;
+  std::optional<BuildResult> ours;
+  std::optional<RecastResult> recast;
+  Vec3f up = Vec3f::UnitZ();
+  // Run -1 warms up both sides (first-touch page faults, caches) and is not counted.
+  for (int run = -1; run < cfg.runs; ++run) {
+    const auto t0 = Clock::now();
+    BuildResult r = build_from_depth(in.depth, in.config);
+    const double total = ms_since(t0);
+    require(r.up.has_value(), "bench: " + in.name + ": no up vector (none could be estimated)");
+    up = *r.up;
+    // Recast on the very same triangles, in the same frame, with the same up.
+    RecastResult b = build_recast(r.surface, up, rc);
+    if (run < 0) continue;
+    s.ours_total.push_back(total);
+    s.filter.push_back(r.stats.ms.filter);
+    s.mesh.push_back(r.stats.ms.mesh);
+    s.regions.push_back(r.stats.ms.unify);
+    s.graph.push_back(r.stats.ms.connect + r.stats.ms.graph);
+    s.recast_total.push_back(b.ms.total);
+    const std::pair<const char*, double> st[] = {
+        {"rasterize", b.ms.rasterize}, {"filter", b.ms.filter},      {"compact", b.ms.compact},
+        {"erode", b.ms.erode},         {"distance", b.ms.distance},  {"regions", b.ms.regions},
+        {"contours", b.ms.contours},   {"poly_mesh", b.ms.poly_mesh}, {"detail_mesh", b.ms.detail_mesh},
+        {"navmesh_data", b.ms.navmesh_data}};
+    for (const auto& [name, v] : st) s.recast_stage[name].push_back(v);
+    if (!ours) ours = std::move(r), recast = std::move(b);
+  }
+  Json j;
+  j["name"] = in.name;
+  j["pixels"] = static_cast<int64_t>(in.depth.width) * in.depth.height;
+  j["triangles"] = ours->surface.triangles.size();
+  j["up"] = {up.x(), up.y(), up.z()};
+  j["up_source"] = up_source_name(ours->up_source);
+  j["recast_cell_size_m"] = rc.cell_size;
+  j["recast_cell_height_m"] = rc.cell_height;
+  j["recast_grid"] = {recast->grid_width, recast->grid_height};
+  const Footprint fa = navmesh_footprint(ours->navmesh, up);
+  const Footprint fb = recast_footprint(*recast, fa);
+  std::optional<Footprint> ft;
+  if (in.truth) ft = truth_footprint(*in.truth, cfg, fa);
+  double mem_ours = -1, mem_recast = -1;
+  if (cfg.memory) {
+    mem_ours = child_peak_mb([&] { (void)build_from_depth(in.depth, in.config); });
+    const SurfaceMesh& tri = ours->surface;
+    mem_recast = child_peak_mb([&] { (void)build_recast(tri, up, rc); });
+  }
+  auto opt = [](double v) { return v < 0 ? Json() : Json(v); };
+  const Spread ot = spread(s.ours_total), bt = spread(s.recast_total);
+  j["depthnav"] = {{"stages_ms",
+                    {{"filter", to_json(spread(s.filter))},
+                     {"mesh", to_json(spread(s.mesh))},
+                     {"regions", to_json(spread(s.regions))},
+                     {"graph", to_json(spread(s.graph))},
+                     {"total", to_json(ot)}}},
+                   {"polygons", ours->navmesh.polygons.size()},
+                   {"vertices", ours->navmesh.vertices.size()},
+                   {"walkable_area_m2", area(fa)},
+                   {"iou", ft ? Json(iou(fa, *ft)) : Json()},
+                   {"peak_memory_mb", opt(mem_ours)}};
+  Json stages;
+  for (const auto& [name, v] : s.recast_stage) stages[name] = to_json(spread(v));
+  stages["total"] = to_json(bt);
+  j["recast"] = {{"stages_ms", stages},
+                 {"polygons", recast->polygons},
+                 {"vertices", recast->vertices},
+                 {"walkable_area_m2", area(fb)},
+                 {"iou", ft ? Json(iou(fb, *ft)) : Json()},
+                 {"peak_memory_mb", opt(mem_recast)}};
+  j["truth_walkable_area_m2"] = ft ? Json(area(*ft)) : Json();
+  j["ratio_total_depthnav_over_recast"] = bt.median > 0 ? ot.median / bt.median : 0.0;
+  j["queries"] = compare_queries(*ours, *recast, fa, fb, cfg);
+
+  log(format("\n### %s (%lld px, %zu triangles; Recast cs %.3f m, ch %.3f m, grid %d x %d)",
+             in.name.c_str(), static_cast<long long>(j["pixels"].get<int64_t>()),
+             ours->surface.triangles.size(), rc.cell_size, rc.cell_height, recast->grid_width,
+             recast->grid_height));
+  log("| | total [ms] median (min-max) | polygons | vertices | walkable [m^2] | IoU | peak MB |");
+  log("|---|---|---|---|---|---|---|");
+  auto iou_text = [](const Json& v) { return v.is_null() ? std::string("-") : format("%.3f", v.get<double>()); };
+  auto mem_text = [](double v) { return v < 0 ? std::string("-") : format("%.1f", v); };
+  log(format("| depthnav | %.1f (%.1f-%.1f) | %zu | %zu | %.3f | %s | %s |", ot.median, ot.min,
+             ot.max, ours->navmesh.polygons.size(), ours->navmesh.vertices.size(), area(fa),
+             iou_text(j["depthnav"]["iou"]).c_str(), mem_text(mem_ours).c_str()));
+  log(format("| Recast | %.1f (%.1f-%.1f) | %lld | %lld | %.3f | %s | %s |", bt.median, bt.min,
+             bt.max, static_cast<long long>(recast->polygons),
+             static_cast<long long>(recast->vertices), area(fb),
+             iou_text(j["recast"]["iou"]).c_str(), mem_text(mem_recast).c_str()));
+  log(format("depthnav/Recast time: %.2f; depthnav stages: filter %.1f, mesh %.1f, regions %.1f, "
+             "graph %.2f ms; Recast: rasterize %.1f, regions %.1f, detail %.1f ms",
+             j["ratio_total_depthnav_over_recast"].get<double>(), spread(s.filter).median,
+             spread(s.mesh).median, spread(s.regions).median, spread(s.graph).median,
+             spread(s.recast_stage["rasterize"]).median, spread(s.recast_stage["regions"]).median,
+             spread(s.recast_stage["detail_mesh"]).median));
+  const Json& q = j["queries"];
+  if (q.contains("both_found")) {
+    log(format("queries (%d pairs): depthnav %.1f us median, found %d; Detour %.1f us, found %d; "
+               "length depthnav/Detour median %.3f, depthnav > 1%% longer on %d",
+               cfg.queries, q["depthnav"]["micros"]["median"].get<double>(),
+               q["depthnav"]["found"].get<int>(), q["detour"]["micros"]["median"].get<double>(),
+               q["detour"]["found"].get<int>(), q["length_ratio"]["median"].get<double>(),
+               q["depthnav_longer_by_1pct"].get<int>()));
+  }
+  return j;
+}
+
+// ---- Scaling ----
+
+// Least-squares slope of log(y) against log(x).
+double fitted_exponent(const std::vector<double>& x, const std::vector<double>& y) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int n = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    if (!(x[i] > 0 && y[i] > 0)) continue;
+    const double lx = std::log(x[i]), ly = std::log(y[i]);
+    sx += lx, sy += ly, sxx += lx * lx, sxy += lx * ly, ++n;
+  }
+  const double d = n * sxx - sx * sx;
+  return n >= 2 && d != 0 ? (n * sxy - sx * sy) / d : 0.0;
+}
+
+Json scaling(const BenchConfig& cfg, const Log& log) {
+  const RecastConfig rc = recast_config(cfg);
+  log("\n### Scaling: synth table, noisy, by frame size");
+  log("| size | pixels | depthnav [ms] | depthnav peak MB | Recast [ms] | Recast peak MB |");
+  log("|---|---|---|---|---|---|");
+  Json rows = Json::array();
+  std::vector<double> px, t_ours, m_ours, t_recast, m_recast;
+  for (int w : {160, 320, 640, 1280}) {
+    const int h = w * 3 / 4;
+    SynthConfig s;
+    s.noise = true;
+    const double f = 525.0 * w / 640.0;
+    s.intrinsics = {w, h, f, f, (w - 1) / 2.0, (h - 1) / 2.0};
+    Input in = synth_input("", s, cfg);
+    std::vector<double> a, b;
+    std::optional<BuildResult> first;
+    for (int run = -1; run < cfg.runs; ++run) {  // run -1 warms up
+      const auto t0 = Clock::now();
+      BuildResult r = build_from_depth(in.depth, in.config);
+      const double total = ms_since(t0);
+      const double recast = build_recast(r.surface, *r.up, rc).ms.total;
+      if (run >= 0) a.push_back(total), b.push_back(recast);
+      if (!first) first = std::move(r);
+    }
+    double mo = -1, mr = -1;
+    if (cfg.memory) {
+      mo = child_peak_mb([&] { (void)build_from_depth(in.depth, in.config); });
+      mr = child_peak_mb([&] { (void)build_recast(first->surface, *first->up, rc); });
+    }
+    const double pixels = static_cast<double>(w) * h;
+    px.push_back(pixels);
+    t_ours.push_back(spread(a).median), t_recast.push_back(spread(b).median);
+    m_ours.push_back(mo), m_recast.push_back(mr);
+    rows.push_back({{"width", w},
+                    {"height", h},
+                    {"pixels", pixels},
+                    {"depthnav_ms", to_json(spread(a))},
+                    {"depthnav_peak_mb", mo < 0 ? Json() : Json(mo)},
+                    {"recast_ms", to_json(spread(b))},
+                    {"recast_peak_mb", mr < 0 ? Json() : Json(mr)}});
+    log(format("| %dx%d | %.0f | %.1f | %.1f | %.1f | %.1f |", w, h, pixels, spread(a).median, mo,
+               spread(b).median, mr));
+  }
+  Json out;
+  out["rows"] = rows;
+  out["exponent"] = {{"depthnav_time", fitted_exponent(px, t_ours)},
+                     {"depthnav_memory", fitted_exponent(px, m_ours)},
+                     {"recast_time", fitted_exponent(px, t_recast)},
+                     {"recast_memory", fitted_exponent(px, m_recast)}};
+  log(format("fitted exponent (time ~ pixels^e): depthnav %.2f, Recast %.2f; memory: depthnav "
+             "%.2f, Recast %.2f",
+             out["exponent"]["depthnav_time"].get<double>(),
+             out["exponent"]["recast_time"].get<double>(),
+             out["exponent"]["depthnav_memory"].get<double>(),
+             out["exponent"]["recast_memory"].get<double>()));
+  return out;
+}
+
+std::string machine_line() {
+  std::string model = "unknown CPU";
+  std::ifstream cpu("/proc/cpuinfo");
+  for (std::string line; std::getline(cpu, line);) {
+    if (line.rfind("model name", 0) == 0) {
+      model = line.substr(line.find(':') + 2);
+      break;
+    }
+  }
+  return model + ", " + std::to_string(::sysconf(_SC_NPROCESSORS_ONLN)) + " cores";
+}
+
+}  // namespace
+
+void validate(const BenchConfig& c) {
+  require(c.runs >= 1 && c.runs <= 1000, "--runs: must be in 1..1000");
+  require(c.queries >= 0 && c.queries <= 1000000, "--queries: must be in 0..1000000");
+  require(std::isfinite(c.cell_size) && c.cell_size >= 0.002 && c.cell_size <= 1,
+          "--cell-size: must be in 0.002..1 m");
+  require(std::isfinite(c.agent_radius) && c.agent_radius >= 0 && c.agent_radius < 10,
+          "--agent-radius: must be finite and in 0..10 m");
+  require(std::isfinite(c.agent_height) && c.agent_height >= 0 && c.agent_height < 100,
+          "--agent-height: must be finite and in 0..100 m");
+  require(std::isfinite(c.agent_climb) && c.agent_climb >= 0 && c.agent_climb < 10,
+          "--step-height: must be finite and in 0..10 m");
+  require(std::isfinite(c.max_slope) && c.max_slope >= 0 && c.max_slope <= 90,
+          "--max-slope: must be finite and in 0..90 degrees");
+  require(c.compare || c.scaling || c.thesis, "bench: nothing to run");
+}
+
+std::string run_bench(const BenchConfig& cfg, const Log& log) {
+  validate(cfg);
+  // Freed memory stays in the heap, so repeated builds measure the algorithms, not the page
+  // faults of fresh allocations (about 10 us per 4 KiB page on this VM; see the README). A live
+  // sensor loop rebuilding every frame runs in this steady state.
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  Json j;
+  j["format"] = "depthnav-bench";
+  j["version"] = 1;
+  j["machine"] = machine_line();
+  j["runs"] = cfg.runs;
+  j["queries"] = cfg.queries;
+  j["agent"] = {{"max_slope_deg", cfg.max_slope},
+                {"radius_m", cfg.agent_radius},
+                {"height_m", cfg.agent_height},
+                {"climb_m", cfg.agent_climb}};
+  log("machine: " + machine_line());
+  log(format("agent: slope %.0f deg, radius %.3f m, height %.2f m, climb %.3f m; %d runs per side, "
+             "interleaved; times on one core",
+             cfg.max_slope, cfg.agent_radius, cfg.agent_height, cfg.agent_climb, cfg.runs));
+  std::vector<std::string> skipped;
+  if (cfg.compare) {
+    Json inputs = Json::array();
+    for (const Input& in : make_inputs(cfg, skipped, log)) inputs.push_back(compare_input(in, cfg, log));
+    j["inputs"] = inputs;
+  }
+  j["skipped"] = skipped;
+  if (cfg.scaling) j["scaling"] = scaling(cfg, log);
+  if (cfg.thesis) j["thesis"] = detail::thesis_tables(cfg.runs, log);
+  return j.dump(2) + "\n";
+}
+
+}  // namespace depthnav

@@ -1,0 +1,265 @@
+// Recast's solo-mesh pipeline and Detour's queries on depthnav's triangles (the baseline of
+// depthnav bench). The stages and their parameters follow RecastDemo's Sample_SoloMesh.
+#include "depthnav/recast_baseline.hpp"
+
+#include <recastnavigation/DetourNavMesh.h>
+#include <recastnavigation/DetourNavMeshBuilder.h>
+#include <recastnavigation/DetourNavMeshQuery.h>
+#include <recastnavigation/Recast.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "depthnav/error.hpp"
+
+namespace depthnav {
+
+struct DetourNavMesh {
+  dtNavMesh* mesh = nullptr;
+  dtNavMeshQuery* query = nullptr;
+  Eigen::Matrix3f to_recast = Eigen::Matrix3f::Identity();  // world -> Recast (up = +Y)
+  float cell_height = 0;
+};
+
+void DetourNavMeshDeleter::operator()(DetourNavMesh* m) const {
+  if (!m) return;
+  dtFreeNavMeshQuery(m->query);
+  dtFreeNavMesh(m->mesh);
+  delete m;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point& t) {
+  const auto now = Clock::now();
+  const double ms = std::chrono::duration<double, std::milli>(now - t).count();
+  t = now;
+  return ms;
+}
+
+// Owns Recast's intermediate structures.
+struct Stages {
+  rcHeightfield* solid = rcAllocHeightfield();
+  rcCompactHeightfield* chf = rcAllocCompactHeightfield();
+  rcContourSet* cset = rcAllocContourSet();
+  rcPolyMesh* pmesh = rcAllocPolyMesh();
+  rcPolyMeshDetail* dmesh = rcAllocPolyMeshDetail();
+  ~Stages() {
+    rcFreeHeightField(solid);
+    rcFreeCompactHeightfield(chf);
+    rcFreeContourSet(cset);
+    rcFreePolyMesh(pmesh);
+    rcFreePolyMeshDetail(dmesh);
+  }
+};
+
+// A rotation taking `up` to +Y: rows (x, up, z) of a right-handed basis.
+Eigen::Matrix3f rotation_to_y_up(const Vec3f& up) {
+  const Vec3f y = up.normalized();
+  const Vec3f x = y.unitOrthogonal();
+  const Vec3f z = x.cross(y);
+  Eigen::Matrix3f r;
+  r.row(0) = x.transpose();
+  r.row(1) = y.transpose();
+  r.row(2) = z.transpose();
+  return r;
+}
+
+void stage(bool ok, const char* name) {
+  require(ok, std::string("recast baseline: ") + name + " failed (out of memory?)");
+}
+
+}  // namespace
+
+RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const RecastConfig& c) {
+  require(std::isfinite(c.cell_size) && c.cell_size > 0 && c.cell_size < 10,
+          "recast: --cell-size must be in (0, 10) m");
+  require(std::isfinite(c.cell_height) && c.cell_height > 0 && c.cell_height < 10,
+          "recast: cell height must be in (0, 10) m");
+  require(c.max_verts_per_poly >= 3 && c.max_verts_per_poly <= DT_VERTS_PER_POLYGON,
+          "recast: max verts per polygon must be in 3..6");
+  require(up.allFinite() && up.norm() > 0, "recast: up must be a finite, non-zero vector");
+  require(!mesh.triangles.empty(), "recast: the mesh has no triangle");
+  RecastResult out;
+  rcContext ctx(false);
+  Stages s;
+  const Eigen::Matrix3f rot = rotation_to_y_up(up);
+  std::vector<float> verts(3 * mesh.vertices.size());
+  for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+    const Vec3f p = rot * mesh.vertices[v];
+    verts[3 * v] = p.x(), verts[3 * v + 1] = p.y(), verts[3 * v + 2] = p.z();
+  }
+  // Only the vertices the triangles use bound the grid (a frame's holes keep stale positions).
+  std::vector<int> tris(3 * mesh.triangles.size());
+  float bmin[3] = {INFINITY, INFINITY, INFINITY}, bmax[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    for (int i = 0; i < 3; ++i) {
+      const int v = mesh.triangles[t][i];
+      tris[3 * t + i] = v;
+      for (int a = 0; a < 3; ++a) {
+        bmin[a] = std::min(bmin[a], verts[3 * v + a]);
+        bmax[a] = std::max(bmax[a], verts[3 * v + a]);
+      }
+    }
+  }
+  const float cs = static_cast<float>(c.cell_size), ch = static_cast<float>(c.cell_height);
+  const int walkable_height = std::max(3, static_cast<int>(std::ceil(c.agent_height / ch)));
+  const int walkable_climb = static_cast<int>(std::floor(c.agent_climb / ch));
+  const int walkable_radius = static_cast<int>(std::ceil(c.agent_radius / cs));
+  int w = 0, h = 0;
+  rcCalcGridSize(bmin, bmax, cs, &w, &h);
+  require(static_cast<int64_t>(w) * h <= 64ll * 1024 * 1024,
+          "recast: the grid would have " + std::to_string(static_cast<int64_t>(w) * h) +
+              " cells; use a larger --cell-size");
+  out.grid_width = w, out.grid_height = h;
+  const int nv = static_cast<int>(mesh.vertices.size()), nt = static_cast<int>(mesh.triangles.size());
+
+  auto t = Clock::now();
+  const auto t_start = t;
+  stage(rcCreateHeightfield(&ctx, *s.solid, w, h, bmin, bmax, cs, ch), "rcCreateHeightfield");
+  std::vector<unsigned char> areas(nt, 0);
+  rcMarkWalkableTriangles(&ctx, static_cast<float>(c.max_slope), verts.data(), nv, tris.data(), nt,
+                          areas.data());
+  stage(rcRasterizeTriangles(&ctx, verts.data(), nv, tris.data(), areas.data(), nt, *s.solid,
+                             walkable_climb),
+        "rcRasterizeTriangles");
+  out.ms.rasterize = ms_since(t);
+  rcFilterLowHangingWalkableObstacles(&ctx, walkable_climb, *s.solid);
+  rcFilterLedgeSpans(&ctx, walkable_height, walkable_climb, *s.solid);
+  rcFilterWalkableLowHeightSpans(&ctx, walkable_height, *s.solid);
+  out.ms.filter = ms_since(t);
+  stage(rcBuildCompactHeightfield(&ctx, walkable_height, walkable_climb, *s.solid, *s.chf),
+        "rcBuildCompactHeightfield");
+  out.ms.compact = ms_since(t);
+  stage(rcErodeWalkableArea(&ctx, walkable_radius, *s.chf), "rcErodeWalkableArea");
+  out.ms.erode = ms_since(t);
+  stage(rcBuildDistanceField(&ctx, *s.chf), "rcBuildDistanceField");
+  out.ms.distance = ms_since(t);
+  const int min_region = static_cast<int>(std::lround(c.min_region_area / (c.cell_size * c.cell_size)));
+  const int merge_region =
+      static_cast<int>(std::lround(c.merge_region_area / (c.cell_size * c.cell_size)));
+  stage(rcBuildRegions(&ctx, *s.chf, 0, min_region, merge_region), "rcBuildRegions");
+  out.ms.regions = ms_since(t);
+  stage(rcBuildContours(&ctx, *s.chf, static_cast<float>(c.max_simplification_error / cs), 0,
+                        *s.cset),
+        "rcBuildContours");
+  out.ms.contours = ms_since(t);
+  stage(rcBuildPolyMesh(&ctx, *s.cset, c.max_verts_per_poly, *s.pmesh), "rcBuildPolyMesh");
+  out.ms.poly_mesh = ms_since(t);
+  stage(rcBuildPolyMeshDetail(&ctx, *s.pmesh, *s.chf,
+                              static_cast<float>(c.detail_sample_distance * cs),
+                              static_cast<float>(c.detail_sample_max_error * ch), *s.dmesh),
+        "rcBuildPolyMeshDetail");
+  out.ms.detail_mesh = ms_since(t);
+  const rcPolyMesh& pm = *s.pmesh;
+  out.polygons = pm.npolys;
+  out.vertices = pm.nverts;
+  if (pm.npolys > 0) {
+    std::vector<unsigned short> flags(pm.npolys, 1);
+    dtNavMeshCreateParams p = {};
+    p.verts = pm.verts;
+    p.vertCount = pm.nverts;
+    p.polys = pm.polys;
+    p.polyAreas = pm.areas;
+    p.polyFlags = flags.data();
+    p.polyCount = pm.npolys;
+    p.nvp = pm.nvp;
+    p.detailMeshes = s.dmesh->meshes;
+    p.detailVerts = s.dmesh->verts;
+    p.detailVertsCount = s.dmesh->nverts;
+    p.detailTris = s.dmesh->tris;
+    p.detailTriCount = s.dmesh->ntris;
+    p.walkableHeight = static_cast<float>(c.agent_height);
+    p.walkableRadius = static_cast<float>(c.agent_radius);
+    p.walkableClimb = static_cast<float>(c.agent_climb);
+    rcVcopy(p.bmin, pm.bmin);
+    rcVcopy(p.bmax, pm.bmax);
+    p.cs = pm.cs;
+    p.ch = pm.ch;
+    p.buildBvTree = true;
+    unsigned char* data = nullptr;
+    int size = 0;
+    stage(dtCreateNavMeshData(&p, &data, &size), "dtCreateNavMeshData");
+    out.ms.navmesh_data = ms_since(t);
+    out.ms.total = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
+    std::unique_ptr<DetourNavMesh, DetourNavMeshDeleter> d(new DetourNavMesh);
+    d->to_recast = rot;
+    d->cell_height = ch;
+    d->mesh = dtAllocNavMesh();
+    if (!d->mesh || dtStatusFailed(d->mesh->init(data, size, DT_TILE_FREE_DATA))) {
+      dtFree(data);
+      throw Error("recast baseline: dtNavMesh::init failed");
+    }
+    d->query = dtAllocNavMeshQuery();
+    require(d->query && !dtStatusFailed(d->query->init(d->mesh, 65535)),
+            "recast baseline: dtNavMeshQuery::init failed");
+    out.detour = std::move(d);
+  } else {
+    out.ms.total = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
+  }
+  // Polygons back in the world frame, and their area across up.
+  const Eigen::Matrix3f back = rot.transpose();
+  for (int i = 0; i < pm.npolys; ++i) {
+    const unsigned short* poly = &pm.polys[i * 2 * pm.nvp];
+    std::vector<Vec3f> loop;
+    for (int j = 0; j < pm.nvp && poly[j] != RC_MESH_NULL_IDX; ++j) {
+      const unsigned short* v = &pm.verts[3 * poly[j]];
+      const Vec3f r(pm.bmin[0] + v[0] * pm.cs, pm.bmin[1] + (v[1] + 1) * pm.ch,
+                    pm.bmin[2] + v[2] * pm.cs);
+      loop.push_back(back * r);
+    }
+    double area = 0;
+    for (size_t j = 0; j < loop.size(); ++j) {
+      const Vec3f a = rot * loop[j], b = rot * loop[(j + 1) % loop.size()];
+      area += a.z() * b.x() - a.x() * b.z();
+    }
+    out.walkable_area += 0.5 * std::abs(area);
+    out.walkable.push_back(std::move(loop));
+  }
+  return out;
+}
+
+DetourPath detour_find_path(const RecastResult& recast, const Vec3f& from, const Vec3f& to,
+                            float snap) {
+  DetourPath out;
+  if (!recast.detour) return out;
+  const auto t0 = Clock::now();
+  const DetourNavMesh& d = *recast.detour;
+  const Vec3f a = d.to_recast * from, b = d.to_recast * to;
+  const float start[3] = {a.x(), a.y(), a.z()}, end[3] = {b.x(), b.y(), b.z()};
+  const float extents[3] = {snap, 2 * snap, snap};
+  dtQueryFilter filter;
+  dtPolyRef sref = 0, eref = 0;
+  float snearest[3], enearest[3];
+  d.query->findNearestPoly(start, extents, &filter, &sref, snearest);
+  d.query->findNearestPoly(end, extents, &filter, &eref, enearest);
+  if (sref && eref) {
+    constexpr int kMaxPolys = 2048;
+    dtPolyRef polys[kMaxPolys];
+    int npolys = 0;
+    d.query->findPath(sref, eref, snearest, enearest, &filter, polys, &npolys, kMaxPolys);
+    if (npolys > 0 && polys[npolys - 1] == eref) {
+      float straight[3 * kMaxPolys];
+      unsigned char flags[kMaxPolys];
+      dtPolyRef refs[kMaxPolys];
+      int n = 0;
+      d.query->findStraightPath(snearest, enearest, polys, npolys, straight, flags, refs, &n,
+                                kMaxPolys);
+      if (n > 0) {
+        out.found = true;
+        const Eigen::Matrix3f back = d.to_recast.transpose();
+        for (int i = 0; i < n; ++i) {
+          out.points.push_back(back * Vec3f(straight[3 * i], straight[3 * i + 1],
+                                            straight[3 * i + 2]));
+          if (i > 0) out.length += (out.points[i] - out.points[i - 1]).norm();
+        }
+      }
+    }
+  }
+  out.micros = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace depthnav
