@@ -37,6 +37,8 @@ add_library(depthnav
   src/io/navmesh_json.cpp
   src/io/obj_out.cpp
   src/io/adjacency_text.cpp
+  src/io/detour_navmesh.cpp
+  src/io/graph_formats.cpp
   src/surface/filter.cpp
   src/surface/backproject.cpp
   src/surface/triangulate.cpp

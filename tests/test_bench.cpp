@@ -74,9 +74,9 @@ TEST(Bench, SmokeJsonHasEveryField) {
     EXPECT_TRUE(j.contains(key)) << key;
   ASSERT_EQ(j["inputs"].size(), 1u);
   const auto& input = j["inputs"][0];
-  for (const char* key : {"name", "pixels", "triangles", "up", "recast_cell_size_m", "depthnav",
-                          "recast", "truth_walkable_area_m2", "ratio_total_depthnav_over_recast",
-                          "queries"})
+  for (const char* key :
+       {"name", "pixels", "triangles", "up", "recast_cell_size_m", "depthnav", "recast",
+        "truth_walkable_area_m2", "ratio_total_depthnav_over_recast", "queries"})
     EXPECT_TRUE(input.contains(key)) << key;
   for (const char* side : {"depthnav", "recast"}) {
     for (const char* key :

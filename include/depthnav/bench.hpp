@@ -8,9 +8,9 @@
 namespace depthnav {
 
 struct BenchConfig {
-  int runs = 10;         // N builds of each side per input, interleaved A/B/A/B [Limit: 1..1000]
-  int queries = 1000;    // random start/goal pairs per input [Limit: 0..1000000]
-  uint64_t seed = 1;     // of the query pairs
+  int runs = 10;       // N builds of each side per input, interleaved A/B/A/B [Limit: 1..1000]
+  int queries = 1000;  // random start/goal pairs per input [Limit: 0..1000000]
+  uint64_t seed = 1;   // of the query pairs
   // Inputs: table (noiseless), table-noisy, flat (the thesis' 100x100 crop), steps, real (the
   // frames in data_dir that are present; absent ones are skipped with a message).
   std::vector<std::string> inputs = {"table", "table-noisy", "flat", "steps", "real"};
@@ -20,11 +20,11 @@ struct BenchConfig {
   bool thesis = false;   // the thesis' tables 5.10-5.15 next to the published numbers
   bool memory = true;    // peak memory of each side (one build in a forked child each)
   // The agent, matched on both sides.
-  double max_slope = 45;      // [deg]
+  double max_slope = 45;       // [deg]
   double agent_radius = 0.05;  // [m]
-  double agent_height = 1.0;  // [m]
-  double agent_climb = 0.05;  // [m] depthnav --step-height, Recast walkableClimb
-  double cell_size = 0.01;    // [m] Recast's cs (ch = cs / 2)
+  double agent_height = 1.0;   // [m]
+  double agent_climb = 0.05;   // [m] depthnav --step-height, Recast walkableClimb
+  double cell_size = 0.01;     // [m] Recast's cs (ch = cs / 2)
 };
 
 // Throws Error naming the option when a parameter is out of its limits.
@@ -32,6 +32,7 @@ void validate(const BenchConfig& config);
 
 // Runs the benchmark. Human-readable progress and tables go to `log` line by line; the return
 // value is the JSON document (format "depthnav-bench", see the README).
-std::string run_bench(const BenchConfig& config, const std::function<void(const std::string&)>& log);
+std::string run_bench(const BenchConfig& config,
+                      const std::function<void(const std::string&)>& log);
 
 }  // namespace depthnav

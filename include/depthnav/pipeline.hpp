@@ -79,6 +79,15 @@ std::string navmesh_obj(const NavMesh& navmesh);
 void write_adjacency_text(const TextSink& sink, const SearchGraph& graph);
 std::string adjacency_text(const SearchGraph& graph);
 
+// The search graph as GraphML (nodes with x, y, z and their two polygons; undirected edges with
+// their length) and as Graphviz DOT (pos = "x,y"), for graph tools.
+void write_graphml(const TextSink& sink, const SearchGraph& graph);
+void write_dot(const TextSink& sink, const SearchGraph& graph);
+
+// The navmesh as ASCII PLY: shared vertices, one face per polygon with an RGB colour per disjoint
+// mesh (non-walkable polygons grey), its component and walkable flag (MeshLab, Blender).
+void write_navmesh_ply(const TextSink& sink, const NavMesh& navmesh);
+
 // Checks a navmesh JSON text against formats.md: every required field with the right type, indices
 // in range, polygons convex (within `convex_tolerance` [m]) and counter-clockwise about their
 // normal, neighbours symmetric, graph consistent. Returns the problems found (empty: valid).

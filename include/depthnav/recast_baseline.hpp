@@ -4,6 +4,7 @@
 #include <memory>
 #include <vector>
 
+#include "depthnav/detour.hpp"
 #include "depthnav/types.hpp"
 
 namespace depthnav {
@@ -11,12 +12,12 @@ namespace depthnav {
 // Recast's solo-mesh parameters in metres and degrees (converted to cells internally, as
 // RecastDemo's Sample_SoloMesh does).
 struct RecastConfig {
-  double cell_size = 0.01;     // [m] xz cell size (Recast's cs) [Limit: > 0]
-  double cell_height = 0.005;  // [m] y cell height (ch) [Limit: > 0]
-  double max_slope = 45.0;     // [deg] walkableSlopeAngle
-  double agent_height = 1.0;   // [m] walkableHeight (rounded up to cells, at least 3)
-  double agent_radius = 0.05;  // [m] walkableRadius (rounded up to cells)
-  double agent_climb = 0.05;   // [m] walkableClimb (rounded down to cells)
+  double cell_size = 0.01;                 // [m] xz cell size (Recast's cs) [Limit: > 0]
+  double cell_height = 0.005;              // [m] y cell height (ch) [Limit: > 0]
+  double max_slope = 45.0;                 // [deg] walkableSlopeAngle
+  double agent_height = 1.0;               // [m] walkableHeight (rounded up to cells, at least 3)
+  double agent_radius = 0.05;              // [m] walkableRadius (rounded up to cells)
+  double agent_climb = 0.05;               // [m] walkableClimb (rounded down to cells)
   double max_simplification_error = 0.02;  // [m] contour maxError
   double min_region_area = 0.001;          // [m^2] regions smaller are dropped
   double merge_region_area = 0.04;         // [m^2] regions smaller are merged if possible
@@ -40,21 +41,16 @@ struct RecastTimes {
   double total = 0;
 };
 
-struct DetourNavMesh;  // Detour's dtNavMesh + dtNavMeshQuery (opaque)
-struct DetourNavMeshDeleter {
-  void operator()(DetourNavMesh* mesh) const;
-};
-
 // A Recast build: its polygons in depthnav's world frame (for footprints and counts) and the
 // Detour navmesh for queries.
 struct RecastResult {
   RecastTimes ms;
   int grid_width = 0, grid_height = 0;  // heightfield cells
   int64_t polygons = 0, vertices = 0;
-  double walkable_area = 0;                     // [m^2] polygon area across up
-  std::vector<std::vector<Vec3f>> walkable;     // every polygon, world frame, vertex heights from
-                                                // the poly mesh (cells)
-  std::unique_ptr<DetourNavMesh, DetourNavMeshDeleter> detour;  // null if the build is empty
+  double walkable_area = 0;                  // [m^2] polygon area across up
+  std::vector<std::vector<Vec3f>> walkable;  // every polygon, world frame, vertex heights from
+                                             // the poly mesh (cells)
+  DetourNavMeshPtr detour;                   // null if the build is empty
 };
 
 // Runs Recast's full solo-mesh pipeline (rasterise, filter, compact heightfield, erode, distance
@@ -64,15 +60,7 @@ struct RecastResult {
 // an error (polygons == 0, detour null).
 RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const RecastConfig& config);
 
-struct DetourPath {
-  bool found = false;
-  double length = 0;         // [m] along the straight path
-  std::vector<Vec3f> points;  // world frame
-  double micros = 0;         // findNearestPoly x 2 + findPath + findStraightPath
-};
-
-// Detour's findNearestPoly (within `snap` metres across up, 2 x snap along it) for both ends,
-// findPath and findStraightPath, in depthnav's world frame.
+// Detour's path between two points on the baseline's navmesh (see detour.hpp).
 DetourPath detour_find_path(const RecastResult& recast, const Vec3f& from, const Vec3f& to,
                             float snap = 0.25f);
 

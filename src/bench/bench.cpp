@@ -15,8 +15,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <numbers>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <optional>
 
 #include "bench/thesis.hpp"
@@ -132,12 +132,19 @@ struct RealFrame {
 };
 
 const RealFrame kRealFrames[] = {
-    {"TUM fr1_xyz 1305031102.160407", "tum_fr1_xyz_pair/depth/1305031102.160407.png", 5000,
-     {640, 480, 517.3, 516.5, 318.6, 255.3}, nullptr},
-    {"TUM fr2_desk (slambook)", "tum_fr2_desk_pair_slambook/1_depth.png", 5000,
-     {640, 480, 520.9, 521.0, 325.1, 249.7}, nullptr},
+    {"TUM fr1_xyz 1305031102.160407",
+     "tum_fr1_xyz_pair/depth/1305031102.160407.png",
+     5000,
+     {640, 480, 517.3, 516.5, 318.6, 255.3},
+     nullptr},
+    {"TUM fr2_desk (slambook)",
+     "tum_fr2_desk_pair_slambook/1_depth.png",
+     5000,
+     {640, 480, 520.9, 521.0, 325.1, 249.7},
+     nullptr},
     {"7-Scenes redkitchen frame 0",
-     "sevenscenes_redkitchen_f000000-000199/frame-000000.depth.png", 1000,
+     "sevenscenes_redkitchen_f000000-000199/frame-000000.depth.png",
+     1000,
      {640, 480, 585, 585, 320, 240},
      "sevenscenes_redkitchen_f000000-000199/frame-000000.pose.txt"},
 };
@@ -304,7 +311,8 @@ Footprint truth_footprint(const SynthFrame& f, const BenchConfig& b, const Footp
   for (const SynthSurface& o : f.surfaces) {
     if (!o.horizontal) continue;
     overhead.push_back(o);
-    if (o.normal.z() < 0) std::reverse(overhead.back().corners.begin(), overhead.back().corners.end());
+    if (o.normal.z() < 0)
+      std::reverse(overhead.back().corners.begin(), overhead.back().corners.end());
   }
   const double r = b.agent_radius, cell = out.cell;
   for (size_t s = 0; s < f.surfaces.size(); ++s) {
@@ -511,10 +519,11 @@ Json compare_input(const Input& in, const BenchConfig& cfg, const Log& log) {
     s.graph.push_back(r.stats.ms.connect + r.stats.ms.graph);
     s.recast_total.push_back(b.ms.total);
     const std::pair<const char*, double> st[] = {
-        {"rasterize", b.ms.rasterize}, {"filter", b.ms.filter},      {"compact", b.ms.compact},
-        {"erode", b.ms.erode},         {"distance", b.ms.distance},  {"regions", b.ms.regions},
-        {"contours", b.ms.contours},   {"poly_mesh", b.ms.poly_mesh}, {"detail_mesh", b.ms.detail_mesh},
-        {"navmesh_data", b.ms.navmesh_data}};
+        {"rasterize", b.ms.rasterize},     {"filter", b.ms.filter},
+        {"compact", b.ms.compact},         {"erode", b.ms.erode},
+        {"distance", b.ms.distance},       {"regions", b.ms.regions},
+        {"contours", b.ms.contours},       {"poly_mesh", b.ms.poly_mesh},
+        {"detail_mesh", b.ms.detail_mesh}, {"navmesh_data", b.ms.navmesh_data}};
     for (const auto& [name, v] : st) s.recast_stage[name].push_back(v);
     if (!ours) ours = std::move(r), recast = std::move(b);
   }
@@ -569,7 +578,9 @@ Json compare_input(const Input& in, const BenchConfig& cfg, const Log& log) {
              recast->grid_height));
   log("| | total [ms] median (min-max) | polygons | vertices | walkable [m^2] | IoU | peak MB |");
   log("|---|---|---|---|---|---|---|");
-  auto iou_text = [](const Json& v) { return v.is_null() ? std::string("-") : format("%.3f", v.get<double>()); };
+  auto iou_text = [](const Json& v) {
+    return v.is_null() ? std::string("-") : format("%.3f", v.get<double>());
+  };
   auto mem_text = [](double v) { return v < 0 ? std::string("-") : format("%.1f", v); };
   log(format("| depthnav | %.1f (%.1f-%.1f) | %zu | %zu | %.3f | %s | %s |", ot.median, ot.min,
              ot.max, ours->navmesh.polygons.size(), ours->navmesh.vertices.size(), area(fa),
@@ -578,7 +589,8 @@ Json compare_input(const Input& in, const BenchConfig& cfg, const Log& log) {
              bt.max, static_cast<long long>(recast->polygons),
              static_cast<long long>(recast->vertices), area(fb),
              iou_text(j["recast"]["iou"]).c_str(), mem_text(mem_recast).c_str()));
-  log(format("depthnav/Recast time: %.2f; depthnav stages: filter %.1f, mesh %.1f, regions %.1f, "
+  log(
+      format("depthnav/Recast time: %.2f; depthnav stages: filter %.1f, mesh %.1f, regions %.1f, "
              "graph %.2f ms; Recast: rasterize %.1f, regions %.1f, detail %.1f ms",
              j["ratio_total_depthnav_over_recast"].get<double>(), spread(s.filter).median,
              spread(s.mesh).median, spread(s.regions).median, spread(s.graph).median,
@@ -586,7 +598,8 @@ Json compare_input(const Input& in, const BenchConfig& cfg, const Log& log) {
              spread(s.recast_stage["detail_mesh"]).median));
   const Json& q = j["queries"];
   if (q.contains("both_found")) {
-    log(format("queries (%d pairs): depthnav %.1f us median, found %d; Detour %.1f us, found %d; "
+    log(
+        format("queries (%d pairs): depthnav %.1f us median, found %d; Detour %.1f us, found %d; "
                "length depthnav/Detour median %.3f, depthnav > 1%% longer on %d",
                cfg.queries, q["depthnav"]["micros"]["median"].get<double>(),
                q["depthnav"]["found"].get<int>(), q["detour"]["micros"]["median"].get<double>(),
@@ -660,12 +673,12 @@ Json scaling(const BenchConfig& cfg, const Log& log) {
                      {"depthnav_memory", fitted_exponent(px, m_ours)},
                      {"recast_time", fitted_exponent(px, t_recast)},
                      {"recast_memory", fitted_exponent(px, m_recast)}};
-  log(format("fitted exponent (time ~ pixels^e): depthnav %.2f, Recast %.2f; memory: depthnav "
-             "%.2f, Recast %.2f",
-             out["exponent"]["depthnav_time"].get<double>(),
-             out["exponent"]["recast_time"].get<double>(),
-             out["exponent"]["depthnav_memory"].get<double>(),
-             out["exponent"]["recast_memory"].get<double>()));
+  log(format(
+      "fitted exponent (time ~ pixels^e): depthnav %.2f, Recast %.2f; memory: depthnav "
+      "%.2f, Recast %.2f",
+      out["exponent"]["depthnav_time"].get<double>(), out["exponent"]["recast_time"].get<double>(),
+      out["exponent"]["depthnav_memory"].get<double>(),
+      out["exponent"]["recast_memory"].get<double>()));
   return out;
 }
 
@@ -717,13 +730,15 @@ std::string run_bench(const BenchConfig& cfg, const Log& log) {
                 {"height_m", cfg.agent_height},
                 {"climb_m", cfg.agent_climb}};
   log("machine: " + machine_line());
-  log(format("agent: slope %.0f deg, radius %.3f m, height %.2f m, climb %.3f m; %d runs per side, "
+  log(
+      format("agent: slope %.0f deg, radius %.3f m, height %.2f m, climb %.3f m; %d runs per side, "
              "interleaved; times on one core",
              cfg.max_slope, cfg.agent_radius, cfg.agent_height, cfg.agent_climb, cfg.runs));
   std::vector<std::string> skipped;
   if (cfg.compare) {
     Json inputs = Json::array();
-    for (const Input& in : make_inputs(cfg, skipped, log)) inputs.push_back(compare_input(in, cfg, log));
+    for (const Input& in : make_inputs(cfg, skipped, log))
+      inputs.push_back(compare_input(in, cfg, log));
     j["inputs"] = inputs;
   }
   j["skipped"] = skipped;

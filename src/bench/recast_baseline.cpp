@@ -11,22 +11,9 @@
 #include <cmath>
 
 #include "depthnav/error.hpp"
+#include "io/detour_internal.hpp"
 
 namespace depthnav {
-
-struct DetourNavMesh {
-  dtNavMesh* mesh = nullptr;
-  dtNavMeshQuery* query = nullptr;
-  Eigen::Matrix3f to_recast = Eigen::Matrix3f::Identity();  // world -> Recast (up = +Y)
-  float cell_height = 0;
-};
-
-void DetourNavMeshDeleter::operator()(DetourNavMesh* m) const {
-  if (!m) return;
-  dtFreeNavMeshQuery(m->query);
-  dtFreeNavMesh(m->mesh);
-  delete m;
-}
 
 namespace {
 
@@ -55,18 +42,6 @@ struct Stages {
   }
 };
 
-// A rotation taking `up` to +Y: rows (x, up, z) of a right-handed basis.
-Eigen::Matrix3f rotation_to_y_up(const Vec3f& up) {
-  const Vec3f y = up.normalized();
-  const Vec3f x = y.unitOrthogonal();
-  const Vec3f z = x.cross(y);
-  Eigen::Matrix3f r;
-  r.row(0) = x.transpose();
-  r.row(1) = y.transpose();
-  r.row(2) = z.transpose();
-  return r;
-}
-
 void stage(bool ok, const char* name) {
   require(ok, std::string("recast baseline: ") + name + " failed (out of memory?)");
 }
@@ -85,7 +60,7 @@ RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const Recast
   RecastResult out;
   rcContext ctx(false);
   Stages s;
-  const Eigen::Matrix3f rot = rotation_to_y_up(up);
+  const Eigen::Matrix3f rot = detail::rotation_to_y_up(up);
   std::vector<float> verts(3 * mesh.vertices.size());
   for (size_t v = 0; v < mesh.vertices.size(); ++v) {
     const Vec3f p = rot * mesh.vertices[v];
@@ -114,7 +89,8 @@ RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const Recast
           "recast: the grid would have " + std::to_string(static_cast<int64_t>(w) * h) +
               " cells; use a larger --cell-size");
   out.grid_width = w, out.grid_height = h;
-  const int nv = static_cast<int>(mesh.vertices.size()), nt = static_cast<int>(mesh.triangles.size());
+  const int nv = static_cast<int>(mesh.vertices.size()),
+            nt = static_cast<int>(mesh.triangles.size());
 
   auto t = Clock::now();
   const auto t_start = t;
@@ -137,7 +113,8 @@ RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const Recast
   out.ms.erode = ms_since(t);
   stage(rcBuildDistanceField(&ctx, *s.chf), "rcBuildDistanceField");
   out.ms.distance = ms_since(t);
-  const int min_region = static_cast<int>(std::lround(c.min_region_area / (c.cell_size * c.cell_size)));
+  const int min_region =
+      static_cast<int>(std::lround(c.min_region_area / (c.cell_size * c.cell_size)));
   const int merge_region =
       static_cast<int>(std::lround(c.merge_region_area / (c.cell_size * c.cell_size)));
   stage(rcBuildRegions(&ctx, *s.chf, 0, min_region, merge_region), "rcBuildRegions");
@@ -184,17 +161,13 @@ RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const Recast
     stage(dtCreateNavMeshData(&p, &data, &size), "dtCreateNavMeshData");
     out.ms.navmesh_data = ms_since(t);
     out.ms.total = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
-    std::unique_ptr<DetourNavMesh, DetourNavMeshDeleter> d(new DetourNavMesh);
-    d->to_recast = rot;
-    d->cell_height = ch;
-    d->mesh = dtAllocNavMesh();
-    if (!d->mesh || dtStatusFailed(d->mesh->init(data, size, DT_TILE_FREE_DATA))) {
+    dtNavMesh* nav = dtAllocNavMesh();
+    if (!nav || dtStatusFailed(nav->init(data, size, DT_TILE_FREE_DATA))) {
       dtFree(data);
+      dtFreeNavMesh(nav);
       throw Error("recast baseline: dtNavMesh::init failed");
     }
-    d->query = dtAllocNavMeshQuery();
-    require(d->query && !dtStatusFailed(d->query->init(d->mesh, 65535)),
-            "recast baseline: dtNavMeshQuery::init failed");
+    DetourNavMeshPtr d = detail::wrap_detour(nav, rot, "recast baseline");
     out.detour = std::move(d);
   } else {
     out.ms.total = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
@@ -223,43 +196,8 @@ RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const Recast
 
 DetourPath detour_find_path(const RecastResult& recast, const Vec3f& from, const Vec3f& to,
                             float snap) {
-  DetourPath out;
-  if (!recast.detour) return out;
-  const auto t0 = Clock::now();
-  const DetourNavMesh& d = *recast.detour;
-  const Vec3f a = d.to_recast * from, b = d.to_recast * to;
-  const float start[3] = {a.x(), a.y(), a.z()}, end[3] = {b.x(), b.y(), b.z()};
-  const float extents[3] = {snap, 2 * snap, snap};
-  dtQueryFilter filter;
-  dtPolyRef sref = 0, eref = 0;
-  float snearest[3], enearest[3];
-  d.query->findNearestPoly(start, extents, &filter, &sref, snearest);
-  d.query->findNearestPoly(end, extents, &filter, &eref, enearest);
-  if (sref && eref) {
-    constexpr int kMaxPolys = 2048;
-    dtPolyRef polys[kMaxPolys];
-    int npolys = 0;
-    d.query->findPath(sref, eref, snearest, enearest, &filter, polys, &npolys, kMaxPolys);
-    if (npolys > 0 && polys[npolys - 1] == eref) {
-      float straight[3 * kMaxPolys];
-      unsigned char flags[kMaxPolys];
-      dtPolyRef refs[kMaxPolys];
-      int n = 0;
-      d.query->findStraightPath(snearest, enearest, polys, npolys, straight, flags, refs, &n,
-                                kMaxPolys);
-      if (n > 0) {
-        out.found = true;
-        const Eigen::Matrix3f back = d.to_recast.transpose();
-        for (int i = 0; i < n; ++i) {
-          out.points.push_back(back * Vec3f(straight[3 * i], straight[3 * i + 1],
-                                            straight[3 * i + 2]));
-          if (i > 0) out.length += (out.points[i] - out.points[i - 1]).norm();
-        }
-      }
-    }
-  }
-  out.micros = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
-  return out;
+  if (!recast.detour) return {};
+  return detour_find_path(*recast.detour, from, to, snap);
 }
 
 }  // namespace depthnav

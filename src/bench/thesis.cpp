@@ -35,15 +35,38 @@ constexpr int64_t kAfter[2][2][8] = {
     {{65642, 57758, 51477, 42106, 36758, 28445, 19984, 14446},    // 5.12: view 2, k = 1
      {64524, 56878, 51210, 40254, 34856, 25476, 16214, 12878}}};  // 5.13: view 2, k = 2
 // Tables 5.14 (view 1) and 5.15 (view 2): seconds, [k][phi][unify, search space].
-constexpr double kSeconds[2][2][8][2] = {
-    {{{0.59, 0.48}, {0.55, 0.49}, {0.52, 0.42}, {0.58, 0.43},
-      {0.59, 0.46}, {0.56, 0.44}, {0.47, 0.49}, {0.52, 0.43}},
-     {{1.08, 0.98}, {1.05, 0.97}, {1.25, 0.98}, {1.16, 0.95},
-      {1.19, 0.91}, {1.02, 0.92}, {1.04, 1.01}, {1.08, 1.02}}},
-    {{{0.49, 0.58}, {0.52, 0.57}, {0.50, 0.55}, {0.48, 0.54},
-      {0.51, 0.52}, {0.51, 0.52}, {0.51, 0.48}, {0.52, 0.51}},
-     {{1.00, 1.01}, {1.04, 1.01}, {1.02, 1.02}, {0.98, 1.00},
-      {1.03, 1.02}, {1.02, 1.01}, {1.00, 0.99}, {1.00, 0.99}}}};
+constexpr double kSeconds[2][2][8][2] = {{{{0.59, 0.48},
+                                           {0.55, 0.49},
+                                           {0.52, 0.42},
+                                           {0.58, 0.43},
+                                           {0.59, 0.46},
+                                           {0.56, 0.44},
+                                           {0.47, 0.49},
+                                           {0.52, 0.43}},
+                                          {{1.08, 0.98},
+                                           {1.05, 0.97},
+                                           {1.25, 0.98},
+                                           {1.16, 0.95},
+                                           {1.19, 0.91},
+                                           {1.02, 0.92},
+                                           {1.04, 1.01},
+                                           {1.08, 1.02}}},
+                                         {{{0.49, 0.58},
+                                           {0.52, 0.57},
+                                           {0.50, 0.55},
+                                           {0.48, 0.54},
+                                           {0.51, 0.52},
+                                           {0.51, 0.52},
+                                           {0.51, 0.48},
+                                           {0.52, 0.51}},
+                                          {{1.00, 1.01},
+                                           {1.04, 1.01},
+                                           {1.02, 1.02},
+                                           {0.98, 1.00},
+                                           {1.03, 1.02},
+                                           {1.02, 1.01},
+                                           {1.00, 0.99},
+                                           {1.00, 0.99}}}};
 
 }  // namespace
 
@@ -61,9 +84,9 @@ nlohmann::ordered_json thesis_tables(int runs, const std::function<void(const st
     base.camera.camera_to_world = f.camera_to_world;
     base.connect.up = Vec3d::UnitZ();
     const DepthImage filtered = bilateral_filter(f.depth, base.filter);
-    const SurfaceMesh mesh = triangulate(
-        backproject(filtered, base.camera.intrinsics, base.camera.camera_to_world), filtered,
-        base.triangulate);
+    const SurfaceMesh mesh =
+        triangulate(backproject(filtered, base.camera.intrinsics, base.camera.camera_to_world),
+                    filtered, base.triangulate);
     std::snprintf(line, sizeof line,
                   "\n### Thesis tables %s (synth table, noisy, view %d%s), median of %d runs\n",
                   view == 0 ? "5.10, 5.11, 5.14" : "5.12, 5.13, 5.15", view + 1,

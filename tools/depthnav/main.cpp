@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "depthnav/bench.hpp"
+#include "depthnav/detour.hpp"
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
 #include "depthnav/path.hpp"
@@ -62,6 +63,7 @@ void check_writable(const std::string& path, const std::string& option) {
 
 struct BuildArgs {
   std::string input, output, intrinsics, pose, up, obj, adjacency, components = "region";
+  std::string detour, ply, graphml, dot;  // more outputs
   std::string method = "regions";
   double depth_scale = 1000.0;
   double fx = NAN, fy = NAN, cx = NAN, cy = NAN;
@@ -138,6 +140,11 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
       ->capture_default_str();
   cmd->add_option("--obj", a.obj, "also write the polygons as OBJ");
   cmd->add_option("--adjacency", a.adjacency, "also write the thesis' adjacency list text");
+  cmd->add_option("--detour", a.detour,
+                  "also write Detour navmesh data (RecastDemo's MSET .bin; needs an up vector)");
+  cmd->add_option("--ply", a.ply, "also write the polygons as PLY, coloured by disjoint mesh");
+  cmd->add_option("--graphml", a.graphml, "also write the search graph as GraphML");
+  cmd->add_option("--dot", a.dot, "also write the search graph as Graphviz DOT");
   cmd->add_flag("--reproducible", a.reproducible,
                 "write stage times as 0 so equal inputs give byte-identical files");
   cmd->add_flag("-q,--quiet", a.quiet, "print nothing on success");
@@ -230,20 +237,30 @@ void print_summary(const dn::BuildResult& r, const dn::BuildConfig& c, double wr
 
 // Serialises and writes the requested outputs all-or-nothing; returns the write time [ms].
 double write_outputs(const dn::BuildResult& r, const dn::BuildConfig& c, const dn::InputInfo& in,
-                     const std::string& json, const std::string& obj, const std::string& adjacency,
-                     bool record_timings) {
+                     const BuildArgs& a) {
   const auto t = Clock::now();
   std::vector<dn::OutputFile> files;
-  files.push_back({json, [&](const dn::TextSink& sink) {
-                     dn::write_navmesh_json(sink, r, c, in, record_timings);
+  files.push_back({a.output, [&](const dn::TextSink& sink) {
+                     dn::write_navmesh_json(sink, r, c, in, !a.reproducible);
                    }});
-  if (!obj.empty()) {
-    files.push_back(
-        {obj, [&](const dn::TextSink& sink) { dn::write_navmesh_obj(sink, r.navmesh); }});
-  }
-  if (!adjacency.empty()) {
-    files.push_back(
-        {adjacency, [&](const dn::TextSink& sink) { dn::write_adjacency_text(sink, r.graph); }});
+  auto add = [&](const std::string& path, auto produce) {
+    if (!path.empty()) files.push_back({path, produce});
+  };
+  add(a.obj, [&](const dn::TextSink& sink) { dn::write_navmesh_obj(sink, r.navmesh); });
+  add(a.adjacency, [&](const dn::TextSink& sink) { dn::write_adjacency_text(sink, r.graph); });
+  add(a.ply, [&](const dn::TextSink& sink) { dn::write_navmesh_ply(sink, r.navmesh); });
+  add(a.graphml, [&](const dn::TextSink& sink) { dn::write_graphml(sink, r.graph); });
+  add(a.dot, [&](const dn::TextSink& sink) { dn::write_dot(sink, r.graph); });
+  std::string detour;
+  if (!a.detour.empty()) {
+    dn::require(r.up.has_value(),
+                "--detour: needs an up vector (give --up or --pose; none could be estimated)");
+    dn::DetourExportConfig d;
+    d.agent_height = c.connect.agent_height > 0 ? c.connect.agent_height : 1.0;
+    d.agent_radius = c.connect.agent_radius;
+    d.agent_climb = c.connect.step_height;
+    detour = dn::detour_navmesh_file(r.navmesh, *r.up, d);
+    add(a.detour, [&](const dn::TextSink& sink) { sink(detour); });
   }
   dn::write_files_atomically(files);
   return ms_since(t);
@@ -253,6 +270,10 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
   check_writable(a.output, "-o");
   check_writable(a.obj, "--obj");
   check_writable(a.adjacency, "--adjacency");
+  check_writable(a.detour, "--detour");
+  check_writable(a.ply, "--ply");
+  check_writable(a.graphml, "--graphml");
+  check_writable(a.dot, "--dot");
   auto t = Clock::now();
   const dn::DepthImage depth = dn::load_depth_png(a.input, a.depth_scale);
   const double load_ms = ms_since(t);
@@ -268,12 +289,12 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
   }
   r.stats.ms.load = load_ms;
   const dn::InputInfo in{a.input, "depth-png", a.depth_scale};
-  const double write_ms = write_outputs(r, c, in, a.output, a.obj, a.adjacency, !a.reproducible);
+  const double write_ms = write_outputs(r, c, in, a);
   if (!a.quiet) {
     print_summary(r, c, write_ms);
     std::printf("wrote %s", a.output.c_str());
-    if (!a.obj.empty()) std::printf(", %s", a.obj.c_str());
-    if (!a.adjacency.empty()) std::printf(", %s", a.adjacency.c_str());
+    for (const std::string* extra : {&a.obj, &a.adjacency, &a.detour, &a.ply, &a.graphml, &a.dot})
+      if (!extra->empty()) std::printf(", %s", extra->c_str());
     std::printf("\n");
   }
   return 0;

@@ -1,0 +1,28 @@
+// Detour objects shared by the Detour export and the Recast baseline (not public API).
+#pragma once
+#include <recastnavigation/DetourNavMesh.h>
+#include <recastnavigation/DetourNavMeshQuery.h>
+
+#include "depthnav/detour.hpp"
+
+namespace depthnav {
+
+struct DetourNavMesh {
+  dtNavMesh* mesh = nullptr;  // owned
+  dtNavMeshQuery* query = nullptr;  // owned
+  Eigen::Matrix3f to_detour = Eigen::Matrix3f::Identity();  // world -> Detour (up = +Y)
+};
+
+namespace detail {
+
+// A rotation taking `up` to +Y: rows (x, up, z) of a right-handed basis (lengths and windings
+// are kept).
+Eigen::Matrix3f rotation_to_y_up(const Vec3f& up);
+
+// Wraps an initialised dtNavMesh (taking ownership) with a query object. Throws Error naming
+// `what` if the query cannot be set up.
+DetourNavMeshPtr wrap_detour(dtNavMesh* mesh, const Eigen::Matrix3f& to_detour,
+                             const std::string& what);
+
+}  // namespace detail
+}  // namespace depthnav
