@@ -39,6 +39,7 @@ add_library(depthnav
   src/io/adjacency_text.cpp
   src/io/detour_navmesh.cpp
   src/io/graph_formats.cpp
+  src/io/datasets.cpp
   src/surface/filter.cpp
   src/surface/backproject.cpp
   src/surface/triangulate.cpp

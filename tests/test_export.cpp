@@ -59,7 +59,8 @@ TEST(DetourExport, LoadsBackAndAgreesWithDepthnavPaths) {
     }
     EXPECT_GT(found, compared / 4);
     // Round the box on the table top.
-    const DetourPath round = detour_find_path(*detour, {-0.05f, 0.05f, 0.61f}, {0.45f, 0.05f, 0.61f});
+    const DetourPath round =
+        detour_find_path(*detour, {-0.05f, 0.05f, 0.61f}, {0.45f, 0.05f, 0.61f});
     ASSERT_TRUE(round.found);
     PathQuery q;
     q.from = {-0.05f, 0.05f, 0.61f}, q.to = {0.45f, 0.05f, 0.61f};

@@ -57,9 +57,15 @@ BuildResult build_from_mesh(SurfaceMesh mesh, const BuildConfig& config);
 
 // Describes where the input came from, for the "params" block of the JSON.
 struct InputInfo {
+  InputInfo() = default;
+  InputInfo(std::string path_, std::string kind_ = "depth-png", double depth_scale_ = 1000.0)
+      : path(std::move(path_)), kind(std::move(kind_)), depth_scale(depth_scale_) {}
   std::string path;
-  std::string kind = "depth-png";
-  double depth_scale = 1000.0;
+  std::string kind = "depth-png";  // or tum, 7scenes, fakenect (a dataset folder)
+  double depth_scale = 1000.0;     // 0 for raw Kinect disparity
+  std::string frame_file;          // datasets: the depth file of the frame
+  int64_t frame = -1;              // datasets: its index
+  double timestamp = 0;            // datasets: its timestamp [s]
 };
 
 // Serialises a build as navmesh JSON (formats.md, "depthnav-navmesh" version 1), streaming it to

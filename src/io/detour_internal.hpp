@@ -8,8 +8,8 @@
 namespace depthnav {
 
 struct DetourNavMesh {
-  dtNavMesh* mesh = nullptr;  // owned
-  dtNavMeshQuery* query = nullptr;  // owned
+  dtNavMesh* mesh = nullptr;                                // owned
+  dtNavMeshQuery* query = nullptr;                          // owned
   Eigen::Matrix3f to_detour = Eigen::Matrix3f::Identity();  // world -> Detour (up = +Y)
 };
 

@@ -70,8 +70,9 @@ void append(std::string& out, const T& value) {
 }  // namespace
 
 std::string detour_navmesh_file(const NavMesh& m, const Vec3f& up, const DetourExportConfig& c) {
-  require(up.allFinite() && up.norm() > 0,
-          "--detour: needs an up vector (give --up or --pose, or a scene it can be estimated from)");
+  require(
+      up.allFinite() && up.norm() > 0,
+      "--detour: needs an up vector (give --up or --pose, or a scene it can be estimated from)");
   require(!m.polygons.empty(), "--detour: the navmesh has no polygon");
   require(std::isfinite(c.cell_size) && c.cell_size > 0 && std::isfinite(c.cell_height) &&
               c.cell_height > 0,
@@ -81,7 +82,8 @@ std::string detour_navmesh_file(const NavMesh& m, const Vec3f& up, const DetourE
   float bmin[3] = {INFINITY, INFINITY, INFINITY}, bmax[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (size_t i = 0; i < v.size(); ++i) {
     v[i] = rot * m.vertices[i];
-    for (int a = 0; a < 3; ++a) bmin[a] = std::min(bmin[a], v[i][a]), bmax[a] = std::max(bmax[a], v[i][a]);
+    for (int a = 0; a < 3; ++a)
+      bmin[a] = std::min(bmin[a], v[i][a]), bmax[a] = std::max(bmax[a], v[i][a]);
   }
   const float cs = static_cast<float>(c.cell_size), ch = static_cast<float>(c.cell_height);
   require((bmax[0] - bmin[0]) / cs < 65000 && (bmax[2] - bmin[2]) / cs < 65000 &&
@@ -194,14 +196,15 @@ DetourNavMeshPtr load_detour_navmesh(const std::string& bytes, const Vec3f& up,
     require(bytes.size() - at >= sizeof th, name + ": truncated Detour file (tile header)");
     std::memcpy(&th, bytes.data() + at, sizeof th);
     at += sizeof th;
-    require(th.tileRef != 0 && th.dataSize > 0 &&
-                bytes.size() - at >= static_cast<size_t>(th.dataSize),
-            name + ": truncated Detour file (tile data)");
+    require(
+        th.tileRef != 0 && th.dataSize > 0 && bytes.size() - at >= static_cast<size_t>(th.dataSize),
+        name + ": truncated Detour file (tile data)");
     unsigned char* data = static_cast<unsigned char*>(dtAlloc(th.dataSize, DT_ALLOC_PERM));
     require(data != nullptr, name + ": out of memory");
     std::memcpy(data, bytes.data() + at, static_cast<size_t>(th.dataSize));
     at += static_cast<size_t>(th.dataSize);
-    if (dtStatusFailed(d->mesh->addTile(data, th.dataSize, DT_TILE_FREE_DATA, th.tileRef, nullptr))) {
+    if (dtStatusFailed(
+            d->mesh->addTile(data, th.dataSize, DT_TILE_FREE_DATA, th.tileRef, nullptr))) {
       dtFree(data);
       throw Error(name + ": a tile is not valid Detour data");
     }

@@ -12,12 +12,24 @@ std::array<int, 3> mesh_colour(int32_t component) {
   const double x = 1.0 - std::abs(std::fmod(h, 2.0) - 1.0);
   double r = 0, g = 0, b = 0;
   switch (static_cast<int>(h)) {
-    case 0: r = 1, g = x; break;
-    case 1: r = x, g = 1; break;
-    case 2: g = 1, b = x; break;
-    case 3: g = x, b = 1; break;
-    case 4: r = x, b = 1; break;
-    default: r = 1, b = x; break;
+    case 0:
+      r = 1, g = x;
+      break;
+    case 1:
+      r = x, g = 1;
+      break;
+    case 2:
+      g = 1, b = x;
+      break;
+    case 3:
+      g = x, b = 1;
+      break;
+    case 4:
+      r = x, b = 1;
+      break;
+    default:
+      r = 1, b = x;
+      break;
   }
   auto byte = [](double v) { return static_cast<int>(std::lround(40 + 200 * v)); };
   return {byte(r), byte(g), byte(b)};
@@ -104,13 +116,15 @@ void write_dot(const TextSink& sink, const SearchGraph& graph) {
 
 void write_navmesh_ply(const TextSink& sink, const NavMesh& m) {
   detail::TextWriter w(sink);
-  w.raw("ply\nformat ascii 1.0\ncomment depthnav navmesh: faces coloured by disjoint mesh, "
-        "non-walkable grey\nelement vertex ");
+  w.raw(
+      "ply\nformat ascii 1.0\ncomment depthnav navmesh: faces coloured by disjoint mesh, "
+      "non-walkable grey\nelement vertex ");
   w.number(m.vertices.size());
   w.raw("\nproperty float x\nproperty float y\nproperty float z\nelement face ");
   w.number(m.polygons.size());
-  w.raw("\nproperty list uchar int vertex_indices\nproperty uchar red\nproperty uchar green\n"
-        "property uchar blue\nproperty int component\nproperty uchar walkable\nend_header\n");
+  w.raw(
+      "\nproperty list uchar int vertex_indices\nproperty uchar red\nproperty uchar green\n"
+      "property uchar blue\nproperty int component\nproperty uchar walkable\nend_header\n");
   for (const Vec3f& v : m.vertices) {
     w.number(v.x());
     w.raw(' ');

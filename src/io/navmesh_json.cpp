@@ -20,6 +20,11 @@ nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input)
   p["input"] = input.path;
   p["input_kind"] = input.kind;
   p["depth_scale"] = input.depth_scale;
+  if (input.frame >= 0) {
+    p["frame"] = input.frame;
+    p["frame_file"] = input.frame_file;
+    p["timestamp"] = input.timestamp;
+  }
   const Intrinsics& k = c.camera.intrinsics;
   p["intrinsics"] = {{"width", k.width}, {"height", k.height}, {"fx", k.fx},
                      {"fy", k.fy},       {"cx", k.cx},         {"cy", k.cy}};

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "depthnav/bench.hpp"
+#include "depthnav/dataset.hpp"
 #include "depthnav/detour.hpp"
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
@@ -64,6 +65,10 @@ void check_writable(const std::string& path, const std::string& option) {
 struct BuildArgs {
   std::string input, output, intrinsics, pose, up, obj, adjacency, components = "region";
   std::string detour, ply, graphml, dot;  // more outputs
+  std::string camera;                     // intrinsics preset
+  int64_t frame = -1;                     // dataset folders
+  double timestamp = std::nan("");
+  bool depth_scale_given = false;
   std::string method = "regions";
   double depth_scale = 1000.0;
   double fx = NAN, fy = NAN, cx = NAN, cy = NAN;
@@ -72,12 +77,20 @@ struct BuildArgs {
 
 void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
   cmd->add_option("--intrinsics", a.intrinsics, "intrinsics JSON file (formats.md)");
+  cmd->add_option("--camera", a.camera,
+                  "intrinsics preset: fr1, fr2, fr3 (TUM), kinect (525, 525, 319.5, 239.5), "
+                  "7scenes");
+  cmd->add_option("--frame", a.frame, "dataset folder: which depth frame (0-based)");
+  cmd->add_option("--timestamp", a.timestamp,
+                  "dataset folder: the depth frame nearest this time [s] (TUM, fakenect)");
   cmd->add_option("--fx", a.fx, "focal length x [px] (default 525, Kinect v1)");
   cmd->add_option("--fy", a.fy, "focal length y [px] (default 525)");
   cmd->add_option("--cx", a.cx, "principal point x [px] (default 319.5)");
   cmd->add_option("--cy", a.cy, "principal point y [px] (default 239.5)");
   cmd->add_option("--depth-scale", a.depth_scale,
-                  "PNG units per metre (1000 = mm, default; 5000 = TUM)");
+                  "PNG units per metre (1000 = mm, default; 5000 = TUM; a dataset folder sets "
+                  "its own)")
+      ->each([&a](const std::string&) { a.depth_scale_given = true; });
   cmd->add_option("--pose", a.pose, "camera-to-world 4x4 JSON; output in the world frame");
   cmd->add_option("--up", a.up,
                   "world up vector X,Y,Z (default: world +Z with --pose, else estimated)");
@@ -162,7 +175,10 @@ void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int imag
     cam.intrinsics.width = image_w;
     cam.intrinsics.height = image_h;
     cam.intrinsics_from_user = true;
-  } else {
+  } else if (!a.camera.empty()) {
+    cam.intrinsics = dn::camera_preset(a.camera);
+    cam.intrinsics_from_user = true;
+  } else if (!cam.intrinsics_from_user) {  // (a dataset may have set its own)
     dn::require(image_w == 640 && image_h == 480,
                 a.input + ": image is " + std::to_string(image_w) + "x" + std::to_string(image_h) +
                     " but the default Kinect v1 intrinsics are for 640x480; pass --intrinsics or "
@@ -275,7 +291,38 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
   check_writable(a.graphml, "--graphml");
   check_writable(a.dot, "--dot");
   auto t = Clock::now();
-  const dn::DepthImage depth = dn::load_depth_png(a.input, a.depth_scale);
+  dn::DepthImage depth;
+  dn::InputInfo in{a.input, "depth-png", a.depth_scale};
+  std::string note;
+  if (fs::is_directory(a.input)) {
+    // A recorded sequence: one frame, with its pose, up and intrinsics where the dataset has them
+    // (the command-line options override each).
+    dn::FrameSelector which;
+    if (a.frame >= 0) which.index = a.frame;
+    if (!std::isnan(a.timestamp)) which.timestamp = a.timestamp;
+    dn::require(!(which.index && which.timestamp), "--frame and --timestamp: give one of them");
+    dn::DatasetFrame f =
+        dn::load_dataset_frame(a.input, which, a.depth_scale_given ? a.depth_scale : 0);
+    depth = std::move(f.depth);
+    in = dn::InputInfo(a.input, dn::dataset_kind_name(f.kind), f.depth_scale);
+    in.frame_file = f.depth_file;
+    in.frame = f.index;
+    in.timestamp = f.timestamp;
+    if (f.camera_to_world) c.camera.camera_to_world = f.camera_to_world;
+    if (f.up) c.connect.up = f.up;
+    if (f.intrinsics) c.camera.intrinsics = *f.intrinsics, c.camera.intrinsics_from_user = true;
+    note = f.note;
+    if (!a.quiet) {
+      std::printf("%s: %s frame %lld of %lld (%s, t = %.6f)%s%s\n", a.input.c_str(),
+                  dn::dataset_kind_name(f.kind), static_cast<long long>(f.index),
+                  static_cast<long long>(f.frame_count), f.depth_file.c_str(), f.timestamp,
+                  note.empty() ? "" : "; ", note.c_str());
+    }
+  } else {
+    dn::require(a.frame < 0 && std::isnan(a.timestamp),
+                a.input + ": --frame and --timestamp need a dataset folder");
+    depth = dn::load_depth_png(a.input, a.depth_scale);
+  }
   const double load_ms = ms_since(t);
   finish_config(a, c, depth.width, depth.height);
   dn::BuildResult r;
@@ -288,7 +335,6 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
     throw dn::Error(a.input + ": " + what);
   }
   r.stats.ms.load = load_ms;
-  const dn::InputInfo in{a.input, "depth-png", a.depth_scale};
   const double write_ms = write_outputs(r, c, in, a);
   if (!a.quiet) {
     print_summary(r, c, write_ms);

@@ -1,0 +1,60 @@
+// depthnav: recorded RGB-D sequences in: TUM RGB-D folders, 7-Scenes folders and libfreenect
+// record ("fakenect") dumps, one depth frame at a time.
+#pragma once
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "depthnav/types.hpp"
+
+namespace depthnav {
+
+enum class DatasetKind {
+  kTum,          // depth.txt (+ groundtruth.txt), depth/*.png at 5000 units per metre
+  kSevenScenes,  // frame-NNNNNN.depth.png (mm) + frame-NNNNNN.pose.txt (camera-to-world 4x4)
+  kFakenect,     // INDEX.txt + d-*.pgm (raw 11-bit disparity, little-endian) + a-*.dump
+};
+const char* dataset_kind_name(DatasetKind kind);
+
+// Which frame of a sequence: the index (0-based, in the dataset's order) or the depth frame
+// nearest a timestamp [s] (TUM and fakenect). Neither: frame 0.
+struct FrameSelector {
+  std::optional<int64_t> index;
+  std::optional<double> timestamp;
+};
+
+struct DatasetFrame {
+  DatasetKind kind = DatasetKind::kTum;
+  DepthImage depth;          // [m], 0 = no reading
+  std::string depth_file;    // the file it came from
+  double timestamp = 0;      // [s] (TUM, fakenect); the frame index for 7-Scenes
+  int64_t index = 0;         // which frame of the sequence
+  int64_t frame_count = 0;   // frames in the sequence
+  double depth_scale = 0;    // units per metre of the PNG, 0 for raw disparity
+  std::optional<Mat4d> camera_to_world;  // TUM ground truth (interpolated), 7-Scenes pose
+  std::optional<Vec3d> up;   // world up when the dataset says (7-Scenes gravity file; fakenect
+                             // accelerometer, in the camera frame)
+  std::optional<Intrinsics> intrinsics;  // the dataset's own (7-Scenes), else none
+  std::string note;          // what was assumed, one line (empty if nothing)
+};
+
+// Recognises the folder's layout; throws Error naming the folder if it is none of them.
+DatasetKind detect_dataset(const std::string& dir);
+
+// Loads one depth frame with its pose and up vector where the dataset has them. TUM poses are
+// interpolated to the depth timestamp (linear translation, slerp rotation; ground truth lines are
+// "timestamp tx ty tz qx qy qz qw"); a frame outside the ground truth gets no pose (see note).
+// `depth_scale` > 0 overrides the dataset's PNG scale. Raw Kinect disparity d becomes depth
+// 1 / (d * -0.0030711016 + 3.3309495161) m (Burrus' fit; 2047 and values beyond the fit's range
+// are no reading). Throws Error naming the file on every malformed, missing or truncated input.
+DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& which,
+                                double depth_scale = 0);
+
+// Depth camera intrinsics presets (640x480): fr1, fr2, fr3 (TUM's published calibrations),
+// kinect (the ROS default 525, 525, 319.5, 239.5) and 7scenes (585, 585, 320, 240).
+Intrinsics camera_preset(const std::string& name);
+
+// Raw 11-bit Kinect disparity to metres (0 for no reading).
+float kinect_disparity_to_metres(uint16_t raw);
+
+}  // namespace depthnav

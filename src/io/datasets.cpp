@@ -1,0 +1,315 @@
+// Recorded sequences: TUM RGB-D, 7-Scenes, libfreenect record dumps.
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+#include "depthnav/dataset.hpp"
+#include "depthnav/error.hpp"
+#include "depthnav/io.hpp"
+
+namespace depthnav {
+namespace fs = std::filesystem;
+
+namespace {
+
+// "timestamp rest-of-line" entries of a TUM list file (comments and blank lines skipped).
+struct ListEntry {
+  double t;
+  std::string rest;
+};
+
+std::vector<ListEntry> read_tum_list(const fs::path& file) {
+  std::ifstream in(file);
+  require(in.good(), file.string() + ": cannot open");
+  std::vector<ListEntry> out;
+  int line_no = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++line_no;
+    if (line.empty() || line[0] == '#' || line.find_first_not_of(" \t\r") == std::string::npos)
+      continue;
+    std::istringstream s(line);
+    ListEntry e;
+    s >> e.t;
+    std::getline(s, e.rest);
+    const size_t b = e.rest.find_first_not_of(" \t"), l = e.rest.find_last_not_of(" \t\r");
+    e.rest = b == std::string::npos ? "" : e.rest.substr(b, l - b + 1);
+    require(!s.fail() && std::isfinite(e.t) && !e.rest.empty(),
+            file.string() + ":" + std::to_string(line_no) + ": expected 'timestamp value...'");
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+// The index of the entry nearest t.
+size_t nearest(const std::vector<double>& times, double t) {
+  size_t best = 0;
+  for (size_t i = 1; i < times.size(); ++i) {
+    if (std::abs(times[i] - t) < std::abs(times[best] - t)) best = i;
+  }
+  return best;
+}
+
+size_t pick(const FrameSelector& which, const std::vector<double>& times, const std::string& dir) {
+  require(!times.empty(), dir + ": the sequence has no depth frame");
+  if (which.timestamp) {
+    require(std::isfinite(*which.timestamp), "--timestamp: must be finite");
+    return nearest(times, *which.timestamp);
+  }
+  const int64_t i = which.index.value_or(0);
+  require(i >= 0 && i < static_cast<int64_t>(times.size()),
+          "--frame: " + std::to_string(i) + " is out of range (" + dir + " has " +
+              std::to_string(times.size()) + " depth frames, 0.." +
+              std::to_string(times.size() - 1) + ")");
+  return static_cast<size_t>(i);
+}
+
+// The TUM ground truth pose at t, interpolated between the entries around it (at most 0.5 s
+// apart); none outside them.
+std::optional<Mat4d> tum_pose_at(const fs::path& file, double t) {
+  const std::vector<ListEntry> gt = read_tum_list(file);
+  struct Pose {
+    double t;
+    Eigen::Vector3d p;
+    Eigen::Quaterniond q;
+  };
+  std::vector<Pose> poses;
+  for (size_t i = 0; i < gt.size(); ++i) {
+    std::istringstream s(gt[i].rest);
+    double v[7];
+    for (double& x : v) s >> x;
+    require(!s.fail() && std::all_of(v, v + 7, [](double x) { return std::isfinite(x); }),
+            file.string() + ": line " + std::to_string(i + 1) +
+                " of the data is not 'timestamp tx ty tz qx qy qz qw'");
+    Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);  // w, x, y, z
+    require(q.norm() > 0.5, file.string() + ": a quaternion has (near) zero length");
+    poses.push_back({gt[i].t, {v[0], v[1], v[2]}, q.normalized()});
+  }
+  std::sort(poses.begin(), poses.end(), [](const Pose& a, const Pose& b) { return a.t < b.t; });
+  for (size_t i = 0; i + 1 < poses.size(); ++i) {
+    const Pose &a = poses[i], &b = poses[i + 1];
+    if (t < a.t || t > b.t || b.t - a.t > 0.5) continue;
+    const double f = b.t > a.t ? (t - a.t) / (b.t - a.t) : 0.0;
+    Mat4d m = Mat4d::Identity();
+    m.block<3, 3>(0, 0) = a.q.slerp(f, b.q).toRotationMatrix();
+    m.block<3, 1>(0, 3) = (1 - f) * a.p + f * b.p;
+    return m;
+  }
+  if (poses.size() == 1 && std::abs(poses[0].t - t) < 0.02) {
+    Mat4d m = Mat4d::Identity();
+    m.block<3, 3>(0, 0) = poses[0].q.toRotationMatrix();
+    m.block<3, 1>(0, 3) = poses[0].p;
+    return m;
+  }
+  return std::nullopt;
+}
+
+std::string read_binary(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  require(in.good(), file.string() + ": cannot open");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// libfreenect record's depth PGM: "P5 W H 65535" then little-endian uint16 raw disparity.
+DepthImage read_fakenect_pgm(const fs::path& file) {
+  const std::string bytes = read_binary(file);
+  std::istringstream h(bytes);
+  std::string magic;
+  long w = 0, ht = 0, maxval = 0;
+  h >> magic >> w >> ht >> maxval;
+  require(!h.fail() && magic == "P5", file.string() + ": not a binary PGM (P5)");
+  require(w >= 2 && ht >= 2 && w <= 16384 && ht <= 16384,
+          file.string() + ": bad image size " + std::to_string(w) + "x" + std::to_string(ht));
+  require(maxval > 255 && maxval <= 65535, file.string() + ": not a 16-bit PGM");
+  const size_t offset = static_cast<size_t>(h.tellg()) + 1;  // one whitespace byte
+  const size_t n = static_cast<size_t>(w) * ht;
+  require(bytes.size() >= offset + 2 * n,
+          file.string() + ": truncated (" + std::to_string(bytes.size()) + " bytes, expected " +
+              std::to_string(offset + 2 * n) + ")");
+  DepthImage d{static_cast<int>(w), static_cast<int>(ht), std::vector<float>(n)};
+  for (size_t i = 0; i < n; ++i) {
+    const auto lo = static_cast<uint8_t>(bytes[offset + 2 * i]);
+    const auto hi = static_cast<uint8_t>(bytes[offset + 2 * i + 1]);
+    d.depth[i] = kinect_disparity_to_metres(static_cast<uint16_t>(lo | (hi << 8)));
+  }
+  return d;
+}
+
+}  // namespace
+
+const char* dataset_kind_name(DatasetKind kind) {
+  switch (kind) {
+    case DatasetKind::kTum:
+      return "tum";
+    case DatasetKind::kSevenScenes:
+      return "7scenes";
+    default:
+      return "fakenect";
+  }
+}
+
+float kinect_disparity_to_metres(uint16_t raw) {
+  if (raw == 0 || raw >= 2047) return 0.0f;
+  const double inv = raw * -0.0030711016 + 3.3309495161;
+  if (!(inv > 1.0 / 10.0)) return 0.0f;  // beyond 10 m: outside the fit
+  return static_cast<float>(1.0 / inv);
+}
+
+Intrinsics camera_preset(const std::string& name) {
+  if (name == "fr1") return {640, 480, 517.3, 516.5, 318.6, 255.3};
+  if (name == "fr2") return {640, 480, 520.9, 521.0, 325.1, 249.7};
+  if (name == "fr3") return {640, 480, 535.4, 539.2, 320.1, 247.6};
+  if (name == "kinect") return {640, 480, 525.0, 525.0, 319.5, 239.5};
+  if (name == "7scenes") return {640, 480, 585.0, 585.0, 320.0, 240.0};
+  throw Error("--camera: unknown preset '" + name + "' (choose fr1, fr2, fr3, kinect, 7scenes)");
+}
+
+DatasetKind detect_dataset(const std::string& dir) {
+  const fs::path d(dir);
+  require(fs::is_directory(d), dir + ": not a folder");
+  if (fs::exists(d / "depth.txt")) return DatasetKind::kTum;
+  if (fs::exists(d / "INDEX.txt")) return DatasetKind::kFakenect;
+  if (fs::exists(d / "frame-000000.depth.png")) return DatasetKind::kSevenScenes;
+  throw Error(dir + ": not a dataset folder (expected a TUM depth.txt, a fakenect INDEX.txt or "
+                    "7-Scenes frame-000000.depth.png)");
+}
+
+DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& which,
+                                double depth_scale) {
+  require(std::isfinite(depth_scale) && depth_scale >= 0, "--depth-scale: must be finite and > 0");
+  const fs::path d(dir);
+  DatasetFrame out;
+  out.kind = detect_dataset(dir);
+  if (out.kind == DatasetKind::kTum) {
+    const std::vector<ListEntry> list = read_tum_list(d / "depth.txt");
+    std::vector<double> times;
+    for (const ListEntry& e : list) times.push_back(e.t);
+    const size_t i = pick(which, times, dir);
+    out.index = static_cast<int64_t>(i);
+    out.frame_count = static_cast<int64_t>(list.size());
+    out.timestamp = list[i].t;
+    out.depth_file = (d / list[i].rest).string();
+    out.depth_scale = depth_scale > 0 ? depth_scale : 5000.0;
+    out.depth = load_depth_png(out.depth_file, out.depth_scale);
+    if (fs::exists(d / "groundtruth.txt")) {
+      out.camera_to_world = tum_pose_at(d / "groundtruth.txt", out.timestamp);
+      if (!out.camera_to_world) {
+        out.note = "groundtruth.txt does not cover this frame's timestamp: camera frame";
+      }
+    }
+  } else if (out.kind == DatasetKind::kSevenScenes) {
+    int64_t count = 0;
+    char name[64];
+    for (;; ++count) {
+      std::snprintf(name, sizeof name, "frame-%06lld.depth.png", static_cast<long long>(count));
+      if (!fs::exists(d / name)) break;
+    }
+    std::vector<double> frames(count);
+    for (int64_t k = 0; k < count; ++k) frames[k] = static_cast<double>(k);
+    require(!which.timestamp, "--timestamp: 7-Scenes frames have no timestamps; use --frame");
+    const size_t i = pick(which, frames, dir);
+    out.index = static_cast<int64_t>(i);
+    out.frame_count = count;
+    out.timestamp = static_cast<double>(i);
+    std::snprintf(name, sizeof name, "frame-%06lld", static_cast<long long>(i));
+    out.depth_file = (d / (std::string(name) + ".depth.png")).string();
+    out.depth_scale = depth_scale > 0 ? depth_scale : 1000.0;
+    out.depth = load_depth_png(out.depth_file, out.depth_scale);
+    // 7-Scenes stores 65535 for "no reading" in some copies.
+    for (float& z : out.depth.depth) {
+      if (z >= 65.0f * 1000.0f / static_cast<float>(out.depth_scale)) z = 0;
+    }
+    const fs::path pose = d / (std::string(name) + ".pose.txt");
+    if (fs::exists(pose)) {
+      std::ifstream in(pose);
+      Mat4d m;
+      for (int k = 0; k < 16; ++k) in >> m(k / 4, k % 4);
+      require(!in.fail() && m.allFinite(), pose.string() + ": not 4 rows of 4 numbers");
+      out.camera_to_world = m;
+    }
+    out.intrinsics = camera_preset("7scenes");
+    const fs::path k = d / "camera-intrinsics.txt";
+    if (fs::exists(k)) {
+      std::ifstream in(k);
+      double K[9];
+      for (double& x : K) in >> x;
+      require(!in.fail() && K[0] > 0 && K[4] > 0, k.string() + ": not a 3x3 camera matrix");
+      *out.intrinsics = {out.depth.width, out.depth.height, K[0], K[4], K[2], K[5]};
+    }
+    const fs::path g = d / "gravity-direction.txt";
+    if (fs::exists(g)) {
+      std::ifstream in(g);
+      Vec3d gravity;
+      in >> gravity.x() >> gravity.y() >> gravity.z();
+      require(!in.fail() && gravity.norm() > 1e-6, g.string() + ": not a 3-vector");
+      out.up = -gravity.normalized();
+    } else if (out.camera_to_world) {
+      // The world is the first camera's frame (KinectFusion), y down.
+      out.up = -Vec3d::UnitY();
+      out.note = "no gravity-direction.txt: up taken as the first camera's -y";
+    }
+  } else {
+    // fakenect: INDEX.txt lists d-, r- and a- files in recording order.
+    std::ifstream in(d / "INDEX.txt");
+    require(in.good(), (d / "INDEX.txt").string() + ": cannot open");
+    std::vector<std::string> entries;
+    for (std::string line; std::getline(in, line);) {
+      while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+      if (!line.empty()) entries.push_back(line);
+    }
+    std::vector<size_t> depth_at;
+    std::vector<double> times;
+    for (size_t k = 0; k < entries.size(); ++k) {
+      if (entries[k].rfind("d-", 0) != 0) continue;
+      const size_t dash = entries[k].find('-', 2);
+      double t = 0;
+      try {
+        t = std::stod(entries[k].substr(2, dash - 2));
+      } catch (const std::exception&) {
+        throw Error((d / "INDEX.txt").string() + ": bad depth entry '" + entries[k] + "'");
+      }
+      depth_at.push_back(k);
+      times.push_back(t);
+    }
+    const size_t i = pick(which, times, dir);
+    out.index = static_cast<int64_t>(i);
+    out.frame_count = static_cast<int64_t>(times.size());
+    out.timestamp = times[i];
+    out.depth_file = (d / entries[depth_at[i]]).string();
+    out.depth = read_fakenect_pgm(out.depth_file);
+    // Up from the nearest accelerometer sample (the last before the frame, else the next).
+    std::string accel;
+    for (size_t k = depth_at[i] + 1; k-- > 0;) {
+      if (entries[k].rfind("a-", 0) == 0) {
+        accel = entries[k];
+        break;
+      }
+    }
+    for (size_t k = depth_at[i]; accel.empty() && k < entries.size(); ++k) {
+      if (entries[k].rfind("a-", 0) == 0) accel = entries[k];
+    }
+    if (accel.empty()) {
+      out.note = "no accelerometer sample: up is estimated from the scene";
+    } else {
+      const std::string bytes = read_binary(d / accel);
+      require(bytes.size() >= 6, (d / accel).string() + ": truncated accelerometer sample");
+      int16_t a[3];
+      std::memcpy(a, bytes.data(), sizeof a);
+      // freenect_raw_tilt_state counts (819 per g). At rest they point away from gravity, along
+      // the device's y; its axes are taken as the depth camera's with y and z flipped (x right,
+      // y up, z backwards).
+      const Vec3d up(a[0], -a[1], -a[2]);
+      require(up.norm() > 100, (d / accel).string() + ": accelerometer reads no gravity");
+      out.up = up.normalized();
+    }
+  }
+  return out;
+}
+
+}  // namespace depthnav
