@@ -192,6 +192,47 @@ BuildResult build_from_depth(const DepthImage& depth, const BuildConfig& config)
   return r;
 }
 
+BuildResult build_from_points(PointGrid grid, const BuildConfig& config) {
+  validate(config);
+  require(grid.width >= 2 && grid.height >= 2 &&
+              grid.points.size() == static_cast<size_t>(grid.width) * grid.height &&
+              grid.valid.size() == grid.points.size(),
+          "point grid is empty or inconsistent");
+  BuildResult r;
+  auto t = Clock::now();
+  // The range image (distance from the camera centre) stands in for depth: the filter smooths
+  // it, and each point moves along its ray to the filtered range.
+  const Vec3f c0 = grid.camera_center;
+  DepthImage range{grid.width, grid.height, std::vector<float>(grid.points.size(), 0.0f)};
+  for (size_t i = 0; i < grid.points.size(); ++i) {
+    if (!grid.valid[i]) continue;
+    range.depth[i] = (grid.points[i] - c0).norm();
+    r.stats.valid_pixels += range.depth[i] > 0;
+  }
+  require(r.stats.valid_pixels > 0, "point cloud has no valid point (all NaN or zero)");
+  const DepthImage filtered = bilateral_filter(range, config.filter);
+  for (size_t i = 0; i < grid.points.size(); ++i) {
+    if (grid.valid[i] && range.depth[i] > 0 && filtered.depth[i] > 0) {
+      grid.points[i] = c0 + (grid.points[i] - c0) * (filtered.depth[i] / range.depth[i]);
+    }
+  }
+  r.stats.ms.filter = ms_since(t);
+  t = Clock::now();
+  if (config.camera.camera_to_world) {
+    const Eigen::Matrix4f m = config.camera.camera_to_world->cast<float>();
+    for (Vec3f& p : grid.points) p = m.block<3, 3>(0, 0) * p + m.block<3, 1>(0, 3);
+    grid.camera_center = m.block<3, 3>(0, 0) * c0 + m.block<3, 1>(0, 3);
+  }
+  const Vec3f camera = grid.camera_center;
+  const int width = grid.width;
+  r.surface = triangulate(std::move(grid), filtered, config.triangulate);
+  r.stats.ms.mesh = ms_since(t);
+  require(!r.surface.triangles.empty(),
+          "no surface: no 2x2 block of valid, continuous points in the cloud");
+  build_navmesh_stages(r, config, camera, width);
+  return r;
+}
+
 BuildResult build_from_mesh(SurfaceMesh mesh, const BuildConfig& config) {
   validate(config);
   BuildResult r;

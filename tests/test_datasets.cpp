@@ -80,7 +80,8 @@ TEST(Datasets, TumFolderWithInterpolatedGroundTruth) {
     EXPECT_NEAR(f.timestamp, 100.0 + 0.1 * i, 1e-6);
     ASSERT_TRUE(f.camera_to_world.has_value());
     EXPECT_TRUE(f.camera_to_world->isApprox(frames[i].camera_to_world, 1e-6))
-        << *f.camera_to_world << "\n vs \n" << frames[i].camera_to_world;
+        << *f.camera_to_world << "\n vs \n"
+        << frames[i].camera_to_world;
     // Built from the folder: the same walkable table top as from the frame and its true pose.
     BuildConfig from_folder;
     from_folder.camera.camera_to_world = f.camera_to_world;
@@ -148,15 +149,18 @@ TEST(Datasets, FakenectDumpFromASynthFrame) {
   std::vector<uint16_t> raw(f.depth.depth.size());
   for (size_t i = 0; i < raw.size(); ++i) {
     const float z = f.depth.depth[i];
-    raw[i] = z > 0 ? static_cast<uint16_t>(std::lround((1.0 / z - 3.3309495161) / -0.0030711016))
-                   : 2047;
+    raw[i] =
+        z > 0 ? static_cast<uint16_t>(std::lround((1.0 / z - 3.3309495161) / -0.0030711016)) : 2047;
   }
   pgm.append(reinterpret_cast<const char*>(raw.data()), 2 * raw.size());
   write_text(dir / "d-100.000000-1.pgm", pgm);
   const Vec3d up_cam = f.camera_to_world.block<3, 3>(0, 0).transpose() * Vec3d::UnitZ();
   const int16_t counts[6] = {static_cast<int16_t>(std::lround(819 * up_cam.x())),
                              static_cast<int16_t>(std::lround(-819 * up_cam.y())),
-                             static_cast<int16_t>(std::lround(-819 * up_cam.z())), 0, 0, 0};
+                             static_cast<int16_t>(std::lround(-819 * up_cam.z())),
+                             0,
+                             0,
+                             0};
   write_text(dir / "a-99.990000-1.dump", std::string(reinterpret_cast<const char*>(counts), 12));
   write_text(dir / "INDEX.txt", "a-99.990000-1.dump\nd-100.000000-1.pgm\n");
   const DatasetFrame d = load_dataset_frame(dir.string(), {});

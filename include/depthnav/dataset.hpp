@@ -25,17 +25,17 @@ struct FrameSelector {
 
 struct DatasetFrame {
   DatasetKind kind = DatasetKind::kTum;
-  DepthImage depth;          // [m], 0 = no reading
-  std::string depth_file;    // the file it came from
-  double timestamp = 0;      // [s] (TUM, fakenect); the frame index for 7-Scenes
-  int64_t index = 0;         // which frame of the sequence
-  int64_t frame_count = 0;   // frames in the sequence
-  double depth_scale = 0;    // units per metre of the PNG, 0 for raw disparity
+  DepthImage depth;                      // [m], 0 = no reading
+  std::string depth_file;                // the file it came from
+  double timestamp = 0;                  // [s] (TUM, fakenect); the frame index for 7-Scenes
+  int64_t index = 0;                     // which frame of the sequence
+  int64_t frame_count = 0;               // frames in the sequence
+  double depth_scale = 0;                // units per metre of the PNG, 0 for raw disparity
   std::optional<Mat4d> camera_to_world;  // TUM ground truth (interpolated), 7-Scenes pose
-  std::optional<Vec3d> up;   // world up when the dataset says (7-Scenes gravity file; fakenect
-                             // accelerometer, in the camera frame)
+  std::optional<Vec3d> up;  // world up when the dataset says (7-Scenes gravity file; fakenect
+                            // accelerometer, in the camera frame)
   std::optional<Intrinsics> intrinsics;  // the dataset's own (7-Scenes), else none
-  std::string note;          // what was assumed, one line (empty if nothing)
+  std::string note;                      // what was assumed, one line (empty if nothing)
 };
 
 // Recognises the folder's layout; throws Error naming the folder if it is none of them.

@@ -45,4 +45,11 @@ void write_files_atomically(const std::vector<OutputFile>& files);
 // The same for outputs already in memory: (path, contents) pairs.
 void write_files_atomically(const std::vector<std::pair<std::string, std::string>>& files);
 
+// Reads an organized PCD point cloud (PCL's format: DATA ascii, binary or binary_compressed;
+// float fields x, y, z required, others such as rgb ignored; NaN or all-zero points are no
+// reading). The grid keeps the cloud's WIDTH x HEIGHT; the camera centre is the VIEWPOINT's
+// translation. Throws Error naming the file for an unorganized cloud (HEIGHT 1), a missing
+// field, a bad header, truncated or corrupt data.
+PointGrid load_organized_pcd(const std::string& path);
+
 }  // namespace depthnav

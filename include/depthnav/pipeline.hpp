@@ -52,6 +52,11 @@ struct BuildResult {
 // scene (no valid pixel, or no triangle survives).
 BuildResult build_from_depth(const DepthImage& depth, const BuildConfig& config);
 
+// Organized point cloud (e.g. load_organized_pcd) -> navmesh: triangulated on its grid like a
+// depth frame, the range from the camera centre standing in for depth (filtered the same way).
+// The camera pose, if any, maps the points to the world; the intrinsics are not used.
+BuildResult build_from_points(PointGrid grid, const BuildConfig& config);
+
 // Triangle mesh (vertices + triangles, normals/twins filled by finish_mesh if absent) -> navmesh.
 BuildResult build_from_mesh(SurfaceMesh mesh, const BuildConfig& config);
 

@@ -129,9 +129,9 @@ DepthImage read_fakenect_pgm(const fs::path& file) {
   require(maxval > 255 && maxval <= 65535, file.string() + ": not a 16-bit PGM");
   const size_t offset = static_cast<size_t>(h.tellg()) + 1;  // one whitespace byte
   const size_t n = static_cast<size_t>(w) * ht;
-  require(bytes.size() >= offset + 2 * n,
-          file.string() + ": truncated (" + std::to_string(bytes.size()) + " bytes, expected " +
-              std::to_string(offset + 2 * n) + ")");
+  require(bytes.size() >= offset + 2 * n, file.string() + ": truncated (" +
+                                              std::to_string(bytes.size()) + " bytes, expected " +
+                                              std::to_string(offset + 2 * n) + ")");
   DepthImage d{static_cast<int>(w), static_cast<int>(ht), std::vector<float>(n)};
   for (size_t i = 0; i < n; ++i) {
     const auto lo = static_cast<uint8_t>(bytes[offset + 2 * i]);
@@ -176,8 +176,9 @@ DatasetKind detect_dataset(const std::string& dir) {
   if (fs::exists(d / "depth.txt")) return DatasetKind::kTum;
   if (fs::exists(d / "INDEX.txt")) return DatasetKind::kFakenect;
   if (fs::exists(d / "frame-000000.depth.png")) return DatasetKind::kSevenScenes;
-  throw Error(dir + ": not a dataset folder (expected a TUM depth.txt, a fakenect INDEX.txt or "
-                    "7-Scenes frame-000000.depth.png)");
+  throw Error(dir +
+              ": not a dataset folder (expected a TUM depth.txt, a fakenect INDEX.txt or "
+              "7-Scenes frame-000000.depth.png)");
 }
 
 DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& which,

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "depthnav/bench.hpp"
@@ -293,6 +294,7 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
   auto t = Clock::now();
   dn::DepthImage depth;
   dn::InputInfo in{a.input, "depth-png", a.depth_scale};
+  std::optional<dn::PointGrid> cloud;  // a .pcd input
   std::string note;
   if (fs::is_directory(a.input)) {
     // A recorded sequence: one frame, with its pose, up and intrinsics where the dataset has them
@@ -321,13 +323,24 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
   } else {
     dn::require(a.frame < 0 && std::isnan(a.timestamp),
                 a.input + ": --frame and --timestamp need a dataset folder");
-    depth = dn::load_depth_png(a.input, a.depth_scale);
+    std::string ext = fs::path(a.input).extension().string();
+    for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (ext == ".pcd") {
+      cloud = dn::load_organized_pcd(a.input);
+      in = dn::InputInfo(a.input, "pcd", 0.0);
+      // A cloud carries its own geometry: the intrinsics only describe its grid.
+      c.camera.intrinsics.width = cloud->width;
+      c.camera.intrinsics.height = cloud->height;
+      c.camera.intrinsics_from_user = true;
+    } else {
+      depth = dn::load_depth_png(a.input, a.depth_scale);
+    }
   }
   const double load_ms = ms_since(t);
-  finish_config(a, c, depth.width, depth.height);
+  finish_config(a, c, cloud ? cloud->width : depth.width, cloud ? cloud->height : depth.height);
   dn::BuildResult r;
   try {
-    r = dn::build_from_depth(depth, c);
+    r = cloud ? dn::build_from_points(std::move(*cloud), c) : dn::build_from_depth(depth, c);
   } catch (const dn::Error& e) {
     const std::string what = e.what();
     // Option errors already name the option; data errors get the file name.
