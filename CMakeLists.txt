@@ -21,6 +21,9 @@ find_path(RECAST_INCLUDE_DIR recastnavigation/Recast.h REQUIRED)
 find_library(RECAST_LIBRARY Recast REQUIRED)
 find_library(DETOUR_LIBRARY Detour REQUIRED)
 find_package(liblzf REQUIRED)  # PCD binary_compressed
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FREENECT REQUIRED IMPORTED_TARGET libfreenect)  # depthnav live
+find_package(Threads REQUIRED)
 
 # Warnings as errors on our own code only.
 set(DEPTHNAV_WARNINGS -Wall -Wextra -Wpedantic -Werror)
@@ -42,6 +45,7 @@ add_library(depthnav
   src/io/graph_formats.cpp
   src/io/datasets.cpp
   src/io/pcd.cpp
+  src/live/kinect.cpp
   src/surface/filter.cpp
   src/surface/backproject.cpp
   src/surface/triangulate.cpp
@@ -63,7 +67,8 @@ target_include_directories(depthnav PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(depthnav SYSTEM PRIVATE ${RECAST_INCLUDE_DIR})
 target_link_libraries(depthnav PUBLIC Eigen3::Eigen ${RECAST_LIBRARY} ${DETOUR_LIBRARY}
-                               PRIVATE PNG::PNG nlohmann_json::nlohmann_json liblzf::liblzf)
+                               PRIVATE PNG::PNG nlohmann_json::nlohmann_json liblzf::liblzf
+                                       PkgConfig::FREENECT Threads::Threads)
 target_compile_options(depthnav PRIVATE ${DEPTHNAV_WARNINGS})
 
 add_executable(depthnav_cli tools/depthnav/main.cpp)

@@ -23,11 +23,11 @@ namespace {
 std::string make_pcd(const SynthFrame& f, const std::string& data) {
   const PointGrid g = backproject(f.depth, f.intrinsics, std::nullopt);
   const size_t n = g.points.size();
-  std::string head = "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z rgb\n"
-                     "SIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH " +
-                     std::to_string(g.width) + "\nHEIGHT " + std::to_string(g.height) +
-                     "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + std::to_string(n) + "\nDATA " + data +
-                     "\n";
+  std::string head =
+      "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z rgb\n"
+      "SIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH " +
+      std::to_string(g.width) + "\nHEIGHT " + std::to_string(g.height) +
+      "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + std::to_string(n) + "\nDATA " + data + "\n";
   auto value = [&](size_t i, int k) {
     return g.valid[i] ? g.points[i][k] : std::numeric_limits<float>::quiet_NaN();
   };
@@ -135,8 +135,8 @@ TEST(Pcd, MalformedFilesAreErrorsNamingTheFile) {
   }
   expect_error("", "empty");
   std::string out;
-  EXPECT_EQ(test::run(std::string(DEPTHNAV_CLI) + " build " + (dir / "bad.pcd").string() +
-                          " -o " + (dir / "x.json").string(),
+  EXPECT_EQ(test::run(std::string(DEPTHNAV_CLI) + " build " + (dir / "bad.pcd").string() + " -o " +
+                          (dir / "x.json").string(),
                       out),
             2);
   EXPECT_FALSE(fs::exists(dir / "x.json"));
@@ -144,7 +144,8 @@ TEST(Pcd, MalformedFilesAreErrorsNamingTheFile) {
 
 TEST(Pcd, SharedOrganizedClouds) {
   const std::string p = test::shared_data("pcl_pairwise_room_5frames/capture0001.pcd");
-  const std::string q = test::shared_data("pcl_test_organized_clouds/table_scene_mug_stereo_textured.pcd");
+  const std::string q =
+      test::shared_data("pcl_test_organized_clouds/table_scene_mug_stereo_textured.pcd");
   if (p.empty() || q.empty()) GTEST_SKIP() << "shared data not present";
   for (const std::string& file : {p, q}) {
     PointGrid g = load_organized_pcd(file);

@@ -34,7 +34,7 @@ struct DatasetFrame {
   std::optional<Mat4d> camera_to_world;  // TUM ground truth (interpolated), 7-Scenes pose
   std::optional<Vec3d> up;  // world up when the dataset says (7-Scenes gravity file; fakenect
                             // accelerometer, in the camera frame)
-  std::optional<Intrinsics> intrinsics;  // the dataset's own (7-Scenes), else none
+  std::optional<Intrinsics> intrinsics;  // the dataset's own (7-Scenes; kinect-depth for fakenect)
   std::string note;                      // what was assumed, one line (empty if nothing)
 };
 
@@ -51,7 +51,9 @@ DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& whi
                                 double depth_scale = 0);
 
 // Depth camera intrinsics presets (640x480): fr1, fr2, fr3 (TUM's published calibrations),
-// kinect (the ROS default 525, 525, 319.5, 239.5) and 7scenes (585, 585, 320, 240).
+// kinect (the ROS default 525, 525, 319.5, 239.5, for depth registered to colour), kinect-depth
+// (585, 585, 319.5, 239.5: a typical Kinect v1 depth camera, for raw depth: fakenect dumps and
+// depthnav live) and 7scenes (585, 585, 320, 240).
 Intrinsics camera_preset(const std::string& name);
 
 // Raw 11-bit Kinect disparity to metres (0 for no reading).

@@ -167,7 +167,9 @@ Intrinsics camera_preset(const std::string& name) {
   if (name == "fr3") return {640, 480, 535.4, 539.2, 320.1, 247.6};
   if (name == "kinect") return {640, 480, 525.0, 525.0, 319.5, 239.5};
   if (name == "7scenes") return {640, 480, 585.0, 585.0, 320.0, 240.0};
-  throw Error("--camera: unknown preset '" + name + "' (choose fr1, fr2, fr3, kinect, 7scenes)");
+  if (name == "kinect-depth") return {640, 480, 585.0, 585.0, 319.5, 239.5};
+  throw Error("--camera: unknown preset '" + name +
+              "' (choose fr1, fr2, fr3, kinect, kinect-depth, 7scenes)");
 }
 
 DatasetKind detect_dataset(const std::string& dir) {
@@ -284,6 +286,9 @@ DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& whi
     out.timestamp = times[i];
     out.depth_file = (d / entries[depth_at[i]]).string();
     out.depth = read_fakenect_pgm(out.depth_file);
+    // Raw depth is the depth camera's own image (not registered to colour).
+    if (out.depth.width == 640 && out.depth.height == 480)
+      out.intrinsics = camera_preset("kinect-depth");
     // Up from the nearest accelerometer sample (the last before the frame, else the next).
     std::string accel;
     for (size_t k = depth_at[i] + 1; k-- > 0;) {

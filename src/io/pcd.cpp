@@ -130,8 +130,7 @@ PointGrid load_organized_pcd(const std::string& path) {
   require(fx && fy && fz && fx->type == 'F' && fy->type == 'F' && fz->type == 'F',
           path + ": needs float fields x, y and z");
   require(width >= 1 && height >= 1, path + ": missing or bad WIDTH/HEIGHT");
-  require(points < 0 || points == width * height,
-          path + ": POINTS is not WIDTH x HEIGHT");
+  require(points < 0 || points == width * height, path + ": POINTS is not WIDTH x HEIGHT");
   require(height > 1, path + ": unorganized point cloud (HEIGHT 1, " + std::to_string(width) +
                           " points): depthnav needs an organized cloud (a width x height grid, "
                           "as a depth camera records)");
@@ -193,9 +192,9 @@ PointGrid load_organized_pcd(const std::string& path) {
     uint32_t packed = 0, unpacked = 0;
     std::memcpy(&packed, bytes.data() + at, 4);
     std::memcpy(&unpacked, bytes.data() + at + 4, 4);
-    require(unpacked == n * stride,
-            path + ": binary_compressed size " + std::to_string(unpacked) + " is not " +
-                std::to_string(n * stride) + " (WIDTH x HEIGHT x point size)");
+    require(unpacked == n * stride, path + ": binary_compressed size " + std::to_string(unpacked) +
+                                        " is not " + std::to_string(n * stride) +
+                                        " (WIDTH x HEIGHT x point size)");
     require(packed > 0 && bytes.size() - at - 8 >= packed,
             path + ": truncated binary_compressed data");
     std::vector<char> buf(unpacked);

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -16,6 +17,7 @@
 #include "depthnav/detour.hpp"
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
+#include "depthnav/live.hpp"
 #include "depthnav/path.hpp"
 #include "depthnav/pipeline.hpp"
 #include "depthnav/synth.hpp"
@@ -426,6 +428,84 @@ int run_path(const PathArgs& a) {
 
 }  // namespace
 
+// depthnav live: one navmesh per Kinect frame. Ends the process itself (see run_kinect: the
+// capture thread may be blocked in libfreenect): 0 after --frames, 3 on a timeout.
+int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const std::string& out_dir,
+             const std::string& up, const std::string& camera, const std::string& method,
+             bool quiet) {
+  if (!out_dir.empty()) {
+    std::error_code ec;
+    fs::create_directories(out_dir, ec);
+    dn::require(fs::is_directory(out_dir), out_dir + ": cannot create the output folder");
+  }
+  c.camera.intrinsics = dn::camera_preset(camera);
+  c.camera.intrinsics_from_user = true;
+  dn::require(method == "regions" || method == "unify",
+              "--method: expected regions or unify, got '" + method + "'");
+  c.method = method == "regions" ? dn::Method::kRegions : dn::Method::kUnify;
+  const std::optional<dn::Vec3d> given_up =
+      up.empty() ? std::nullopt : std::optional<dn::Vec3d>(parse_vec3(up, "--up"));
+  dn::validate(c);
+  int64_t built = 0, written = 0;
+  double build_ms_sum = 0;
+  const auto t0 = Clock::now();
+  const dn::LiveStop why = dn::run_kinect(lc, [&](const dn::LiveFrame& f) {
+    dn::BuildConfig fc = c;
+    fc.connect.up = given_up ? given_up : f.up;
+    const auto t = Clock::now();
+    dn::BuildResult r;
+    try {
+      r = dn::build_from_depth(f.depth, fc);
+    } catch (const dn::Error& e) {  // an empty or unusable frame: report, go on
+      std::fprintf(stderr, "frame %lld: skipped: %s\n", static_cast<long long>(f.index), e.what());
+      return true;
+    }
+    const double ms = ms_since(t);
+    build_ms_sum += ms;
+    ++built;
+    if (!out_dir.empty()) {
+      char name[64];
+      std::snprintf(name, sizeof name, "navmesh-%06lld.json", static_cast<long long>(f.index));
+      const std::string path = (fs::path(out_dir) / name).string();
+      dn::InputInfo in("kinect", "live", 0.0);
+      in.frame = f.index;
+      in.timestamp = f.timestamp;
+      dn::write_files_atomically({{path, [&](const dn::TextSink& sink) {
+                                     dn::write_navmesh_json(sink, r, fc, in, true);
+                                   }}});
+      ++written;
+    }
+    if (!quiet) {
+      const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+      std::printf("frame %lld: %zu polygons, %d meshes, up %s, build %.1f ms, %.1f fps\n",
+                  static_cast<long long>(f.index), r.navmesh.polygons.size(), r.navmesh.components,
+                  given_up ? "given"
+                  : f.up   ? "accelerometer"
+                           : "estimated",
+                  ms, elapsed > 0 ? static_cast<double>(f.index + 1) / elapsed : 0.0);
+      std::fflush(stdout);
+    }
+    return true;
+  });
+  const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::printf("live: %lld frames built, %lld navmeshes written%s%s, mean build %.1f ms, %.1f fps\n",
+              static_cast<long long>(built), static_cast<long long>(written),
+              out_dir.empty() ? "" : " to ", out_dir.c_str(),
+              built ? build_ms_sum / static_cast<double>(built) : 0.0,
+              elapsed > 0 ? static_cast<double>(built) / elapsed : 0.0);
+  int code = 0;
+  if (why == dn::LiveStop::kTimeout) {
+    std::fprintf(stderr,
+                 "depthnav: live: no frame for %.1f s: stopped after %lld frames (the recording "
+                 "ended, or the Kinect stalled)\n",
+                 lc.timeout_s, static_cast<long long>(built));
+    code = 3;
+  }
+  std::fflush(stdout);
+  std::fflush(stderr);
+  std::_Exit(code);  // the capture thread may be blocked inside libfreenect
+}
+
 int main(int argc, char** argv) {
   CLI::App app{"depthnav: depth frames to convex navigation meshes and their search graphs"};
   app.require_subcommand(1);
@@ -503,6 +583,37 @@ int main(int argc, char** argv) {
   bench->add_flag("--no-memory", bench_no_memory, "skip the peak memory measurements");
   bench->add_option("-o,--output", bench_output, "write the results as JSON");
 
+  dn::LiveConfig live_config;
+  dn::BuildConfig live_build;
+  std::string live_out, live_up, live_camera = "kinect-depth", live_method = "regions";
+  bool live_quiet = false;
+  CLI::App* live = app.add_subcommand(
+      "live",
+      "a Kinect via libfreenect (or 'fakenect DUMP_DIR depthnav live'): a navmesh per frame");
+  live->add_option("--device", live_config.device, "libfreenect device index")
+      ->capture_default_str();
+  live->add_option("--frames", live_config.frames, "stop after N frames (0 = run until stopped)")
+      ->capture_default_str();
+  live->add_option("--timeout", live_config.timeout_s,
+                   "stop (exit code 3) when no frame arrives for this long [s]")
+      ->capture_default_str();
+  live->add_option("--record", live_config.record_dir,
+                   "also save the frames as a fakenect dump in this folder");
+  live->add_option("-o,--output-dir", live_out, "write navmesh-NNNNNN.json per frame here");
+  live->add_option("--camera", live_camera, "intrinsics preset (see build --camera)")
+      ->capture_default_str();
+  live->add_option("--up", live_up, "up X,Y,Z in the camera frame (default: the accelerometer)");
+  live->add_option("--method", live_method, "regions or unify")->capture_default_str();
+  live->add_option("--max-slope", live_build.connect.max_slope, "walkable slope [deg]")
+      ->capture_default_str();
+  live->add_option("--agent-radius", live_build.connect.agent_radius, "agent radius [m]")
+      ->capture_default_str();
+  live->add_option("--agent-height", live_build.connect.agent_height, "agent height [m]")
+      ->capture_default_str();
+  live->add_option("--step-height", live_build.connect.step_height, "agent step [m]")
+      ->capture_default_str();
+  live->add_flag("-q,--quiet", live_quiet, "print only the summary");
+
   std::string validate_path;
   CLI::App* validate = app.add_subcommand("validate", "check a navmesh JSON against formats.md");
   validate->add_option("navmesh", validate_path, "navmesh JSON")->required();
@@ -518,6 +629,9 @@ int main(int argc, char** argv) {
   try {
     if (*build) return run_build(build_args, build_config);
     if (*path) return run_path(path_args);
+    if (*live)
+      return run_live(live_config, live_build, live_out, live_up, live_camera, live_method,
+                      live_quiet);
     if (*bench) {
       check_writable(bench_output, "-o");
       if (!bench_inputs.empty()) {
