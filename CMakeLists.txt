@@ -24,6 +24,7 @@ find_package(liblzf REQUIRED)  # PCD binary_compressed
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FREENECT REQUIRED IMPORTED_TARGET libfreenect)  # depthnav live
 find_package(Threads REQUIRED)
+find_package(assimp REQUIRED)  # OBJ / PLY meshes in
 
 # Warnings as errors on our own code only.
 set(DEPTHNAV_WARNINGS -Wall -Wextra -Wpedantic -Werror)
@@ -45,6 +46,7 @@ add_library(depthnav
   src/io/graph_formats.cpp
   src/io/datasets.cpp
   src/io/pcd.cpp
+  src/io/mesh_in.cpp
   src/live/kinect.cpp
   src/surface/filter.cpp
   src/surface/backproject.cpp
@@ -68,7 +70,7 @@ target_include_directories(depthnav PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 target_include_directories(depthnav SYSTEM PRIVATE ${RECAST_INCLUDE_DIR})
 target_link_libraries(depthnav PUBLIC Eigen3::Eigen ${RECAST_LIBRARY} ${DETOUR_LIBRARY}
                                PRIVATE PNG::PNG nlohmann_json::nlohmann_json liblzf::liblzf
-                                       PkgConfig::FREENECT Threads::Threads)
+                                       PkgConfig::FREENECT Threads::Threads assimp::assimp)
 target_compile_options(depthnav PRIVATE ${DEPTHNAV_WARNINGS})
 
 add_executable(depthnav_cli tools/depthnav/main.cpp)

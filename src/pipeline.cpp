@@ -38,12 +38,10 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
   const auto known = known_up(config);
   auto t = Clock::now();
   if (config.method == Method::kRegions) {
-    require(camera.has_value() && grid_width > 0,
-            "--method regions: needs a depth frame (meshes are not supported yet)");
     RegionStats rs;
     // Up known before polygonisation enables the clearance test.
     r.navmesh =
-        build_regions(r.surface, grid_width, *camera, config.regions, config.unify, config.connect,
+        build_regions(r.surface, grid_width, camera, config.regions, config.unify, config.connect,
                       &rs, known ? std::optional<Vec3f>(known->first) : std::nullopt);
     r.stats.low_clearance_triangles = rs.low_clearance_triangles;
     r.stats.eroded_triangles = rs.eroded_triangles;

@@ -50,14 +50,17 @@ Vec3d make_synth_dump(const fs::path& dir, int count) {
     std::snprintf(stamp, sizeof stamp, "%.6f-%d", 100.0 + i / 30.0, 1000 + i);
     const int16_t counts[6] = {static_cast<int16_t>(std::lround(819 * up_cam.x())),
                                static_cast<int16_t>(std::lround(-819 * up_cam.y())),
-                               static_cast<int16_t>(std::lround(-819 * up_cam.z())), 0, 0, 0};
+                               static_cast<int16_t>(std::lround(-819 * up_cam.z())),
+                               0,
+                               0,
+                               0};
     std::ofstream(dir / (std::string("a-") + stamp + ".dump"), std::ios::binary)
         .write(reinterpret_cast<const char*>(counts), 12);
     std::string pgm = "P5 640 480 65535\n";
     for (float z : f.depth.depth) {
-      const uint16_t raw = z > 0 ? static_cast<uint16_t>(std::lround(
-                                       (1.0 / z - 3.3309495161) / -0.0030711016))
-                                 : 2047;
+      const uint16_t raw =
+          z > 0 ? static_cast<uint16_t>(std::lround((1.0 / z - 3.3309495161) / -0.0030711016))
+                : 2047;
       pgm.push_back(static_cast<char>(raw & 0xff));
       pgm.push_back(static_cast<char>(raw >> 8));
     }
@@ -95,10 +98,10 @@ TEST(Live, ReplaysTheSharedRecording) {
   EXPECT_NE(out.find("up accelerometer"), std::string::npos) << out;
   EXPECT_NE(out.find("fps"), std::string::npos) << out;
   // Past its 15th frame the replay blocks: the loop stops on its own, exit code 3, all kept.
-  const int rc = test::run("fakenect " + dump + " " + DEPTHNAV_CLI +
-                               " live --frames 100 --timeout 1 -q -o " + (dir / "all").string() +
-                               " --record " + (dir / "rec").string(),
-                           out);
+  const int rc =
+      test::run("fakenect " + dump + " " + DEPTHNAV_CLI + " live --frames 100 --timeout 1 -q -o " +
+                    (dir / "all").string() + " --record " + (dir / "rec").string(),
+                out);
   EXPECT_EQ(rc, 3) << out;
   EXPECT_NE(out.find("no frame for 1.0 s"), std::string::npos) << out;
   EXPECT_EQ(navmesh_files(dir / "all"), 15) << out;

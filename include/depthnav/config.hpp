@@ -74,7 +74,8 @@ struct RegionsConfig {
                             // region's plane normal...
   double min_distance = 0.004;    // [m] ...and its centre within min_distance + noise_multiple *
   double noise_multiple = 2.5;    //     sigma_kinect(range) of the plane [Limit: >= 0]
-  int min_region_triangles = 32;  // smaller regions are dropped (holes) [Limit: >= 1]
+  int min_region_triangles = 32;  // depth frames: smaller regions are dropped (holes); meshes
+                                  // keep every region [Limit: >= 1]
   double max_simplification_error = 0.02;  // [m] boundary simplification (Douglas-Peucker)
   int max_verts_per_poly = 6;  // like Detour's DT_VERTS_PER_POLYGON; 0 = unlimited [Limit: 0, 3..]
 };

@@ -52,4 +52,10 @@ void write_files_atomically(const std::vector<std::pair<std::string, std::string
 // field, a bad header, truncated or corrupt data.
 PointGrid load_organized_pcd(const std::string& path);
 
+// Reads a triangle mesh with Assimp (OBJ, PLY ASCII and binary, STL, OFF, glTF, ...): polygons
+// are triangulated, node transforms applied, points and lines ignored, and vertices closer than
+// `weld` metres merged, so that triangles sharing corners become neighbours. Degenerate triangles
+// are dropped. Throws Error naming the file if it cannot be read or holds no triangle.
+SurfaceMesh load_triangle_mesh(const std::string& path, double weld = 1e-4);
+
 }  // namespace depthnav

@@ -76,7 +76,9 @@ struct RegionStats {
 };
 
 // The regions method on a per-frame mesh from `triangulate` (its vertex index is the pixel index,
-// `grid_width` pixels per row): planar regions, boundary loops simplified to
+// `grid_width` pixels per row, `camera` its centre) or on any triangle mesh (grid_width 0, no
+// camera: loops are flattened onto each region's plane, vertices projected onto it, and the
+// noise term of the region tolerance is 0): planar regions, boundary loops simplified to
 // max_simplification_error (shared boundaries once, so neighbours stay conforming), triangulated
 // with holes in image space (where the loops are exact) and merged into convex polygons of at most
 // max_verts_per_poly vertices (Hertel-Mehlhorn). Vertices are placed on their region's plane along
@@ -88,7 +90,7 @@ struct RegionStats {
 // walkable and join the surfaces they connect) and agent_radius (walkable surfaces eroded, their
 // eroded edges simplified at most 3 mm outwards). Throws Error if an agent option is set and no up
 // vector is known.
-NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& camera,
+NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::optional<Vec3f>& camera,
                       const RegionsConfig& config, const UnifyConfig& unify,
                       const ConnectConfig& connect, RegionStats* stats = nullptr,
                       const std::optional<Vec3f>& up = std::nullopt);

@@ -11,10 +11,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <deque>
-#include <optional>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -132,8 +132,8 @@ void capture(std::shared_ptr<Shared> s, int device) {
 }
 
 // Appends a frame to a fakenect-layout dump (INDEX.txt, d-*.pgm little-endian, a-*.dump).
-void record(const std::string& dir, const std::vector<uint16_t>& raw, uint32_t device_ts,
-            double t, const std::optional<freenect_raw_tilt_state>& tilt) {
+void record(const std::string& dir, const std::vector<uint16_t>& raw, uint32_t device_ts, double t,
+            const std::optional<freenect_raw_tilt_state>& tilt) {
   char stamp[64];
   std::snprintf(stamp, sizeof stamp, "%.6f-%u", t, device_ts);
   std::ofstream index(std::filesystem::path(dir) / "INDEX.txt", std::ios::app);
@@ -228,7 +228,8 @@ LiveStop run_kinect(const LiveConfig& config,
       const Vec3d up(ax, -ay, -az);  // the accelerometer's axes: x right, y up, z backwards
       if (up.norm() > 1.0) f.up = up.normalized();
     }
-    if (!config.record_dir.empty()) record(config.record_dir, raw, f.device_timestamp, f.timestamp, tilt);
+    if (!config.record_dir.empty())
+      record(config.record_dir, raw, f.device_timestamp, f.timestamp, tilt);
     if (!on_frame(f)) {
       why = LiveStop::kCallback;
       break;

@@ -174,7 +174,10 @@ double plane_distance(const Region& r, const Vec3d& p) {
 
 // v moved along the camera ray onto region r's plane (v itself when the ray is nearly parallel to
 // the plane or the move would more than halve or double the range).
-Vec3f along_ray_onto(const Region& r, const Vec3f& v, const Vec3f& camera) {
+Vec3f along_ray_onto(const Region& r, const Vec3f& v, const std::optional<Vec3f>& view) {
+  if (!view)
+    return (v.cast<double>() - plane_distance(r, v.cast<double>()) * r.normal).cast<float>();
+  const Vec3f& camera = *view;
   const Vec3d d = (v - camera).cast<double>();
   const double facing = r.normal.dot(d);
   if (std::abs(facing) <= 1e-9 * d.norm()) return v;
@@ -190,7 +193,7 @@ struct Poly {
 };
 
 // 1. Planar regions: region[t] is triangle t's region, or -1.
-std::vector<Region> grow_regions(const SurfaceMesh& mesh, const Vec3f& camera,
+std::vector<Region> grow_regions(const SurfaceMesh& mesh, const std::optional<Vec3f>& camera,
                                  const RegionsConfig& config, std::vector<int32_t>& region,
                                  RegionStats& st) {
   const int32_t t_count = static_cast<int32_t>(mesh.triangles.size());
@@ -247,9 +250,10 @@ std::vector<Region> grow_regions(const SurfaceMesh& mesh, const Vec3f& camera,
           const int32_t u = tw / 3;
           if (region[u] >= 0) continue;
           if (mesh.normals[u].dot(n) < cos_angle) continue;
-          const float range = (centre[u] - camera).norm();
-          const float tol = static_cast<float>(config.min_distance +
-                                               config.noise_multiple * kinect_axial_sigma(range));
+          const float tol = static_cast<float>(
+              config.min_distance +
+              (camera ? config.noise_multiple * kinect_axial_sigma((centre[u] - *camera).norm())
+                      : 0.0));
           if (std::abs(n.dot(centre[u] - mu)) > tol) continue;
           add(u);
           if (members.size() >= refit) {  // refit the plane as the region doubles
@@ -264,7 +268,8 @@ std::vector<Region> grow_regions(const SurfaceMesh& mesh, const Vec3f& camera,
           }
         }
       }
-      if (static_cast<int>(members.size()) < config.min_region_triangles) {
+      // (A mesh's triangles are not pixels: there only min_component_area drops small ones.)
+      if (camera && static_cast<int>(members.size()) < config.min_region_triangles) {
         for (int32_t t : members) region[t] = -2;
         region[seed] = -3;  // never a seed again
         ++st.dropped_regions;
@@ -303,8 +308,10 @@ std::vector<Region> grow_regions(const SurfaceMesh& mesh, const Vec3f& camera,
       if (pick < 0) continue;
       bool near = true;
       for (int32_t v : mesh.triangles[t]) {
-        const double tol = 2 * (config.min_distance +
-                                config.noise_multiple * kinect_axial_sigma((V[v] - camera).norm()));
+        const double tol =
+            2 *
+            (config.min_distance +
+             (camera ? config.noise_multiple * kinect_axial_sigma((V[v] - *camera).norm()) : 0.0));
         near = near && std::abs(plane_distance(regions[pick], V[v].cast<double>())) <= tol;
       }
       if (!near) continue;
@@ -320,13 +327,14 @@ std::vector<Region> grow_regions(const SurfaceMesh& mesh, const Vec3f& camera,
 
 // The up vector from the regions: the normal of the largest region that faces the camera (the
 // floor or a table top). Confidence: the share of all region area within 10 degrees of it.
-UpEstimate estimate_up_from_regions(const std::vector<Region>& regions, const Vec3f& camera) {
+UpEstimate estimate_up_from_regions(const std::vector<Region>& regions,
+                                    const std::optional<Vec3f>& camera) {
   UpEstimate out;
   int32_t best = -1;
   double total = 0;
   for (int32_t r = 0; r < static_cast<int32_t>(regions.size()); ++r) {
     total += regions[r].area;
-    if (plane_distance(regions[r], camera.cast<double>()) <= 0) continue;  // faces away
+    if (camera && plane_distance(regions[r], camera->cast<double>()) <= 0) continue;  // away
     if (best < 0 || regions[r].area > regions[best].area) best = r;
   }
   if (best < 0 || !(total > 0)) return out;
@@ -395,7 +403,8 @@ std::vector<Walk> classify_regions(const SurfaceMesh& mesh, const std::vector<in
 // simplification measure, free of the sensor's noise along the rays.
 std::vector<Vec3f> place_on_region_planes(const SurfaceMesh& mesh,
                                           const std::vector<int32_t>& region,
-                                          const std::vector<Region>& regions, const Vec3f& camera) {
+                                          const std::vector<Region>& regions,
+                                          const std::optional<Vec3f>& camera) {
   std::vector<int32_t> owner(mesh.vertices.size(), -1);
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     if (region[t] < 0) continue;
@@ -721,10 +730,26 @@ std::vector<uint8_t> simplify_boundaries(const std::vector<Vec3f>& V,
   return keep;
 }
 
-// A mesh vertex in image coordinates (y up, so that counter-clockwise is positive).
-P2 image_point(int32_t v, int grid_width) {
-  return P2(static_cast<double>(v % grid_width), -static_cast<double>(v / grid_width));
-}
+// Where a region's loops are exact and simple: a per-frame mesh's image coordinates (y up, so
+// that counter-clockwise is positive), or for any other mesh the region's plane (basis e1, e2
+// with e1 x e2 = the normal, so counter-clockwise about it is positive too).
+struct Flattener {
+  int grid_width = 0;  // > 0: image coordinates
+  const std::vector<Vec3f>* vertices = nullptr;
+  Vec3d e1 = Vec3d::UnitX(), e2 = Vec3d::UnitY();
+
+  Flattener(int width, const std::vector<Vec3f>& v, const Region& r)
+      : grid_width(width), vertices(&v) {
+    e1 = r.normal.unitOrthogonal();
+    e2 = r.normal.cross(e1);
+  }
+  P2 operator()(int32_t v) const {
+    if (grid_width > 0)
+      return P2(static_cast<double>(v % grid_width), -static_cast<double>(v / grid_width));
+    const Vec3d p = (*vertices)[v].cast<double>();
+    return P2(p.dot(e1), p.dot(e2));
+  }
+};
 
 // A loop reduced to its kept vertices (no repeats).
 std::vector<int32_t> kept_loop(const std::vector<int32_t>& loop, const std::vector<uint8_t>& keep) {
@@ -738,18 +763,19 @@ std::vector<int32_t> kept_loop(const std::vector<int32_t>& loop, const std::vect
 
 // 4. Undo the simplification of regions whose loops would cross in the image.
 void restore_crossing_regions(const std::vector<Region>& regions, int grid_width,
-                              std::vector<uint8_t>& keep, RegionStats& st) {
+                              const std::vector<Vec3f>& V, std::vector<uint8_t>& keep,
+                              RegionStats& st) {
   // 4. Per region, in image space (y up so that counter-clockwise is positive): the simplified
   //    loops must not cross. A region whose loops would cross gets its vertices back (and so do
   //    its neighbours' copies); repeat until stable.
   auto loops_cross = [&](const Region& r) {
+    const Flattener image_point(grid_width, V, r);
     std::vector<std::pair<P2, P2>> segs;
     for (const auto& loop : r.loops) {
       const auto k = kept_loop(loop, keep);
       if (k.size() < 3) continue;
       for (size_t i = 0; i < k.size(); ++i)
-        segs.emplace_back(image_point(k[i], grid_width),
-                          image_point(k[(i + 1) % k.size()], grid_width));
+        segs.emplace_back(image_point(k[i]), image_point(k[(i + 1) % k.size()]));
     }
     for (size_t i = 0; i < segs.size(); ++i) {
       for (size_t j = i + 1; j < segs.size(); ++j) {
@@ -777,7 +803,8 @@ void restore_crossing_regions(const std::vector<Region>& regions, int grid_width
 //    into a neighbour (collinear within flat_tolerance is convex), which keeps it linked.
 std::vector<Poly> convex_polygons(const std::vector<Region>& regions,
                                   const std::vector<uint8_t>& keep,
-                                  const std::vector<Vec3f>& position, int grid_width,
+                                  const std::vector<Vec3f>& position,
+                                  const std::vector<Vec3f>& mesh_vertices, int grid_width,
                                   int max_verts_per_poly, double flat_tolerance, RegionStats& st) {
   // 5. Triangulate each region (outer loops with their holes), then merge into convex polygons.
   std::vector<Poly> polys;
@@ -785,6 +812,7 @@ std::vector<Poly> convex_polygons(const std::vector<Region>& regions,
   const size_t max_verts = max_verts_per_poly > 0 ? static_cast<size_t>(max_verts_per_poly)
                                                   : std::numeric_limits<size_t>::max();
   for (int32_t r = 0; r < r_count; ++r) {
+    const Flattener image_point(grid_width, mesh_vertices, regions[r]);
     std::vector<int32_t> ids;  // local point index -> mesh vertex
     std::vector<P2> pts;
     std::vector<std::vector<int32_t>> outers, holes;
@@ -796,7 +824,7 @@ std::vector<Poly> convex_polygons(const std::vector<Region>& regions,
       std::vector<P2> ring;
       for (int32_t v : k) {
         local.push_back(static_cast<int32_t>(pts.size()));
-        pts.push_back(image_point(v, grid_width));
+        pts.push_back(image_point(v));
         ids.push_back(v);
         ring.push_back(pts.back());
       }
@@ -972,8 +1000,9 @@ RegionComponents region_components(const std::vector<Region>& regions,
 // the planes meet at more than 20 degrees and it moves at most `max_move`; else along its camera
 // ray onto the lowest-numbered region's plane. Vertices on a crease lie on both planes, so the
 // polygons either side stay planar and do not fold where they meet.
-Vec3f place_vertex(const Vec3f& v, const Vec3f& camera, const std::vector<Region>& regions,
-                   const std::array<int32_t, 3>& used, int count, double max_move) {
+Vec3f place_vertex(const Vec3f& v, const std::optional<Vec3f>& camera,
+                   const std::vector<Region>& regions, const std::array<int32_t, 3>& used,
+                   int count, double max_move) {
   const Vec3f on_ray = along_ray_onto(regions[used[0]], v, camera);
   if (count < 2) return on_ray;
   const double min_sin = std::sin(20.0 * std::numbers::pi / 180.0);
@@ -1010,7 +1039,8 @@ Vec3f place_vertex(const Vec3f& v, const Vec3f& camera, const std::vector<Region
 // 2b. The final position of every boundary vertex (place_vertex over the regions its loops
 //     separate); other vertices stay as measured. Simplification runs on these positions, so a
 //     chain along a crease is exactly straight and keeps no needless vertices.
-std::vector<Vec3f> place_boundary_vertices(const std::vector<Vec3f>& V, const Vec3f& camera,
+std::vector<Vec3f> place_boundary_vertices(const std::vector<Vec3f>& V,
+                                           const std::optional<Vec3f>& camera,
                                            const std::vector<Region>& regions) {
   std::vector<int32_t> slot(V.size(), -1), boundary;  // boundary vertices, in compact slots
   std::vector<std::array<int32_t, 3>> used;
@@ -1048,7 +1078,7 @@ std::vector<Vec3f> place_boundary_vertices(const std::vector<Vec3f>& V, const Ve
   for (size_t i = 0; i < boundary.size(); ++i) {
     const int32_t v = boundary[i];
     // Moves beyond the noise band of region growing mean the planes do not describe the corner.
-    const double max_move = 0.01 + 3 * kinect_axial_sigma((V[v] - camera).norm());
+    const double max_move = 0.01 + (camera ? 3 * kinect_axial_sigma((V[v] - *camera).norm()) : 0.0);
     out[v] = place_vertex(V[v], camera, regions, used[i], used_count[i], max_move);
   }
   return out;
@@ -1157,11 +1187,11 @@ NavMesh emit_navmesh(const std::vector<Vec3f>& V, const std::vector<Region>& reg
 
 }  // namespace
 
-NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& camera,
+NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::optional<Vec3f>& camera,
                       const RegionsConfig& config, const UnifyConfig& unify,
                       const ConnectConfig& connect, RegionStats* stats,
                       const std::optional<Vec3f>& up) {
-  require(grid_width > 0, "regions: the mesh must come from a depth frame (grid width unknown)");
+  require(grid_width >= 0, "regions: grid width must be >= 0 (0 for a general mesh)");
   require(config.max_verts_per_poly == 0 || config.max_verts_per_poly >= 3,
           "--max-verts-per-poly: must be 0 (unlimited) or at least 3");
   RegionStats local;
@@ -1202,9 +1232,10 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const Vec3f& came
   const std::vector<Vec3f> position = place_boundary_vertices(mesh.vertices, camera, regions);
   std::vector<uint8_t> keep =
       simplify_boundaries(position, regions, config.max_simplification_error, hold_edge);
-  restore_crossing_regions(regions, grid_width, keep, st);
-  const std::vector<Poly> polys = convex_polygons(
-      regions, keep, position, grid_width, config.max_verts_per_poly, unify.convex_tolerance, st);
+  restore_crossing_regions(regions, grid_width, mesh.vertices, keep, st);
+  const std::vector<Poly> polys =
+      convex_polygons(regions, keep, position, mesh.vertices, grid_width, config.max_verts_per_poly,
+                      unify.convex_tolerance, st);
   const RegionComponents c =
       region_components(regions, walk, unify.phi_obstacle, connect.min_component_area);
   return emit_navmesh(position, regions, walk, polys, c, unify.convex_tolerance, st);

@@ -72,6 +72,7 @@ struct BuildArgs {
   int64_t frame = -1;                     // dataset folders
   double timestamp = std::nan("");
   bool depth_scale_given = false;
+  double weld = 1e-4;  // meshes
   std::string method = "regions";
   double depth_scale = 1000.0;
   double fx = NAN, fy = NAN, cx = NAN, cy = NAN;
@@ -84,6 +85,8 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
                   "intrinsics preset: fr1, fr2, fr3 (TUM), kinect (525, 525, 319.5, 239.5), "
                   "7scenes");
   cmd->add_option("--frame", a.frame, "dataset folder: which depth frame (0-based)");
+  cmd->add_option("--weld", a.weld, "meshes: merge vertices closer than this [m]")
+      ->capture_default_str();
   cmd->add_option("--timestamp", a.timestamp,
                   "dataset folder: the depth frame nearest this time [s] (TUM, fakenect)");
   cmd->add_option("--fx", a.fx, "focal length x [px] (default 525, Kinect v1)");
@@ -296,7 +299,8 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
   auto t = Clock::now();
   dn::DepthImage depth;
   dn::InputInfo in{a.input, "depth-png", a.depth_scale};
-  std::optional<dn::PointGrid> cloud;  // a .pcd input
+  std::optional<dn::PointGrid> cloud;      // a .pcd input
+  std::optional<dn::SurfaceMesh> surface;  // a mesh input
   std::string note;
   if (fs::is_directory(a.input)) {
     // A recorded sequence: one frame, with its pose, up and intrinsics where the dataset has them
@@ -327,7 +331,14 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
                 a.input + ": --frame and --timestamp need a dataset folder");
     std::string ext = fs::path(a.input).extension().string();
     for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-    if (ext == ".pcd") {
+    if (ext == ".obj" || ext == ".ply" || ext == ".stl" || ext == ".off" || ext == ".gltf" ||
+        ext == ".glb" || ext == ".dae" || ext == ".fbx" || ext == ".3ds") {
+      surface = dn::load_triangle_mesh(a.input, a.weld);
+      in = dn::InputInfo(a.input, "mesh", 0.0);
+      c.camera.intrinsics_from_user = true;  // not used
+      // Meshes are in world coordinates; OBJ and most game and CAD tools are Y-up.
+      if (a.up.empty()) c.connect.up = dn::Vec3d::UnitY();
+    } else if (ext == ".pcd") {
       cloud = dn::load_organized_pcd(a.input);
       in = dn::InputInfo(a.input, "pcd", 0.0);
       // A cloud carries its own geometry: the intrinsics only describe its grid.
@@ -339,10 +350,16 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
     }
   }
   const double load_ms = ms_since(t);
-  finish_config(a, c, cloud ? cloud->width : depth.width, cloud ? cloud->height : depth.height);
+  if (surface) {
+    finish_config(a, c, c.camera.intrinsics.width, c.camera.intrinsics.height);
+  } else {
+    finish_config(a, c, cloud ? cloud->width : depth.width, cloud ? cloud->height : depth.height);
+  }
   dn::BuildResult r;
   try {
-    r = cloud ? dn::build_from_points(std::move(*cloud), c) : dn::build_from_depth(depth, c);
+    r = surface ? dn::build_from_mesh(std::move(*surface), c)
+        : cloud ? dn::build_from_points(std::move(*cloud), c)
+                : dn::build_from_depth(depth, c);
   } catch (const dn::Error& e) {
     const std::string what = e.what();
     // Option errors already name the option; data errors get the file name.

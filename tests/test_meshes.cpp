@@ -1,0 +1,182 @@
+// Triangle meshes in (OBJ, PLY ASCII and binary): both methods on a mesh the test makes (a floor
+// with a box, Y-up like OBJ files), and Recast's standard test meshes from ../shared/data.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "depthnav/error.hpp"
+#include "depthnav/io.hpp"
+#include "depthnav/path.hpp"
+#include "depthnav/pipeline.hpp"
+#include "support.hpp"
+
+using namespace depthnav;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A 4 x 4 m floor at y = 0 in 0.1 m quads with a 1 x 1 x 1 m box from (0.5, 0.5) to (1.5, 1.5)
+// (x, z) standing on it: the floor's quads under the box are left out, so the box's walls meet
+// the floor's edges. Counter-clockwise seen from outside.
+struct Mesh {
+  std::vector<Vec3f> v;
+  std::vector<std::array<int32_t, 3>> t;
+};
+
+Mesh scene() {
+  Mesh m;
+  constexpr int n = 40;
+  for (int i = 0; i <= n; ++i) {
+    for (int k = 0; k <= n; ++k) m.v.emplace_back(-2.0f + 0.1f * k, 0.0f, -2.0f + 0.1f * i);
+  }
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < n; ++k) {
+      const float x = -2.0f + 0.1f * (k + 0.5f), z = -2.0f + 0.1f * (i + 0.5f);
+      if (x > 0.5f && x < 1.5f && z > 0.5f && z < 1.5f) continue;
+      const int32_t a = i * (n + 1) + k, b = a + 1, c = a + n + 1, d = c + 1;
+      // y up: (c - a) x (b - a) points +y for a -> c -> b
+      m.t.push_back({a, c, b});
+      m.t.push_back({b, c, d});
+    }
+  }
+  // The box: a 10 x 10 grid per face so that its walls share the floor's corner vertices' spacing.
+  const Vec3f lo(0.5f, 0.0f, 0.5f), hi(1.5f, 1.0f, 1.5f);
+  auto quad = [&](Vec3f o, Vec3f u, Vec3f w) {  // o + s u + t w, normal u x w
+    const int32_t base = static_cast<int32_t>(m.v.size());
+    for (int i = 0; i <= 10; ++i)
+      for (int k = 0; k <= 10; ++k) m.v.push_back(o + (k / 10.0f) * u + (i / 10.0f) * w);
+    for (int i = 0; i < 10; ++i) {
+      for (int k = 0; k < 10; ++k) {
+        const int32_t a = base + i * 11 + k, b = a + 1, c = a + 11, d = c + 1;
+        m.t.push_back({a, b, d});
+        m.t.push_back({a, d, c});
+      }
+    }
+  };
+  const Vec3f X(1, 0, 0), Y(0, 1, 0), Z(0, 0, 1);
+  quad({lo.x(), hi.y(), lo.z()}, Z, X);  // top (normal Z x X = +Y)
+  quad({lo.x(), lo.y(), lo.z()}, X, Y);  // -z side (X x Y = +Z? flipped below)
+  quad({hi.x(), lo.y(), hi.z()}, -X, Y);  // +z side
+  quad({lo.x(), lo.y(), hi.z()}, -Z, Y);  // -x side
+  quad({hi.x(), lo.y(), lo.z()}, Z, Y);   // +x side
+  return m;
+}
+
+void write_obj(const Mesh& m, const fs::path& p) {
+  std::ofstream out(p);
+  for (const Vec3f& v : m.v) out << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (const auto& t : m.t) out << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+}
+
+void write_ply(const Mesh& m, const fs::path& p, bool binary) {
+  std::ofstream out(p, std::ios::binary);
+  out << "ply\nformat " << (binary ? "binary_little_endian" : "ascii")
+      << " 1.0\nelement vertex " << m.v.size()
+      << "\nproperty float x\nproperty float y\nproperty float z\nelement face " << m.t.size()
+      << "\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const Vec3f& v : m.v) {
+    if (binary) {
+      out.write(reinterpret_cast<const char*>(v.data()), 12);
+    } else {
+      out << v.x() << " " << v.y() << " " << v.z() << "\n";
+    }
+  }
+  for (const auto& t : m.t) {
+    if (binary) {
+      const unsigned char three = 3;
+      out.write(reinterpret_cast<const char*>(&three), 1);
+      out.write(reinterpret_cast<const char*>(t.data()), 12);
+    } else {
+      out << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+    }
+  }
+}
+
+double walkable_area_at(const NavMesh& m, float y) {
+  double a = 0;
+  for (int32_t p = 0; p < static_cast<int32_t>(m.polygons.size()); ++p) {
+    if (m.polygons[p].walkable && std::abs(m.vertices[m.vertices_of(p)[0]].y() - y) < 0.01f)
+      a += m.polygons[p].area;
+  }
+  return a;
+}
+
+}  // namespace
+
+TEST(Meshes, ObjAndPlyGiveTheFloorAroundTheBox) {
+  const fs::path dir = test::temp_dir("meshes");
+  Mesh m = scene();
+  write_obj(m, dir / "scene.obj");
+  write_ply(m, dir / "scene.ply", false);
+  write_ply(m, dir / "scene_bin.ply", true);
+  for (const char* name : {"scene.obj", "scene.ply", "scene_bin.ply"}) {
+    for (Method method : {Method::kRegions, Method::kUnify}) {
+      BuildConfig config;
+      config.method = method;
+      config.connect.up = Vec3d::UnitY();
+      const BuildResult r = build_from_mesh(load_triangle_mesh((dir / name).string()), config);
+      const std::string what = std::string(name) + (method == Method::kRegions ? " regions" : " unify");
+      EXPECT_NEAR(walkable_area_at(r.navmesh, 0.0f), 15.0, 0.05) << what;
+      EXPECT_NEAR(walkable_area_at(r.navmesh, 1.0f), 1.0, 0.01) << what;
+      if (method == Method::kRegions) {
+        EXPECT_LE(r.navmesh.polygons.size(), 40u) << what;
+      }
+    }
+  }
+  // With an agent: the floor keeps 0.2 m from the box and the edges; a path goes round the box.
+  BuildConfig config;
+  config.connect.up = Vec3d::UnitY();
+  config.connect.agent_radius = 0.2;
+  const BuildResult r = build_from_mesh(load_triangle_mesh((dir / "scene.obj").string()), config);
+  const double eroded = walkable_area_at(r.navmesh, 0.0f);
+  const double truth = 3.6 * 3.6 - (1.4 * 1.4 - (4 - 3.14159265358979) * 0.2 * 0.2);
+  EXPECT_GT(eroded, 0.93 * truth);
+  EXPECT_LT(eroded, 1.01 * truth);
+  const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitY());
+  PathQuery q;
+  q.from = {0.0f, 0.0f, 1.0f};
+  q.to = {1.9f - 0.2f, 0.0f, 1.0f};
+  const PathResult p = find_path(index, q);
+  ASSERT_TRUE(p.found);
+  EXPECT_GT(p.length, 1.7);  // not through the box
+}
+
+TEST(Meshes, BadMeshFilesAreErrors) {
+  const fs::path dir = test::temp_dir("meshes_bad");
+  EXPECT_THROW(load_triangle_mesh((dir / "none.obj").string()), Error);
+  std::ofstream(dir / "junk.obj") << "this is not a mesh\n";
+  EXPECT_THROW(load_triangle_mesh((dir / "junk.obj").string()), Error);
+  std::ofstream(dir / "lines.obj") << "v 0 0 0\nv 1 0 0\nl 1 2\n";
+  EXPECT_THROW(load_triangle_mesh((dir / "lines.obj").string()), Error);
+  Mesh m = scene();
+  write_ply(m, dir / "cut.ply", true);
+  fs::resize_file(dir / "cut.ply", fs::file_size(dir / "cut.ply") / 2);
+  EXPECT_THROW(load_triangle_mesh((dir / "cut.ply").string()), Error);
+  std::string out;
+  EXPECT_EQ(test::run(std::string(DEPTHNAV_CLI) + " build " + (dir / "junk.obj").string() +
+                          " -o " + (dir / "x.json").string(),
+                      out),
+            2);
+  EXPECT_EQ(out.rfind("depthnav: error: ", 0), 0u) << out;
+  EXPECT_NE(out.find("junk.obj"), std::string::npos) << out;
+}
+
+TEST(Meshes, RecastTestMeshes) {
+  const std::string nav = test::shared_data("recast_test_meshes/nav_test.obj");
+  const std::string dungeon = test::shared_data("recast_test_meshes/dungeon.obj");
+  if (nav.empty() || dungeon.empty()) GTEST_SKIP() << "shared data not present";
+  for (const std::string& file : {nav, dungeon}) {
+    BuildConfig config;
+    config.connect.up = Vec3d::UnitY();  // Recast meshes are Y-up
+    config.connect.min_component_area = 0.5;
+    const BuildResult r = build_from_mesh(load_triangle_mesh(file), config);
+    double walkable = 0;
+    for (const NavPolygon& q : r.navmesh.polygons) walkable += q.walkable ? q.area : 0;
+    EXPECT_GT(walkable, 100.0) << file;  // rooms, platforms and corridors of tens of metres
+    const auto problems = validate_navmesh_json(navmesh_json(r, config, {file, "mesh", 0.0}),
+                                                2 * config.unify.convex_tolerance);
+    EXPECT_TRUE(problems.empty()) << file << ": " << problems.front();
+  }
+}
