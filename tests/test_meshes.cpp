@@ -56,8 +56,8 @@ Mesh scene() {
     }
   };
   const Vec3f X(1, 0, 0), Y(0, 1, 0), Z(0, 0, 1);
-  quad({lo.x(), hi.y(), lo.z()}, Z, X);  // top (normal Z x X = +Y)
-  quad({lo.x(), lo.y(), lo.z()}, X, Y);  // -z side (X x Y = +Z? flipped below)
+  quad({lo.x(), hi.y(), lo.z()}, Z, X);   // top (normal Z x X = +Y)
+  quad({lo.x(), lo.y(), lo.z()}, X, Y);   // -z side (X x Y = +Z? flipped below)
   quad({hi.x(), lo.y(), hi.z()}, -X, Y);  // +z side
   quad({lo.x(), lo.y(), hi.z()}, -Z, Y);  // -x side
   quad({hi.x(), lo.y(), lo.z()}, Z, Y);   // +x side
@@ -72,10 +72,9 @@ void write_obj(const Mesh& m, const fs::path& p) {
 
 void write_ply(const Mesh& m, const fs::path& p, bool binary) {
   std::ofstream out(p, std::ios::binary);
-  out << "ply\nformat " << (binary ? "binary_little_endian" : "ascii")
-      << " 1.0\nelement vertex " << m.v.size()
-      << "\nproperty float x\nproperty float y\nproperty float z\nelement face " << m.t.size()
-      << "\nproperty list uchar int vertex_indices\nend_header\n";
+  out << "ply\nformat " << (binary ? "binary_little_endian" : "ascii") << " 1.0\nelement vertex "
+      << m.v.size() << "\nproperty float x\nproperty float y\nproperty float z\nelement face "
+      << m.t.size() << "\nproperty list uchar int vertex_indices\nend_header\n";
   for (const Vec3f& v : m.v) {
     if (binary) {
       out.write(reinterpret_cast<const char*>(v.data()), 12);
@@ -117,7 +116,8 @@ TEST(Meshes, ObjAndPlyGiveTheFloorAroundTheBox) {
       config.method = method;
       config.connect.up = Vec3d::UnitY();
       const BuildResult r = build_from_mesh(load_triangle_mesh((dir / name).string()), config);
-      const std::string what = std::string(name) + (method == Method::kRegions ? " regions" : " unify");
+      const std::string what =
+          std::string(name) + (method == Method::kRegions ? " regions" : " unify");
       EXPECT_NEAR(walkable_area_at(r.navmesh, 0.0f), 15.0, 0.05) << what;
       EXPECT_NEAR(walkable_area_at(r.navmesh, 1.0f), 1.0, 0.01) << what;
       if (method == Method::kRegions) {
@@ -155,8 +155,8 @@ TEST(Meshes, BadMeshFilesAreErrors) {
   fs::resize_file(dir / "cut.ply", fs::file_size(dir / "cut.ply") / 2);
   EXPECT_THROW(load_triangle_mesh((dir / "cut.ply").string()), Error);
   std::string out;
-  EXPECT_EQ(test::run(std::string(DEPTHNAV_CLI) + " build " + (dir / "junk.obj").string() +
-                          " -o " + (dir / "x.json").string(),
+  EXPECT_EQ(test::run(std::string(DEPTHNAV_CLI) + " build " + (dir / "junk.obj").string() + " -o " +
+                          (dir / "x.json").string(),
                       out),
             2);
   EXPECT_EQ(out.rfind("depthnav: error: ", 0), 0u) << out;

@@ -21,9 +21,8 @@ SurfaceMesh load_triangle_mesh(const std::string& path, double weld) {
       // ValidateDataStructure runs first and rejects out-of-range indices (a truncated binary
       // PLY), which the later steps would otherwise follow.
       path.c_str(), aiProcess_ValidateDataStructure | aiProcess_Triangulate |
-                        aiProcess_JoinIdenticalVertices |
-                        aiProcess_PreTransformVertices | aiProcess_SortByPType |
-                        aiProcess_FindInvalidData);
+                        aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
+                        aiProcess_SortByPType | aiProcess_FindInvalidData);
   if (!scene) {
     const std::string why = aiGetErrorString();
     throw Error(path + ": not a readable mesh (" + (why.empty() ? "unknown format" : why) + ")");
@@ -34,8 +33,8 @@ SurfaceMesh load_triangle_mesh(const std::string& path, double weld) {
   std::unordered_map<uint64_t, std::vector<int32_t>> grid;
   const double cell = weld > 0 ? weld : 1e-9;
   auto key = [](int64_t x, int64_t y, int64_t z) {
-    return (static_cast<uint64_t>(x & 0x1fffff) << 42) | (static_cast<uint64_t>(y & 0x1fffff) << 21) |
-           static_cast<uint64_t>(z & 0x1fffff);
+    return (static_cast<uint64_t>(x & 0x1fffff) << 42) |
+           (static_cast<uint64_t>(y & 0x1fffff) << 21) | static_cast<uint64_t>(z & 0x1fffff);
   };
   auto add_vertex = [&](const aiVector3D& a) -> int32_t {
     const Vec3f p(a.x, a.y, a.z);
@@ -82,8 +81,8 @@ SurfaceMesh load_triangle_mesh(const std::string& path, double weld) {
     }
   }
   aiReleaseImport(scene);
-  require(!mesh.triangles.empty(), path + ": the mesh has no triangle" +
-                                       (skipped ? " (only points or lines)" : ""));
+  require(!mesh.triangles.empty(),
+          path + ": the mesh has no triangle" + (skipped ? " (only points or lines)" : ""));
   finish_mesh(mesh);
   require(!mesh.triangles.empty(), path + ": every triangle is degenerate");
   return mesh;

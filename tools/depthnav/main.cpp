@@ -712,12 +712,16 @@ int main(int argc, char** argv) {
       a.output = (fs::path(demo_dir) / "navmesh.json").string();
       a.obj = (fs::path(demo_dir) / "navmesh.obj").string();
       a.adjacency = (fs::path(demo_dir) / "adjacency.txt").string();
+      a.detour = (fs::path(demo_dir) / "navmesh.bin").string();
+      a.ply = (fs::path(demo_dir) / "navmesh.ply").string();
+      a.graphml = (fs::path(demo_dir) / "graph.graphml").string();
+      a.dot = (fs::path(demo_dir) / "graph.dot").string();
       a.pose = gt;  // the ground truth carries camera_to_world: output in the world frame
       a.up = "0,0,1";
       const int rc = run_build(a, dn::BuildConfig{});
       std::printf(
           "outputs in %s/: table_noisy.png table_noisy_gt.json navmesh.json navmesh.obj "
-          "adjacency.txt\n",
+          "adjacency.txt navmesh.bin navmesh.ply graph.graphml graph.dot\n",
           demo_dir.c_str());
       return rc;
     }
