@@ -44,6 +44,7 @@ add_library(depthnav
   src/io/adjacency_text.cpp
   src/io/detour_navmesh.cpp
   src/io/graph_formats.cpp
+  src/io/gltf_out.cpp
   src/io/datasets.cpp
   src/io/pcd.cpp
   src/io/mesh_in.cpp

@@ -2,6 +2,8 @@
 // and DOT.
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "depthnav/detour.hpp"
@@ -114,4 +116,43 @@ TEST(GraphFormats, PlyGraphmlAndDotHoldEverything) {
   EXPECT_EQ(edges * 2, r.graph.adjacency.size());  // undirected, each once
   EXPECT_EQ(dot_edges, edges);
   EXPECT_EQ(graphml.rfind("</graphml>\n"), graphml.size() - 11);
+}
+
+TEST(Gltf, BinaryGltfHoldsTheNavmeshAndTheSurface) {
+  test::SceneCase c = test::table_case(false, 1, Method::kRegions);
+  const BuildResult r = build_from_depth(c.frame.depth, c.config);
+  const std::string glb = navmesh_glb(r.navmesh, Vec3f::UnitZ(), &r.surface);
+  ASSERT_GE(glb.size(), 28u);
+  uint32_t head[5];
+  std::memcpy(head, glb.data(), sizeof head);
+  EXPECT_EQ(head[0], 0x46546C67u);  // "glTF"
+  EXPECT_EQ(head[1], 2u);
+  EXPECT_EQ(head[2], glb.size());
+  EXPECT_EQ(head[4], 0x4E4F534Au);  // "JSON"
+  EXPECT_EQ(head[3] % 4, 0u);
+  const nlohmann::json j = nlohmann::json::parse(glb.substr(20, head[3]));
+  uint32_t bin[2];
+  std::memcpy(bin, glb.data() + 20 + head[3], 8);
+  EXPECT_EQ(bin[1], 0x004E4942u);  // "BIN"
+  EXPECT_EQ(j["buffers"][0]["byteLength"].get<size_t>(), bin[0]);
+  EXPECT_EQ(20 + head[3] + 8 + bin[0], glb.size());
+  size_t corners = 0, fan = 0;
+  for (const NavPolygon& p : r.navmesh.polygons)
+    corners += p.vertex_count, fan += 3 * (p.vertex_count - 2);
+  const auto& nav = j["meshes"][0]["primitives"][0];
+  EXPECT_EQ(j["accessors"][nav["attributes"]["POSITION"].get<int>()]["count"].get<size_t>(),
+            corners);
+  EXPECT_EQ(j["accessors"][nav["attributes"]["COLOR_0"].get<int>()]["count"].get<size_t>(),
+            corners);
+  EXPECT_EQ(j["accessors"][nav["indices"].get<int>()]["count"].get<size_t>(), fan);
+  const auto& surf = j["meshes"][1]["primitives"][0];
+  EXPECT_EQ(j["accessors"][surf["indices"].get<int>()]["count"].get<size_t>(),
+            3 * r.surface.triangles.size());
+  // Z-up world to glTF's Y-up: the table top (z = 0.61) is at y = 0.61.
+  EXPECT_NEAR(j["accessors"][nav["attributes"]["POSITION"].get<int>()]["max"][1].get<double>(),
+              0.76, 0.02);  // the box top is the highest walkable surface
+  for (const auto& view : j["bufferViews"]) {
+    EXPECT_EQ(view["byteOffset"].get<size_t>() % 4, 0u);
+    EXPECT_LE(view["byteOffset"].get<size_t>() + view["byteLength"].get<size_t>(), bin[0]);
+  }
 }

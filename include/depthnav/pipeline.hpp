@@ -99,6 +99,12 @@ void write_dot(const TextSink& sink, const SearchGraph& graph);
 // mesh (non-walkable polygons grey), its component and walkable flag (MeshLab, Blender).
 void write_navmesh_ply(const TextSink& sink, const NavMesh& navmesh);
 
+// The navmesh as binary glTF 2.0 (.glb): node "navmesh" with polygons fanned into triangles and a
+// COLOR_0 per disjoint mesh (non-walkable grey), and, given `surface`, node "surface" with the
+// input triangles. Rotated so that `up` becomes glTF's +Y (a Z-up world as (x, z, -y)).
+std::string navmesh_glb(const NavMesh& navmesh, const std::optional<Vec3f>& up,
+                        const SurfaceMesh* surface = nullptr);
+
 // Checks a navmesh JSON text against formats.md: every required field with the right type, indices
 // in range, polygons convex (within `convex_tolerance` [m]) and counter-clockwise about their
 // normal, neighbours symmetric, graph consistent. Returns the problems found (empty: valid).

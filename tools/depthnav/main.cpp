@@ -67,9 +67,10 @@ void check_writable(const std::string& path, const std::string& option) {
 
 struct BuildArgs {
   std::string input, output, intrinsics, pose, up, obj, adjacency, components = "region";
-  std::string detour, ply, graphml, dot;  // more outputs
-  std::string camera;                     // intrinsics preset
-  int64_t frame = -1;                     // dataset folders
+  std::string detour, ply, graphml, dot, gltf;  // more outputs
+  bool gltf_surface = false;
+  std::string camera;  // intrinsics preset
+  int64_t frame = -1;  // dataset folders
   double timestamp = std::nan("");
   bool depth_scale_given = false;
   double weld = 1e-4;  // meshes
@@ -162,6 +163,8 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
   cmd->add_option("--detour", a.detour,
                   "also write Detour navmesh data (RecastDemo's MSET .bin; needs an up vector)");
   cmd->add_option("--ply", a.ply, "also write the polygons as PLY, coloured by disjoint mesh");
+  cmd->add_option("--gltf", a.gltf, "also write the navmesh as binary glTF 2.0 (.glb)");
+  cmd->add_flag("--gltf-surface", a.gltf_surface, "put the input surface in the .glb too");
   cmd->add_option("--graphml", a.graphml, "also write the search graph as GraphML");
   cmd->add_option("--dot", a.dot, "also write the search graph as Graphviz DOT");
   cmd->add_flag("--reproducible", a.reproducible,
@@ -273,6 +276,11 @@ double write_outputs(const dn::BuildResult& r, const dn::BuildConfig& c, const d
   add(a.ply, [&](const dn::TextSink& sink) { dn::write_navmesh_ply(sink, r.navmesh); });
   add(a.graphml, [&](const dn::TextSink& sink) { dn::write_graphml(sink, r.graph); });
   add(a.dot, [&](const dn::TextSink& sink) { dn::write_dot(sink, r.graph); });
+  std::string glb;
+  if (!a.gltf.empty()) {
+    glb = dn::navmesh_glb(r.navmesh, r.up, a.gltf_surface ? &r.surface : nullptr);
+    add(a.gltf, [&](const dn::TextSink& sink) { sink(glb); });
+  }
   std::string detour;
   if (!a.detour.empty()) {
     dn::require(r.up.has_value(),
@@ -296,6 +304,8 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
   check_writable(a.ply, "--ply");
   check_writable(a.graphml, "--graphml");
   check_writable(a.dot, "--dot");
+  check_writable(a.gltf, "--gltf");
+  dn::require(!a.gltf_surface || !a.gltf.empty(), "--gltf-surface: needs --gltf FILE.glb");
   auto t = Clock::now();
   dn::DepthImage depth;
   dn::InputInfo in{a.input, "depth-png", a.depth_scale};
@@ -371,7 +381,8 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
   if (!a.quiet) {
     print_summary(r, c, write_ms);
     std::printf("wrote %s", a.output.c_str());
-    for (const std::string* extra : {&a.obj, &a.adjacency, &a.detour, &a.ply, &a.graphml, &a.dot})
+    for (const std::string* extra :
+         {&a.obj, &a.adjacency, &a.detour, &a.ply, &a.graphml, &a.dot, &a.gltf})
       if (!extra->empty()) std::printf(", %s", extra->c_str());
     std::printf("\n");
   }
@@ -716,12 +727,13 @@ int main(int argc, char** argv) {
       a.ply = (fs::path(demo_dir) / "navmesh.ply").string();
       a.graphml = (fs::path(demo_dir) / "graph.graphml").string();
       a.dot = (fs::path(demo_dir) / "graph.dot").string();
+      a.gltf = (fs::path(demo_dir) / "navmesh.glb").string();
       a.pose = gt;  // the ground truth carries camera_to_world: output in the world frame
       a.up = "0,0,1";
       const int rc = run_build(a, dn::BuildConfig{});
       std::printf(
           "outputs in %s/: table_noisy.png table_noisy_gt.json navmesh.json navmesh.obj "
-          "adjacency.txt navmesh.bin navmesh.ply graph.graphml graph.dot\n",
+          "adjacency.txt navmesh.bin navmesh.ply navmesh.glb graph.graphml graph.dot\n",
           demo_dir.c_str());
       return rc;
     }
