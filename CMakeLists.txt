@@ -23,6 +23,7 @@ find_library(DETOUR_LIBRARY Detour REQUIRED)
 find_package(liblzf REQUIRED)  # PCD binary_compressed
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FREENECT REQUIRED IMPORTED_TARGET libfreenect)  # depthnav live
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # depthnav render
 find_package(Threads REQUIRED)
 find_package(assimp REQUIRED)  # OBJ / PLY meshes in
 
@@ -49,6 +50,7 @@ add_library(depthnav
   src/io/pcd.cpp
   src/io/mesh_in.cpp
   src/live/kinect.cpp
+  src/render/render.cpp
   src/surface/filter.cpp
   src/surface/backproject.cpp
   src/surface/triangulate.cpp
@@ -71,7 +73,8 @@ target_include_directories(depthnav PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 target_include_directories(depthnav SYSTEM PRIVATE ${RECAST_INCLUDE_DIR})
 target_link_libraries(depthnav PUBLIC Eigen3::Eigen ${RECAST_LIBRARY} ${DETOUR_LIBRARY}
                                PRIVATE PNG::PNG nlohmann_json::nlohmann_json liblzf::liblzf
-                                       PkgConfig::FREENECT Threads::Threads assimp::assimp)
+                                       PkgConfig::FREENECT PkgConfig::CAIRO Threads::Threads
+                                       assimp::assimp)
 target_compile_options(depthnav PRIVATE ${DEPTHNAV_WARNINGS})
 
 add_executable(depthnav_cli tools/depthnav/main.cpp)

@@ -4,7 +4,7 @@
 # Other targets: deps, build, build-asan, bench, format, clean.
 
 PACKAGES := cmake g++ make libeigen3-dev libpng-dev nlohmann-json3-dev libcli11-dev \
-            libgtest-dev libbenchmark-dev librecast-dev liblzf-dev libfreenect-dev libfreenect-bin pkg-config libassimp-dev
+            libgtest-dev libbenchmark-dev librecast-dev liblzf-dev libfreenect-dev libfreenect-bin pkg-config libassimp-dev libcairo2-dev
 JOBS     ?= $(shell nproc 2>/dev/null || echo 2)
 BUILD    ?= build
 ASAN     ?= build-asan

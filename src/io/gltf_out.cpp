@@ -25,7 +25,8 @@ void append_floats(std::string& bin, const std::vector<float>& v) {
 
 }  // namespace
 
-std::string navmesh_glb(const NavMesh& m, const std::optional<Vec3f>& up, const SurfaceMesh* surface) {
+std::string navmesh_glb(const NavMesh& m, const std::optional<Vec3f>& up,
+                        const SurfaceMesh* surface) {
   require(!m.polygons.empty(), "--gltf: the navmesh has no polygon");
   // glTF is Y-up: a Z-up world maps as (x, z, -y); another up by the rotation taking it to +Y.
   Eigen::Matrix3f rot = Eigen::Matrix3f::Identity();
@@ -81,9 +82,10 @@ std::string navmesh_glb(const NavMesh& m, const std::optional<Vec3f>& up, const 
                          {"componentType", 5125},
                          {"count", idx.size()},
                          {"type", "SCALAR"}});
-    meshes.push_back({{"name", name},
-                      {"primitives",
-                       {{{"attributes", attributes}, {"indices", accessors.size() - 1}, {"mode", 4}}}}});
+    meshes.push_back(
+        {{"name", name},
+         {"primitives",
+          {{{"attributes", attributes}, {"indices", accessors.size() - 1}, {"mode", 4}}}}});
     nodes.push_back({{"name", name}, {"mesh", meshes.size() - 1}});
   };
   {  // The navmesh: each polygon's own vertex copies (so that it has its own colour), fanned.
@@ -98,7 +100,8 @@ std::string navmesh_glb(const NavMesh& m, const std::optional<Vec3f>& up, const 
         pos.insert(pos.end(), {q.x(), q.y(), q.z()});
         colour.insert(colour.end(), c.begin(), c.end());
       }
-      for (uint32_t k = 1; k + 1 < vs.size(); ++k) idx.insert(idx.end(), {base, base + k, base + k + 1});
+      for (uint32_t k = 1; k + 1 < vs.size(); ++k)
+        idx.insert(idx.end(), {base, base + k, base + k + 1});
     }
     add_mesh("navmesh", pos, &colour, idx);
   }

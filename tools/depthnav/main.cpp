@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 
@@ -20,6 +21,7 @@
 #include "depthnav/live.hpp"
 #include "depthnav/path.hpp"
 #include "depthnav/pipeline.hpp"
+#include "depthnav/render.hpp"
 #include "depthnav/synth.hpp"
 
 namespace dn = depthnav;
@@ -456,6 +458,67 @@ int run_path(const PathArgs& a) {
 
 }  // namespace
 
+struct RenderArgs {
+  std::string navmesh, depth, camera_png, top_png, from, to;
+  int top_width = 800;
+  double snap = 0.25;
+};
+
+// depthnav render: the camera view (over the depth image) and the top-down view, with a path.
+int run_render(const RenderArgs& a) {
+  dn::require(!a.camera_png.empty() || !a.top_png.empty(), "render: give -o and/or --top");
+  check_writable(a.camera_png, "-o");
+  check_writable(a.top_png, "--top");
+  const dn::LoadedNavMesh loaded = dn::load_navmesh_json(a.navmesh);
+  // The camera of the build: intrinsics, pose and depth scale from the file's params.
+  const nlohmann::json j = nlohmann::json::parse(dn::read_file(a.navmesh));
+  const auto& p = j["params"];
+  dn::RenderInput in;
+  in.navmesh = &loaded.navmesh;
+  in.up = loaded.up;
+  try {
+    const auto& k = p.at("intrinsics");
+    in.intrinsics = {k.at("width").get<int>(), k.at("height").get<int>(), k.at("fx").get<double>(),
+                     k.at("fy").get<double>(), k.at("cx").get<double>(),  k.at("cy").get<double>()};
+    if (p.contains("camera_to_world") && p["camera_to_world"].is_array()) {
+      dn::Mat4d m;
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) m(r, c) = p["camera_to_world"].at(r).at(c).get<double>();
+      in.camera_to_world = m;
+    }
+  } catch (const nlohmann::json::exception&) {
+    throw dn::Error(a.navmesh + ": params.intrinsics or params.camera_to_world is malformed");
+  }
+  dn::DepthImage depth;
+  if (!a.depth.empty()) {
+    const double scale = p.value("depth_scale", 1000.0);
+    dn::require(scale > 0, "--depth: the navmesh was not built from a depth PNG (no depth scale)");
+    depth = dn::load_depth_png(a.depth, scale);
+    in.depth = &depth;
+  }
+  if (!a.from.empty() || !a.to.empty()) {
+    dn::require(!a.from.empty() && !a.to.empty(), "--from and --to: give both");
+    const dn::PathIndex index =
+        dn::build_path_index(loaded.navmesh, loaded.up.value_or(dn::Vec3f::Zero()));
+    dn::PathQuery q;
+    q.from = parse_vec3(a.from, "--from").cast<float>();
+    q.to = parse_vec3(a.to, "--to").cast<float>();
+    q.snap = a.snap;
+    const dn::PathResult r = dn::find_path(index, q);
+    if (r.found) {
+      in.path = r.points;
+    } else {
+      std::printf("no path between --from and --to: drawing none\n");
+    }
+  }
+  std::vector<std::pair<std::string, std::string>> files;
+  if (!a.camera_png.empty()) files.emplace_back(a.camera_png, dn::render_camera_view(in));
+  if (!a.top_png.empty()) files.emplace_back(a.top_png, dn::render_top_view(in, a.top_width));
+  dn::write_files_atomically(files);
+  for (const auto& f : files) std::printf("wrote %s\n", f.first.c_str());
+  return 0;
+}
+
 // depthnav live: one navmesh per Kinect frame. Ends the process itself (see run_kinect: the
 // capture thread may be blocked in libfreenect): 0 after --frames, 3 on a timeout.
 int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const std::string& out_dir,
@@ -642,6 +705,21 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   live->add_flag("-q,--quiet", live_quiet, "print only the summary");
 
+  RenderArgs render_args;
+  CLI::App* render_cmd = app.add_subcommand(
+      "render", "pictures of a navmesh: as the camera saw it (over the depth) and top-down");
+  render_cmd->add_option("navmesh", render_args.navmesh, "navmesh JSON (from depthnav build)")
+      ->required();
+  render_cmd->add_option("--depth", render_args.depth, "depth PNG to draw under the camera view");
+  render_cmd->add_option("-o,--output", render_args.camera_png, "camera view PNG to write");
+  render_cmd->add_option("--top", render_args.top_png, "top-down view PNG to write");
+  render_cmd->add_option("--top-width", render_args.top_width, "top-down view width [px]")
+      ->capture_default_str();
+  render_cmd->add_option("--from", render_args.from, "draw the path from X,Y,Z ...");
+  render_cmd->add_option("--to", render_args.to, "... to X,Y,Z");
+  render_cmd->add_option("--snap", render_args.snap, "path snap distance [m]")
+      ->capture_default_str();
+
   std::string validate_path;
   CLI::App* validate = app.add_subcommand("validate", "check a navmesh JSON against formats.md");
   validate->add_option("navmesh", validate_path, "navmesh JSON")->required();
@@ -657,6 +735,7 @@ int main(int argc, char** argv) {
   try {
     if (*build) return run_build(build_args, build_config);
     if (*path) return run_path(path_args);
+    if (*render_cmd) return run_render(render_args);
     if (*live)
       return run_live(live_config, live_build, live_out, live_up, live_camera, live_method,
                       live_quiet);
@@ -731,9 +810,19 @@ int main(int argc, char** argv) {
       a.pose = gt;  // the ground truth carries camera_to_world: output in the world frame
       a.up = "0,0,1";
       const int rc = run_build(a, dn::BuildConfig{});
+      // Pictures: the camera's view over the depth, and top-down, with the path round the box.
+      RenderArgs ra;
+      ra.navmesh = a.output;
+      ra.depth = png;
+      ra.camera_png = (fs::path(demo_dir) / "view_camera.png").string();
+      ra.top_png = (fs::path(demo_dir) / "view_top.png").string();
+      ra.from = "-0.05,0.05,0.61";
+      ra.to = "0.45,0.05,0.61";
+      run_render(ra);
       std::printf(
           "outputs in %s/: table_noisy.png table_noisy_gt.json navmesh.json navmesh.obj "
-          "adjacency.txt navmesh.bin navmesh.ply navmesh.glb graph.graphml graph.dot\n",
+          "adjacency.txt navmesh.bin navmesh.ply navmesh.glb graph.graphml graph.dot "
+          "view_camera.png view_top.png\n",
           demo_dir.c_str());
       return rc;
     }
