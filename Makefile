@@ -1,16 +1,21 @@
 # depthnav: the two commands of the README.
 #   make demo   install missing Debian packages, build, run the built-in scene end to end
 #   make test   install missing Debian packages, build (release + ASan/UBSan), run every test
-# Other targets: deps, build, build-asan, bench, format, clean.
+# Other targets: deps, build, build-asan, bench, fuzz, format, clean.
 
-PACKAGES := cmake g++ make libeigen3-dev libpng-dev nlohmann-json3-dev libcli11-dev \
-            libgtest-dev libbenchmark-dev librecast-dev liblzf-dev libfreenect-dev libfreenect-bin pkg-config libassimp-dev libcairo2-dev
+PACKAGES := cmake g++ make pkg-config libeigen3-dev libpng-dev nlohmann-json3-dev libcli11-dev \
+            libgtest-dev libbenchmark-dev librecast-dev liblzf-dev libfreenect-dev \
+            libfreenect-bin libassimp-dev libcairo2-dev
 JOBS     ?= $(shell nproc 2>/dev/null || echo 2)
 BUILD    ?= build
 ASAN     ?= build-asan
 DEMO_OUT ?= demo-out
 
-.PHONY: demo test deps build build-asan bench format clean
+FUZZ       ?= build-fuzz
+FUZZ_SECONDS ?= 60
+FUZZ_TARGETS := png_depth pcd obj_mesh ply_mesh tum_lists fakenect_dump navmesh_json
+
+.PHONY: demo test deps build build-asan bench fuzz format clean
 
 deps:
 	@missing=""; for p in $(PACKAGES); do \
@@ -32,6 +37,19 @@ build: deps
 build-asan: deps
 	cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEPTHNAV_SANITIZE=ON -DDEPTHNAV_BUILD_BENCH=OFF
 	cmake --build $(ASAN) -j $(JOBS)
+
+# libFuzzer (clang): each parser for FUZZ_SECONDS, starting from tests/fuzz/corpus/<target>;
+# new inputs go to $(FUZZ)/corpus/<target>, crashes to $(FUZZ)/crashes/<target>-*.
+fuzz: deps
+	cmake -S . -B $(FUZZ) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+	  -DDEPTHNAV_FUZZ=ON -DDEPTHNAV_BUILD_TESTS=OFF -DDEPTHNAV_BUILD_BENCH=OFF
+	cmake --build $(FUZZ) -j $(JOBS)
+	@mkdir -p $(FUZZ)/crashes; for t in $(FUZZ_TARGETS); do \
+	  mkdir -p $(FUZZ)/corpus/$$t; echo "== fuzz_$$t ($(FUZZ_SECONDS) s)"; \
+	  ./$(FUZZ)/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -max_len=65536 -rss_limit_mb=4096 \
+	    -artifact_prefix=$(FUZZ)/crashes/$$t- $(FUZZ)/corpus/$$t tests/fuzz/corpus/$$t \
+	    2>&1 | grep -E "^#[0-9]+.*DONE|ERROR|SUMMARY|Test unit written" || true; \
+	done; ls $(FUZZ)/crashes
 
 demo: build
 	./$(BUILD)/depthnav demo -o $(DEMO_OUT)

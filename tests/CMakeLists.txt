@@ -1,6 +1,13 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Sanitizer builds: LeakSanitizer ignores fontconfig's process-lifetime caches (Cairo's text
+# goes through it); every test, and the CLI runs they start, get this.
+set(DEPTHNAV_TEST_ENV "")
+if(DEPTHNAV_SANITIZE)
+  set(DEPTHNAV_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+endif()
+
 # Shared test helpers (fixtures, PNG writers for malformed inputs).
 add_library(depthnav_test_support STATIC support.cpp)
 target_link_libraries(depthnav_test_support PUBLIC depthnav GTest::gtest PNG::PNG
@@ -14,7 +21,8 @@ foreach(name geometry thesis_fixture surface io e2e_synth real_data path walkabl
   add_executable(test_${name} test_${name}.cpp)
   target_link_libraries(test_${name} PRIVATE depthnav_test_support GTest::gtest_main)
   target_compile_options(test_${name} PRIVATE ${DEPTHNAV_WARNINGS})
-  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "${DEPTHNAV_TEST_ENV}")
 endforeach()
 add_dependencies(test_cli depthnav_cli)
 add_dependencies(test_bench depthnav_cli)
@@ -23,3 +31,12 @@ target_link_libraries(test_pcd PRIVATE liblzf::liblzf)
 add_dependencies(test_live depthnav_cli)
 target_link_libraries(test_render PRIVATE PkgConfig::CAIRO)
 add_dependencies(test_render depthnav_cli)
+
+# Fuzz corpus replay (the libFuzzer targets themselves: make fuzz).
+add_executable(test_fuzz_regressions test_fuzz_regressions.cpp fuzz/fuzz_targets.cpp)
+target_link_libraries(test_fuzz_regressions PRIVATE depthnav_test_support GTest::gtest_main)
+target_include_directories(test_fuzz_regressions PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_fuzz_regressions PRIVATE DEPTHNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(test_fuzz_regressions PRIVATE ${DEPTHNAV_WARNINGS})
+gtest_discover_tests(test_fuzz_regressions DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600
+                     ENVIRONMENT "${DEPTHNAV_TEST_ENV}")

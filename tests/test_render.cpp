@@ -46,13 +46,16 @@ Picture decode(const std::string& png) {
     const unsigned char* data = cairo_image_surface_get_data(s);
     for (int v = 0; v < p.height; ++v)
       for (int u = 0; u < p.width; ++u)
-        p.px.push_back(reinterpret_cast<const uint32_t*>(data + static_cast<size_t>(v) * stride)[u]);
+        p.px.push_back(
+            reinterpret_cast<const uint32_t*>(data + static_cast<size_t>(v) * stride)[u]);
   }
   cairo_surface_destroy(s);
   return p;
 }
 
-bool near_white(uint32_t c) { return (c >> 16 & 0xff) > 230 && (c >> 8 & 0xff) > 230 && (c & 0xff) > 230; }
+bool near_white(uint32_t c) {
+  return (c >> 16 & 0xff) > 230 && (c >> 8 & 0xff) > 230 && (c & 0xff) > 230;
+}
 
 }  // namespace
 
@@ -85,7 +88,8 @@ TEST(Render, CameraAndTopViewsShowTheNavmeshAndThePath) {
   const Eigen::Vector2i corner = project({0.2, -0.10, 0.61});  // the leg along the front
   bool white = false;
   for (int dv = -6; dv <= 6 && !white; ++dv)
-    for (int du = -6; du <= 6 && !white; ++du) white = near_white(with.at(corner.x() + du, corner.y() + dv));
+    for (int du = -6; du <= 6 && !white; ++du)
+      white = near_white(with.at(corner.x() + du, corner.y() + dv));
   EXPECT_TRUE(white);
   // The top view: wider than tall for this scene, the path white there too.
   const Picture top = decode(render_top_view(in, 800));
@@ -109,10 +113,10 @@ TEST(Render, BadInputsAreErrors) {
   EXPECT_THROW(render_top_view(in, 10), Error);
   const std::string dir = test::temp_dir("render");
   std::string out;
-  EXPECT_EQ(test::run(std::string(DEPTHNAV_CLI) + " render " + dir + "/none.json -o " + dir +
-                          "/x.png",
-                      out),
-            2);
+  EXPECT_EQ(
+      test::run(std::string(DEPTHNAV_CLI) + " render " + dir + "/none.json -o " + dir + "/x.png",
+                out),
+      2);
   EXPECT_EQ(out.rfind("depthnav: error: ", 0), 0u) << out;
   EXPECT_FALSE(fs::exists(dir + "/x.png"));
   // The demo writes both pictures.

@@ -76,8 +76,9 @@ void write_files_atomically(const std::vector<OutputFile>& files) {
 
 void write_files_atomically(const std::vector<std::pair<std::string, std::string>>& files) {
   std::vector<OutputFile> outputs;
-  for (const auto& [path, contents] : files) {
-    outputs.push_back({path, [&contents](const TextSink& sink) { sink(contents); }});
+  for (const auto& file : files) {
+    const std::string* contents = &file.second;
+    outputs.push_back({file.first, [contents](const TextSink& sink) { sink(*contents); }});
   }
   write_files_atomically(outputs);
 }

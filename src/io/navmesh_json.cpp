@@ -234,9 +234,11 @@ std::vector<std::string> validate_parsed(const nlohmann::json& j, double toleran
       fail(at + "not an object");
       continue;
     }
+    bool missing = false;
     for (const char* key : {"vertices", "normal", "component", "walkable", "neighbors"}) {
-      if (!p.contains(key)) fail(at + "missing \"" + key + "\"");
+      if (!p.contains(key)) fail(at + "missing \"" + key + "\""), missing = true;
     }
+    if (missing) continue;  // (a const json's operator[] must not see a missing key)
     if (!p.contains("vertices") || !p["vertices"].is_array() || !p.contains("normal") ||
         !is_vec3(p["normal"])) {
       fail(at + "bad \"vertices\" or \"normal\"");
@@ -363,7 +365,11 @@ std::vector<std::string> validate_navmesh_json(const std::string& text, double t
   } catch (const nlohmann::json::parse_error& e) {
     return {"not valid JSON (byte " + std::to_string(e.byte) + ")"};
   }
-  return validate_parsed(j, tolerance);
+  try {
+    return validate_parsed(j, tolerance);
+  } catch (const nlohmann::json::exception& e) {  // a value of the wrong type somewhere
+    return {std::string("malformed: ") + e.what()};
+  }
 }
 
 LoadedNavMesh load_navmesh_json(const std::string& path, double tolerance) {
@@ -373,7 +379,12 @@ LoadedNavMesh load_navmesh_json(const std::string& path, double tolerance) {
   } catch (const nlohmann::json::parse_error& e) {
     throw Error(path + ": not valid JSON (byte " + std::to_string(e.byte) + ")");
   }
-  const auto problems = validate_parsed(j, tolerance);
+  std::vector<std::string> problems;
+  try {
+    problems = validate_parsed(j, tolerance);
+  } catch (const nlohmann::json::exception& e) {
+    problems = {std::string("malformed: ") + e.what()};
+  }
   if (!problems.empty()) {
     throw Error(
         path + ": not a valid depthnav navmesh (" + problems.front() +

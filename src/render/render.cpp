@@ -40,9 +40,8 @@ class Canvas {
   Canvas(int w, int h) {
     surface_ = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, w, h);
     cr_ = cairo_create(surface_);
-    require(cairo_status(cr_) == CAIRO_STATUS_SUCCESS, "render: cannot create a " +
-                                                           std::to_string(w) + "x" +
-                                                           std::to_string(h) + " image");
+    require(cairo_status(cr_) == CAIRO_STATUS_SUCCESS,
+            "render: cannot create a " + std::to_string(w) + "x" + std::to_string(h) + " image");
   }
   ~Canvas() {
     cairo_destroy(cr_);
@@ -62,8 +61,8 @@ class Canvas {
           return CAIRO_STATUS_SUCCESS;
         },
         &out);
-    require(st == CAIRO_STATUS_SUCCESS, std::string("render: PNG encoding failed: ") +
-                                            cairo_status_to_string(st));
+    require(st == CAIRO_STATUS_SUCCESS,
+            std::string("render: PNG encoding failed: ") + cairo_status_to_string(st));
     return out;
   }
 

@@ -1,0 +1,114 @@
+#include "fuzz_targets.hpp"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "depthnav/dataset.hpp"
+#include "depthnav/error.hpp"
+#include "depthnav/io.hpp"
+#include "depthnav/pipeline.hpp"
+
+namespace depthnav::fuzz {
+namespace fs = std::filesystem;
+namespace {
+
+// A per-process scratch folder (in /dev/shm when there is one).
+const fs::path& scratch() {
+  static const fs::path dir = [] {
+    const fs::path base = fs::exists("/dev/shm") ? fs::path("/dev/shm") : fs::temp_directory_path();
+    fs::path d = base / ("depthnav_fuzz_" + std::to_string(::getpid()));
+    fs::create_directories(d);
+    std::atexit([] {
+      std::error_code ec;
+      fs::remove_all(scratch(), ec);
+    });
+    return d;
+  }();
+  return dir;
+}
+
+fs::path put(const std::string& name, const uint8_t* data, size_t size) {
+  const fs::path p = scratch() / name;
+  std::ofstream(p, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+  return p;
+}
+
+template <class F>
+void expect_error_or_success(const F& f) {
+  try {
+    f();
+  } catch (const Error&) {  // the clean outcome for bad bytes
+  }
+}
+
+}  // namespace
+
+void png_depth(const uint8_t* data, size_t size) {
+  const fs::path p = put("in.png", data, size);
+  expect_error_or_success([&] { (void)load_depth_png(p.string(), 1000.0); });
+}
+
+void pcd(const uint8_t* data, size_t size) {
+  const fs::path p = put("in.pcd", data, size);
+  expect_error_or_success([&] { (void)load_organized_pcd(p.string()); });
+}
+
+void obj_mesh(const uint8_t* data, size_t size) {
+  const fs::path p = put("in.obj", data, size);
+  expect_error_or_success([&] { (void)load_triangle_mesh(p.string()); });
+}
+
+void ply_mesh(const uint8_t* data, size_t size) {
+  const fs::path p = put("in.ply", data, size);
+  expect_error_or_success([&] { (void)load_triangle_mesh(p.string()); });
+}
+
+// A TUM folder: the bytes up to the first NUL are depth.txt, the rest groundtruth.txt; a valid
+// 4x4 depth PNG is there for any file name the lists may name.
+void tum_lists(const uint8_t* data, size_t size) {
+  const fs::path dir = scratch() / "tum";
+  fs::create_directories(dir / "depth");
+  static const std::string png = encode_depth_png({4, 4, std::vector<float>(16, 1.0f)}, 5000.0);
+  std::ofstream(dir / "depth" / "0.png", std::ios::binary) << png;
+  const std::string s(reinterpret_cast<const char*>(data), size);
+  const size_t cut = s.find('\0');
+  std::ofstream(dir / "depth.txt", std::ios::binary | std::ios::trunc) << s.substr(0, cut);
+  std::ofstream(dir / "groundtruth.txt", std::ios::binary | std::ios::trunc)
+      << (cut == std::string::npos ? "" : s.substr(cut + 1));
+  expect_error_or_success([&] { (void)load_dataset_frame(dir.string(), {}); });
+}
+
+// A fakenect dump: INDEX.txt names d-1.0-1.pgm and a-0.5-1.dump; the bytes up to the first NUL
+// are the PGM, the rest the accelerometer sample.
+void fakenect_dump(const uint8_t* data, size_t size) {
+  const fs::path dir = scratch() / "dump";
+  fs::create_directories(dir);
+  std::ofstream(dir / "INDEX.txt", std::ios::trunc) << "a-0.5-1.dump\nd-1.0-1.pgm\n";
+  const std::string s(reinterpret_cast<const char*>(data), size);
+  const size_t cut = s.find('\0');
+  std::ofstream(dir / "d-1.0-1.pgm", std::ios::binary | std::ios::trunc) << s.substr(0, cut);
+  std::ofstream(dir / "a-0.5-1.dump", std::ios::binary | std::ios::trunc)
+      << (cut == std::string::npos ? "" : s.substr(cut + 1));
+  expect_error_or_success([&] { (void)load_dataset_frame(dir.string(), {}); });
+}
+
+void navmesh_json(const uint8_t* data, size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  (void)validate_navmesh_json(text);  // returns problems; never throws
+  const fs::path p = put("in.json", data, size);
+  expect_error_or_success([&] { (void)load_navmesh_json(p.string()); });
+}
+
+const std::vector<Named>& targets() {
+  static const std::vector<Named> all = {
+      {"png_depth", png_depth}, {"pcd", pcd},         {"obj_mesh", obj_mesh},
+      {"ply_mesh", ply_mesh},   {"tum_lists", tum_lists}, {"fakenect_dump", fakenect_dump},
+      {"navmesh_json", navmesh_json}};
+  return all;
+}
+
+}  // namespace depthnav::fuzz
