@@ -13,8 +13,8 @@ nlohmann::json parse_json_file(const std::string& path) {
   const std::string text = read_file(path);
   try {
     return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw Error(path + ": invalid JSON (byte " + std::to_string(e.byte) + ")");
+  } catch (const nlohmann::json::exception& e) {  // parse_error, out_of_range (huge numbers)
+    throw Error(path + ": invalid JSON (" + std::string(e.what()) + ")");
   }
 }
 

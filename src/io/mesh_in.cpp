@@ -35,7 +35,8 @@ void check_ply_header(const std::string& path) {
   in.read(head.data(), static_cast<std::streamsize>(head.size()));
   head.resize(static_cast<size_t>(in.gcount()));
   const uintmax_t file_size = std::filesystem::file_size(path);
-  require(head.rfind("ply", 0) == 0, path + ": not a PLY file (no 'ply' magic)");
+  require(head.rfind("ply\n", 0) == 0 || head.rfind("ply\r\n", 0) == 0,
+          path + ": not a PLY file (the first line is not 'ply')");
   const size_t end = head.find("end_header");
   require(end != std::string::npos, path + ": PLY header has no end_header (in its first 64 KiB)");
   std::istringstream lines(head.substr(0, end));
@@ -163,7 +164,9 @@ SurfaceMesh load_triangle_mesh(const std::string& path, double weld) {
   }
   if (pid == 0) {
     ::close(fd[0]);
-    // Assimp's own assertion messages would add lines to depthnav's one-line errors.
+    // A crash here is Assimp's: die of it quietly (no inherited crash handlers, e.g. a fuzzer's
+    // or a sanitizer's), and keep its assertion messages out of depthnav's one-line errors.
+    for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
     const int devnull = ::open("/dev/null", O_WRONLY);
     if (devnull >= 0) ::dup2(devnull, 2);
     SurfaceMesh m;

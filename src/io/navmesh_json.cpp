@@ -362,8 +362,8 @@ std::vector<std::string> validate_navmesh_json(const std::string& text, double t
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    return {"not valid JSON (byte " + std::to_string(e.byte) + ")"};
+  } catch (const nlohmann::json::exception& e) {  // parse_error, out_of_range (huge numbers)
+    return {std::string("not valid JSON (") + e.what() + ")"};
   }
   try {
     return validate_parsed(j, tolerance);
@@ -376,8 +376,8 @@ LoadedNavMesh load_navmesh_json(const std::string& path, double tolerance) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(read_file(path));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw Error(path + ": not valid JSON (byte " + std::to_string(e.byte) + ")");
+  } catch (const nlohmann::json::exception& e) {  // parse_error, out_of_range (huge numbers)
+    throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
   }
   std::vector<std::string> problems;
   try {

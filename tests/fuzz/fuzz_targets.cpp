@@ -105,8 +105,9 @@ void navmesh_json(const uint8_t* data, size_t size) {
 
 const std::vector<Named>& targets() {
   static const std::vector<Named> all = {
-      {"png_depth", png_depth}, {"pcd", pcd},         {"obj_mesh", obj_mesh},
-      {"ply_mesh", ply_mesh},   {"tum_lists", tum_lists}, {"fakenect_dump", fakenect_dump},
+      {"png_depth", png_depth},      {"pcd", pcd},
+      {"obj_mesh", obj_mesh},        {"ply_mesh", ply_mesh},
+      {"tum_lists", tum_lists},      {"fakenect_dump", fakenect_dump},
       {"navmesh_json", navmesh_json}};
   return all;
 }
