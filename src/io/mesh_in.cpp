@@ -37,8 +37,10 @@ void check_ply_header(const std::string& path) {
   const uintmax_t file_size = std::filesystem::file_size(path);
   require(head.rfind("ply\n", 0) == 0 || head.rfind("ply\r\n", 0) == 0,
           path + ": not a PLY file (the first line is not 'ply')");
-  const size_t end = head.find("end_header");
-  require(end != std::string::npos, path + ": PLY header has no end_header (in its first 64 KiB)");
+  size_t end = head.find("\nend_header\n");
+  if (end == std::string::npos) end = head.find("\nend_header\r\n");
+  require(end != std::string::npos,
+          path + ": PLY header has no 'end_header' line (in its first 64 KiB)");
   std::istringstream lines(head.substr(0, end));
   uintmax_t items = 0;
   bool format = false;
