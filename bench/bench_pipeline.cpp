@@ -35,6 +35,24 @@ const Input& input(bool noise) {
   return in;
 }
 
+// The per-frame mesh of an input (filtered, back-projected, triangulated), for the stages after.
+struct FrameMesh {
+  dn::SurfaceMesh mesh;
+  dn::Vec3f camera;
+  int width = 0;
+};
+
+FrameMesh frame_mesh(const Input& in) {
+  const dn::DepthImage f = dn::bilateral_filter(in.frame.depth, in.config.filter);
+  dn::PointGrid g =
+      dn::backproject(f, in.config.camera.intrinsics, in.config.camera.camera_to_world);
+  FrameMesh out;
+  out.camera = g.camera_center;
+  out.width = f.width;
+  out.mesh = dn::triangulate(std::move(g), f, in.config.triangulate);
+  return out;
+}
+
 void BM_Filter(benchmark::State& state) {
   const Input& in = input(state.range(0));
   for (auto _ : state)
@@ -53,23 +71,16 @@ void BM_Mesh(benchmark::State& state) {
 
 void BM_Unify(benchmark::State& state) {
   const Input& in = input(state.range(0));
-  const dn::DepthImage f = dn::bilateral_filter(in.frame.depth, in.config.filter);
-  const dn::SurfaceMesh mesh = dn::triangulate(
-      dn::backproject(f, in.config.camera.intrinsics, in.config.camera.camera_to_world), f,
-      in.config.triangulate);
-  for (auto _ : state) benchmark::DoNotOptimize(dn::unify_surfaces(mesh, in.config.unify));
+  const FrameMesh m = frame_mesh(in);
+  for (auto _ : state) benchmark::DoNotOptimize(dn::unify_surfaces(m.mesh, in.config.unify));
 }
 
 void BM_Regions(benchmark::State& state) {
   const Input& in = input(state.range(0));
-  const dn::DepthImage f = dn::bilateral_filter(in.frame.depth, in.config.filter);
-  dn::PointGrid g =
-      dn::backproject(f, in.config.camera.intrinsics, in.config.camera.camera_to_world);
-  const dn::Vec3f camera = g.camera_center;
-  const dn::SurfaceMesh mesh = dn::triangulate(std::move(g), f, in.config.triangulate);
+  const FrameMesh m = frame_mesh(in);
   dn::RegionStats rs;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(dn::build_regions(mesh, f.width, camera, in.config.regions,
+    benchmark::DoNotOptimize(dn::build_regions(m.mesh, m.width, m.camera, in.config.regions,
                                                in.config.unify, in.config.connect, &rs));
   }
   state.counters["regions"] = static_cast<double>(rs.regions);
@@ -78,18 +89,14 @@ void BM_Regions(benchmark::State& state) {
 // The regions method with an agent: up given, radius 0.05 m, height 1.0 m, step 0.15 m.
 void BM_RegionsAgent(benchmark::State& state) {
   const Input& in = input(state.range(0));
-  const dn::DepthImage f = dn::bilateral_filter(in.frame.depth, in.config.filter);
-  dn::PointGrid g =
-      dn::backproject(f, in.config.camera.intrinsics, in.config.camera.camera_to_world);
-  const dn::Vec3f camera = g.camera_center;
-  const dn::SurfaceMesh mesh = dn::triangulate(std::move(g), f, in.config.triangulate);
+  const FrameMesh m = frame_mesh(in);
   dn::ConnectConfig connect = in.config.connect;
   connect.agent_radius = 0.05;
   connect.agent_height = 1.0;
   connect.step_height = 0.15;
   dn::RegionStats rs;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(dn::build_regions(mesh, f.width, camera, in.config.regions,
+    benchmark::DoNotOptimize(dn::build_regions(m.mesh, m.width, m.camera, in.config.regions,
                                                in.config.unify, connect, &rs, dn::Vec3f::UnitZ()));
   }
   state.counters["eroded"] = static_cast<double>(rs.eroded_triangles);
@@ -111,13 +118,10 @@ void BM_PngToJsonRegions(benchmark::State& state) {
 
 void BM_ConnectAndGraph(benchmark::State& state) {
   const Input& in = input(state.range(0));
-  const dn::DepthImage f = dn::bilateral_filter(in.frame.depth, in.config.filter);
-  const dn::SurfaceMesh mesh = dn::triangulate(
-      dn::backproject(f, in.config.camera.intrinsics, in.config.camera.camera_to_world), f,
-      in.config.triangulate);
-  const dn::PolygonSet ps = dn::unify_surfaces(mesh, in.config.unify);
+  const FrameMesh m = frame_mesh(in);
+  const dn::PolygonSet ps = dn::unify_surfaces(m.mesh, in.config.unify);
   for (auto _ : state) {
-    const dn::NavMesh nm = dn::connect_polygons(ps, mesh, in.config.unify, in.config.connect);
+    const dn::NavMesh nm = dn::connect_polygons(ps, m.mesh, in.config.unify, in.config.connect);
     benchmark::DoNotOptimize(dn::build_search_graph(nm));
   }
 }

@@ -36,10 +36,12 @@ std::optional<std::pair<Vec3f, UpSource>> known_up(const BuildConfig& config) {
 void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
                           const std::optional<Vec3f>& camera, int grid_width) {
   const auto known = known_up(config);
+  UpEstimate estimated;  // from the scene, when no up is known
   auto t = Clock::now();
   if (config.method == Method::kRegions) {
     RegionStats rs;
-    // Up known before polygonisation enables the clearance test.
+    // Up known before polygonisation enables the clearance test. build_regions sets the walkable
+    // flags with the up vector it used.
     r.navmesh =
         build_regions(r.surface, grid_width, camera, config.regions, config.unify, config.connect,
                       &rs, known ? std::optional<Vec3f>(known->first) : std::nullopt);
@@ -51,16 +53,7 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
     r.stats.ms.unify = ms_since(t);
     r.stats.regions = rs.regions;
     t = Clock::now();
-    // build_regions set the walkable flags with the up vector it used.
-    if (known) {
-      r.up = known->first;
-      r.up_source = known->second;
-      r.up_confidence = 1;
-    } else if (rs.estimated_up) {
-      r.up = *rs.estimated_up;
-      r.up_source = UpSource::kEstimated;
-      r.up_confidence = rs.up_confidence;
-    }
+    estimated = rs.estimated_up;
   } else {
     const PolygonSet polygons = unify_surfaces(r.surface, config.unify);
     r.stats.ms.unify = ms_since(t);
@@ -69,20 +62,20 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
     r.stats.plane_rejections = polygons.plane_rejections;
     t = Clock::now();
     r.navmesh = connect_polygons(polygons, r.surface, config.unify, config.connect);
-    // Up: given, else the world +Z of a posed frame, else estimated from the scene.
-    if (known) {
-      r.up = known->first;
-      r.up_source = known->second;
-      r.up_confidence = 1;
-    } else if (camera) {
-      const UpEstimate e = estimate_up(r.navmesh, *camera);
-      if (e.found) {
-        r.up = e.up;
-        r.up_source = UpSource::kEstimated;
-        r.up_confidence = e.confidence;
-      }
-    }
-    if (r.up) apply_slope_limit(r.navmesh, *r.up, config.connect.max_slope);
+    if (!known && camera) estimated = estimate_up(r.navmesh, *camera);
+  }
+  // Up: given, else the world +Z of a posed frame, else estimated from the scene.
+  if (known) {
+    r.up = known->first;
+    r.up_source = known->second;
+    r.up_confidence = 1;
+  } else if (estimated.found) {
+    r.up = estimated.up;
+    r.up_source = UpSource::kEstimated;
+    r.up_confidence = estimated.confidence;
+  }
+  if (r.up && config.method == Method::kUnify) {
+    apply_slope_limit(r.navmesh, *r.up, config.connect.max_slope);
   }
   r.stats.ms.connect = ms_since(t);
   t = Clock::now();

@@ -71,8 +71,7 @@ struct RegionStats {
   int64_t low_clearance_triangles = 0;  // walkable triangles under geometry lower than agent_height
   int64_t eroded_triangles = 0;         // walkable triangles within agent_radius of an edge
   int64_t step_regions = 0;             // steep regions that are climbable steps
-  std::optional<Vec3f> estimated_up;    // when no up was given: the one estimated from the regions
-  double up_confidence = 0;             // of estimated_up (as UpEstimate::confidence)
+  UpEstimate estimated_up;              // when no up was given: the one from the regions
 };
 
 // The regions method on a per-frame mesh from `triangulate` (its vertex index is the pixel index,

@@ -117,6 +117,10 @@ struct LoadedNavMesh {
   NavMesh navmesh;
   SearchGraph graph;
   std::optional<Vec3f> up;
+  // The camera of the build, from params when recorded there (depthnav build records them).
+  std::optional<Intrinsics> intrinsics;
+  std::optional<Mat4d> camera_to_world;
+  double depth_scale = 0;  // of its depth PNG, 0 if none
 };
 // Throws Error("<path>: ...") for an unreadable file, invalid JSON or a file that fails
 // validate_navmesh_json.

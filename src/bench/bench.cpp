@@ -315,25 +315,31 @@ Footprint truth_footprint(const SynthFrame& f, const BenchConfig& b, const Footp
       std::reverse(overhead.back().corners.begin(), overhead.back().corners.end());
   }
   const double r = b.agent_radius, cell = out.cell;
+  // Bounds of every surface, in one pass over the image: where its visible pixels' rays meet its
+  // plane (horizontal surfaces only).
+  struct Bounds {
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+  };
+  std::vector<Bounds> bounds(f.surfaces.size());
+  const Eigen::Matrix3d rot = f.camera_to_world.block<3, 3>(0, 0);
+  const Vec3d centre = f.camera_to_world.block<3, 1>(0, 3);
+  for (int v = 0; v < k.height; ++v) {
+    for (int u = 0; u < k.width; ++u) {
+      const int32_t s = f.surface_of_pixel[static_cast<size_t>(v) * k.width + u];
+      if (s < 0 || !f.surfaces[s].horizontal) continue;
+      const Vec3d d = rot * Vec3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+      if (std::abs(d.z()) < 1e-12) continue;
+      const Vec3d p = centre + ((f.surfaces[s].corners[0].z() - centre.z()) / d.z()) * d;
+      Bounds& box = bounds[s];
+      box.x0 = std::min(box.x0, p.x()), box.x1 = std::max(box.x1, p.x());
+      box.y0 = std::min(box.y0, p.y()), box.y1 = std::max(box.y1, p.y());
+    }
+  }
   for (size_t s = 0; s < f.surfaces.size(); ++s) {
     const SynthSurface& surf = f.surfaces[s];
     if (!surf.horizontal || surf.normal.z() <= 0 || surf.visible_pixels == 0) continue;
     const double h = surf.corners[0].z();
-    // Bounds: where the surface's visible pixels' rays meet its plane.
-    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
-    const Eigen::Matrix3d rot = f.camera_to_world.block<3, 3>(0, 0);
-    const Vec3d centre = f.camera_to_world.block<3, 1>(0, 3);
-    for (int v = 0; v < k.height; ++v) {
-      for (int u = 0; u < k.width; ++u) {
-        if (f.surface_of_pixel[static_cast<size_t>(v) * k.width + u] != static_cast<int32_t>(s))
-          continue;
-        const Vec3d d = rot * Vec3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
-        if (std::abs(d.z()) < 1e-12) continue;
-        const Vec3d p = centre + ((h - centre.z()) / d.z()) * d;
-        x0 = std::min(x0, p.x()), x1 = std::max(x1, p.x());
-        y0 = std::min(y0, p.y()), y1 = std::max(y1, p.y());
-      }
-    }
+    const double x0 = bounds[s].x0, x1 = bounds[s].x1, y0 = bounds[s].y0, y1 = bounds[s].y1;
     auto ok_at = [&](double x, double y) {
       const int32_t seen = surface_seen({x, y, h});
       if (seen < 0) return false;

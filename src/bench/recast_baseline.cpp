@@ -176,17 +176,18 @@ RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const Recast
   const Eigen::Matrix3f back = rot.transpose();
   for (int i = 0; i < pm.npolys; ++i) {
     const unsigned short* poly = &pm.polys[i * 2 * pm.nvp];
-    std::vector<Vec3f> loop;
+    std::vector<Vec3f> recast_frame;  // the polygon as Recast has it, y up
     for (int j = 0; j < pm.nvp && poly[j] != RC_MESH_NULL_IDX; ++j) {
       const unsigned short* v = &pm.verts[3 * poly[j]];
-      const Vec3f r(pm.bmin[0] + v[0] * pm.cs, pm.bmin[1] + (v[1] + 1) * pm.ch,
-                    pm.bmin[2] + v[2] * pm.cs);
-      loop.push_back(back * r);
+      recast_frame.emplace_back(pm.bmin[0] + v[0] * pm.cs, pm.bmin[1] + (v[1] + 1) * pm.ch,
+                                pm.bmin[2] + v[2] * pm.cs);
     }
-    double area = 0;
-    for (size_t j = 0; j < loop.size(); ++j) {
-      const Vec3f a = rot * loop[j], b = rot * loop[(j + 1) % loop.size()];
+    double area = 0;  // shoelace in Recast's xz plane
+    std::vector<Vec3f> loop;
+    for (size_t j = 0; j < recast_frame.size(); ++j) {
+      const Vec3f &a = recast_frame[j], &b = recast_frame[(j + 1) % recast_frame.size()];
       area += a.z() * b.x() - a.x() * b.z();
+      loop.push_back(back * a);
     }
     out.walkable_area += 0.5 * std::abs(area);
     out.walkable.push_back(std::move(loop));

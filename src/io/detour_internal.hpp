@@ -4,6 +4,7 @@
 #include <recastnavigation/DetourNavMeshQuery.h>
 
 #include "depthnav/detour.hpp"
+#include "navmesh/geometry.hpp"  // rotation_to_y_up
 
 namespace depthnav {
 
@@ -14,10 +15,6 @@ struct DetourNavMesh {
 };
 
 namespace detail {
-
-// A rotation taking `up` to +Y: rows (x, up, z) of a right-handed basis (lengths and windings
-// are kept).
-Eigen::Matrix3f rotation_to_y_up(const Vec3f& up);
 
 // Wraps an initialised dtNavMesh (taking ownership) with a query object. Throws Error naming
 // `what` if the query cannot be set up.

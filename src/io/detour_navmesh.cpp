@@ -20,17 +20,6 @@ void DetourNavMeshDeleter::operator()(DetourNavMesh* m) const {
 
 namespace detail {
 
-Eigen::Matrix3f rotation_to_y_up(const Vec3f& up) {
-  const Vec3f y = up.normalized();
-  const Vec3f x = y.unitOrthogonal();
-  const Vec3f z = x.cross(y);
-  Eigen::Matrix3f r;
-  r.row(0) = x.transpose();
-  r.row(1) = y.transpose();
-  r.row(2) = z.transpose();
-  return r;
-}
-
 DetourNavMeshPtr wrap_detour(dtNavMesh* mesh, const Eigen::Matrix3f& to_detour,
                              const std::string& what) {
   DetourNavMeshPtr d(new DetourNavMesh);

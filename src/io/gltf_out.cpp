@@ -5,18 +5,18 @@
 
 #include "depthnav/error.hpp"
 #include "depthnav/pipeline.hpp"
-#include "io/detour_internal.hpp"
+#include "io/mesh_colour.hpp"
+#include "navmesh/geometry.hpp"
 
 namespace depthnav {
 namespace {
 
+// COLOR_0 of a polygon: its mesh's hue at 0.15..0.95, non-walkable grey.
 std::array<float, 4> colour_of(const NavPolygon& p) {
   if (!p.walkable) return {0.5f, 0.5f, 0.5f, 1.0f};
-  const float h = std::fmod(p.component * 0.618034f, 1.0f) * 6.0f;
-  const float x = 1.0f - std::abs(std::fmod(h, 2.0f) - 1.0f);
-  const float c[6][3] = {{1, x, 0}, {x, 1, 0}, {0, 1, x}, {0, x, 1}, {x, 0, 1}, {1, 0, x}};
-  const auto& k = c[std::min(5, static_cast<int>(h))];
-  return {0.15f + 0.8f * k[0], 0.15f + 0.8f * k[1], 0.15f + 0.8f * k[2], 1.0f};
+  const auto k = detail::mesh_hue(p.component);
+  auto channel = [](double v) { return static_cast<float>(0.15 + 0.8 * v); };
+  return {channel(k[0]), channel(k[1]), channel(k[2]), 1.0f};
 }
 
 void append_floats(std::string& bin, const std::vector<float>& v) {

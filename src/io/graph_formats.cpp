@@ -1,38 +1,27 @@
 // The search graph as GraphML and Graphviz DOT, and the navmesh as PLY (faces coloured by
 // disjoint mesh, non-walkable ones grey), for graph tools, MeshLab and Blender.
 #include "depthnav/pipeline.hpp"
+#include "io/mesh_colour.hpp"
 #include "io/text_writer.hpp"
 
 namespace depthnav {
 namespace {
 
-// A distinct colour per disjoint mesh (golden-ratio hue steps, full saturation).
+// A PLY face colour per disjoint mesh: its hue at 40..240.
 std::array<int, 3> mesh_colour(int32_t component) {
-  const double h = std::fmod(component * 0.618033988749895, 1.0) * 6.0;
-  const double x = 1.0 - std::abs(std::fmod(h, 2.0) - 1.0);
-  double r = 0, g = 0, b = 0;
-  switch (static_cast<int>(h)) {
-    case 0:
-      r = 1, g = x;
-      break;
-    case 1:
-      r = x, g = 1;
-      break;
-    case 2:
-      g = 1, b = x;
-      break;
-    case 3:
-      g = x, b = 1;
-      break;
-    case 4:
-      r = x, b = 1;
-      break;
-    default:
-      r = 1, b = x;
-      break;
-  }
+  const auto k = detail::mesh_hue(component);
   auto byte = [](double v) { return static_cast<int>(std::lround(40 + 200 * v)); };
-  return {byte(r), byte(g), byte(b)};
+  return {byte(k[0]), byte(k[1]), byte(k[2])};
+}
+
+// Calls f(i, j) once for every undirected edge of the graph (i < j).
+template <class F>
+void for_each_edge(const SearchGraph& graph, const F& f) {
+  for (size_t i = 0; i < graph.nodes.size(); ++i) {
+    for (int32_t j : graph.neighbors(static_cast<int32_t>(i))) {
+      if (static_cast<size_t>(j) > i) f(i, static_cast<size_t>(j));
+    }
+  }
 }
 
 }  // namespace
@@ -65,18 +54,15 @@ void write_graphml(const TextSink& sink, const SearchGraph& graph) {
     w.number(n.polygons[1]);
     w.raw("</data></node>\n");
   }
-  for (size_t i = 0; i < graph.nodes.size(); ++i) {
-    for (int32_t j : graph.neighbors(static_cast<int32_t>(i))) {
-      if (static_cast<size_t>(j) <= i) continue;  // undirected: each edge once
-      w.raw("    <edge source=\"n");
-      w.number(i);
-      w.raw("\" target=\"n");
-      w.number(j);
-      w.raw("\"><data key=\"length\">");
-      w.number((graph.nodes[i].position - graph.nodes[j].position).norm());
-      w.raw("</data></edge>\n");
-    }
-  }
+  for_each_edge(graph, [&](size_t i, size_t j) {
+    w.raw("    <edge source=\"n");
+    w.number(i);
+    w.raw("\" target=\"n");
+    w.number(j);
+    w.raw("\"><data key=\"length\">");
+    w.number((graph.nodes[i].position - graph.nodes[j].position).norm());
+    w.raw("</data></edge>\n");
+  });
   w.raw("  </graph>\n</graphml>\n");
   w.flush();
 }
@@ -100,16 +86,13 @@ void write_dot(const TextSink& sink, const SearchGraph& graph) {
     w.number(n.polygons[1]);
     w.raw("\"];\n");
   }
-  for (size_t i = 0; i < graph.nodes.size(); ++i) {
-    for (int32_t j : graph.neighbors(static_cast<int32_t>(i))) {
-      if (static_cast<size_t>(j) <= i) continue;
-      w.raw("  n");
-      w.number(i);
-      w.raw(" -- n");
-      w.number(j);
-      w.raw(";\n");
-    }
-  }
+  for_each_edge(graph, [&](size_t i, size_t j) {
+    w.raw("  n");
+    w.number(i);
+    w.raw(" -- n");
+    w.number(j);
+    w.raw(";\n");
+  });
   w.raw("}\n");
   w.flush();
 }

@@ -438,6 +438,26 @@ LoadedNavMesh load_navmesh_json(const std::string& path, double tolerance) {
     }
   }
   out.graph = build_search_graph(m);
+  // The camera of the build, when the file records it (params are free-form beyond the contract).
+  const auto& params = j["params"];
+  try {
+    if (params.contains("intrinsics") && params["intrinsics"].is_object()) {
+      const auto& k = params["intrinsics"];
+      out.intrinsics =
+          Intrinsics{k.at("width").get<int>(), k.at("height").get<int>(), k.at("fx").get<double>(),
+                     k.at("fy").get<double>(), k.at("cx").get<double>(),  k.at("cy").get<double>()};
+    }
+    if (params.contains("camera_to_world") && params["camera_to_world"].is_array()) {
+      Mat4d c2w;
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) c2w(r, c) = params["camera_to_world"].at(r).at(c).get<double>();
+      out.camera_to_world = c2w;
+    }
+    if (params.contains("depth_scale") && params["depth_scale"].is_number())
+      out.depth_scale = params["depth_scale"].get<double>();
+  } catch (const nlohmann::json::exception&) {
+    throw Error(path + ": params.intrinsics or params.camera_to_world is malformed");
+  }
   return out;
 }
 

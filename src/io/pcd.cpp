@@ -19,41 +19,16 @@ struct Field {
   size_t offset = 0;  // in a point (binary); its first array element
 };
 
+// A float field's value (x, y and z are checked to be TYPE F, SIZE 4 or 8).
 double read_number(const char* p, const Field& f) {
-  switch (f.type) {
-    case 'F':
-      if (f.size == 4) {
-        float v;
-        std::memcpy(&v, p, 4);
-        return v;
-      } else {
-        double v;
-        std::memcpy(&v, p, 8);
-        return v;
-      }
-    case 'U':
-      if (f.size == 1) return static_cast<uint8_t>(*p);
-      if (f.size == 2) {
-        uint16_t v;
-        std::memcpy(&v, p, 2);
-        return v;
-      } else {
-        uint32_t v;
-        std::memcpy(&v, p, 4);
-        return v;
-      }
-    default:
-      if (f.size == 1) return static_cast<int8_t>(*p);
-      if (f.size == 2) {
-        int16_t v;
-        std::memcpy(&v, p, 2);
-        return v;
-      } else {
-        int32_t v;
-        std::memcpy(&v, p, 4);
-        return v;
-      }
+  if (f.size == 4) {
+    float v;
+    std::memcpy(&v, p, 4);
+    return v;
   }
+  double v;
+  std::memcpy(&v, p, 8);
+  return v;
 }
 
 }  // namespace

@@ -56,29 +56,14 @@ bool is_convex(std::span<const Vec3f> loop, const Vec3f& normal, double toleranc
 
 namespace detail {
 
-void simplify_chain(const std::vector<Vec3f>& v, const std::vector<int32_t>& chain, size_t first,
-                    size_t last, double tolerance, std::vector<uint8_t>& keep) {
-  if (last <= first + 1) return;
-  double worst = -1;
-  size_t at = first;
-  const Vec3f &a = v[chain[first]], &b = v[chain[last]];
-  const Vec3f ab = b - a;
-  const float len2 = ab.squaredNorm();
-  for (size_t i = first + 1; i < last; ++i) {
-    const Vec3f& p = v[chain[i]];
-    const float t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
-    const double d = (a + t * ab - p).norm();
-    if (d > worst) worst = d, at = i;
-  }
-  if (worst <= tolerance) return;
-  keep[chain[at]] = 1;
-  simplify_chain(v, chain, first, at, tolerance, keep);
-  simplify_chain(v, chain, at, last, tolerance, keep);
-}
+namespace {
 
-void simplify_chain_one_sided(const std::vector<Vec3f>& v, const std::vector<int32_t>& chain,
-                              size_t first, size_t last, double tolerance, double inner_tolerance,
-                              const Vec3f& normal, std::vector<uint8_t>& keep) {
+// Douglas-Peucker over chain[first..last]: the interior vertex that exceeds its allowed distance
+// from the segment by the most is kept, and both halves recurse. allowed(p, a, ab) gives the
+// distance [m] allowed for point p against the segment a -> a + ab.
+template <class Allowed>
+void douglas_peucker(const std::vector<Vec3f>& v, const std::vector<int32_t>& chain, size_t first,
+                     size_t last, const Allowed& allowed, std::vector<uint8_t>& keep) {
   if (last <= first + 1) return;
   double worst = 0;
   size_t at = first;
@@ -88,15 +73,45 @@ void simplify_chain_one_sided(const std::vector<Vec3f>& v, const std::vector<int
   for (size_t i = first + 1; i < last; ++i) {
     const Vec3f& p = v[chain[i]];
     const float t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
-    const double d = (a + t * ab - p).norm();
-    const bool inside = normal.dot(ab.cross(p - a)) > 0;  // left of a -> b: the region's side
-    const double excess = d - (inside ? inner_tolerance : tolerance);
+    const double excess = (a + t * ab - p).norm() - allowed(p, a, ab);
     if (excess > worst) worst = excess, at = i;
   }
   if (at == first) return;
   keep[chain[at]] = 1;
-  simplify_chain_one_sided(v, chain, first, at, tolerance, inner_tolerance, normal, keep);
-  simplify_chain_one_sided(v, chain, at, last, tolerance, inner_tolerance, normal, keep);
+  douglas_peucker(v, chain, first, at, allowed, keep);
+  douglas_peucker(v, chain, at, last, allowed, keep);
+}
+
+}  // namespace
+
+void simplify_chain(const std::vector<Vec3f>& v, const std::vector<int32_t>& chain, size_t first,
+                    size_t last, double tolerance, std::vector<uint8_t>& keep) {
+  douglas_peucker(
+      v, chain, first, last,
+      [tolerance](const Vec3f&, const Vec3f&, const Vec3f&) { return tolerance; }, keep);
+}
+
+void simplify_chain_one_sided(const std::vector<Vec3f>& v, const std::vector<int32_t>& chain,
+                              size_t first, size_t last, double tolerance, double inner_tolerance,
+                              const Vec3f& normal, std::vector<uint8_t>& keep) {
+  douglas_peucker(
+      v, chain, first, last,
+      [&](const Vec3f& p, const Vec3f& a, const Vec3f& ab) {
+        // Left of a -> b (about the normal) is the region's side.
+        return normal.dot(ab.cross(p - a)) > 0 ? inner_tolerance : tolerance;
+      },
+      keep);
+}
+
+Eigen::Matrix3f rotation_to_y_up(const Vec3f& up) {
+  const Vec3f y = up.normalized();
+  const Vec3f x = y.unitOrthogonal();
+  const Vec3f z = x.cross(y);
+  Eigen::Matrix3f r;
+  r.row(0) = x.transpose();
+  r.row(1) = y.transpose();
+  r.row(2) = z.transpose();
+  return r;
 }
 
 void link_shared_edges(NavMesh& m, const std::function<bool(int32_t, int32_t)>& connected) {

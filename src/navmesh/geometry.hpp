@@ -37,6 +37,10 @@ void simplify_chain_one_sided(const std::vector<Vec3f>& vertices, const std::vec
                               size_t first, size_t last, double tolerance, double inner_tolerance,
                               const Vec3f& normal, std::vector<uint8_t>& keep);
 
+// A rotation taking `up` to +Y: rows (x, up, z) of a right-handed basis, so lengths and
+// windings are kept (Recast, Detour and glTF are Y-up).
+Eigen::Matrix3f rotation_to_y_up(const Vec3f& up);
+
 // Fills the mesh's neighbour lists and portals from the polygons' shared edges: polygons p and q
 // are neighbours when they share an edge (as u -> v on one and v -> u on the other) and
 // connected(p, q) holds; one portal per run of consecutive edges shared with the same neighbour,

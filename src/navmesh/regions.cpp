@@ -553,7 +553,6 @@ void erode_walkable(const SurfaceMesh& mesh, const std::vector<Vec3f>& placed,
     float height;
   };
   std::vector<Segment> segments;
-  auto flat = [&](const Vec3f& p) { return Eigen::Vector2f(p.dot(ax), p.dot(ay)); };
   // Every vertex across up (x, y) and along it (z).
   std::vector<Vec3f> across(placed.size());
   for (size_t v = 0; v < placed.size(); ++v) {
@@ -593,8 +592,8 @@ void erode_walkable(const SurfaceMesh& mesh, const std::vector<Vec3f>& placed,
     const auto& tri = mesh.triangles[t];
     for (int i = 0; i < 3; ++i) {
       if (!blocking(3 * t + i)) continue;
-      const Vec3f &a = placed[tri[i]], &b = placed[tri[(i + 1) % 3]];
-      segments.push_back({flat(a), flat(b), 0.5f * (a + b).dot(up)});
+      const Vec3f &a = across[tri[i]], &b = across[tri[(i + 1) % 3]];
+      segments.push_back({a.head<2>(), b.head<2>(), 0.5f * (a.z() + b.z())});
       best[t] = 0;
       buckets[0].push_back({t, static_cast<int32_t>(segments.size() - 1)});
     }
@@ -1204,8 +1203,8 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::option
   if (up) {
     u = up->normalized();
   } else {
-    const UpEstimate e = estimate_up_from_regions(regions, camera);
-    if (e.found) u = e.up, st.estimated_up = e.up, st.up_confidence = e.confidence;
+    st.estimated_up = estimate_up_from_regions(regions, camera);
+    if (st.estimated_up.found) u = st.estimated_up.up;
   }
   const bool agent =
       connect.agent_height > 0 || connect.agent_radius > 0 || connect.step_height > 0;

@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "depthnav/error.hpp"
+#include "io/mesh_colour.hpp"
 
 namespace depthnav {
 namespace {
@@ -16,13 +17,10 @@ struct Rgb {
   double r, g, b;
 };
 
-// A distinct colour per disjoint mesh (golden-ratio hue steps), as the PLY and glTF outputs.
+// A polygon fill per disjoint mesh: its hue at 0.15..0.95, as the glTF output.
 Rgb mesh_colour(int32_t component) {
-  const double h = std::fmod(component * 0.618033988749895, 1.0) * 6.0;
-  const double x = 1.0 - std::abs(std::fmod(h, 2.0) - 1.0);
-  const Rgb c[6] = {{1, x, 0}, {x, 1, 0}, {0, 1, x}, {0, x, 1}, {x, 0, 1}, {1, 0, x}};
-  const Rgb& k = c[std::min(5, static_cast<int>(h))];
-  return {0.15 + 0.8 * k.r, 0.15 + 0.8 * k.g, 0.15 + 0.8 * k.b};
+  const auto k = detail::mesh_hue(component);
+  return {0.15 + 0.8 * k[0], 0.15 + 0.8 * k[1], 0.15 + 0.8 * k[2]};
 }
 
 // Depth colour map (turbo-like, near red to far blue) over [lo, hi] metres.

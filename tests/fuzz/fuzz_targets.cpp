@@ -37,6 +37,15 @@ fs::path put(const std::string& name, const uint8_t* data, size_t size) {
   return p;
 }
 
+// Writes the bytes up to the first NUL to `first` and the rest (maybe none) to `second`.
+void put_split(const uint8_t* data, size_t size, const fs::path& first, const fs::path& second) {
+  const std::string s(reinterpret_cast<const char*>(data), size);
+  const size_t cut = s.find('\0');
+  std::ofstream(first, std::ios::binary | std::ios::trunc) << s.substr(0, cut);
+  std::ofstream(second, std::ios::binary | std::ios::trunc)
+      << (cut == std::string::npos ? "" : s.substr(cut + 1));
+}
+
 template <class F>
 void expect_error_or_success(const F& f) {
   try {
@@ -74,11 +83,7 @@ void tum_lists(const uint8_t* data, size_t size) {
   fs::create_directories(dir / "depth");
   static const std::string png = encode_depth_png({4, 4, std::vector<float>(16, 1.0f)}, 5000.0);
   std::ofstream(dir / "depth" / "0.png", std::ios::binary) << png;
-  const std::string s(reinterpret_cast<const char*>(data), size);
-  const size_t cut = s.find('\0');
-  std::ofstream(dir / "depth.txt", std::ios::binary | std::ios::trunc) << s.substr(0, cut);
-  std::ofstream(dir / "groundtruth.txt", std::ios::binary | std::ios::trunc)
-      << (cut == std::string::npos ? "" : s.substr(cut + 1));
+  put_split(data, size, dir / "depth.txt", dir / "groundtruth.txt");
   expect_error_or_success([&] { (void)load_dataset_frame(dir.string(), {}); });
 }
 
@@ -88,11 +93,7 @@ void fakenect_dump(const uint8_t* data, size_t size) {
   const fs::path dir = scratch() / "dump";
   fs::create_directories(dir);
   std::ofstream(dir / "INDEX.txt", std::ios::trunc) << "a-0.5-1.dump\nd-1.0-1.pgm\n";
-  const std::string s(reinterpret_cast<const char*>(data), size);
-  const size_t cut = s.find('\0');
-  std::ofstream(dir / "d-1.0-1.pgm", std::ios::binary | std::ios::trunc) << s.substr(0, cut);
-  std::ofstream(dir / "a-0.5-1.dump", std::ios::binary | std::ios::trunc)
-      << (cut == std::string::npos ? "" : s.substr(cut + 1));
+  put_split(data, size, dir / "d-1.0-1.pgm", dir / "a-0.5-1.dump");
   expect_error_or_success([&] { (void)load_dataset_frame(dir.string(), {}); });
 }
 

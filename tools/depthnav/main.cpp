@@ -9,7 +9,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 
@@ -82,6 +81,25 @@ struct BuildArgs {
   bool no_filter = false, reproducible = false, quiet = false;
 };
 
+// The agent, as build, live and bench take it.
+void add_agent_options(CLI::App* cmd, double& max_slope, double& radius, double& height,
+                       double& step) {
+  cmd->add_option("--agent-height", height,
+                  "regions: no walkable surface under geometry lower than this [m], 0 = off")
+      ->capture_default_str();
+  cmd->add_option("--agent-radius", radius,
+                  "regions: keep the agent's centre this far from drop-offs and obstacles [m], "
+                  "0 = off")
+      ->capture_default_str();
+  cmd->add_option("--step-height", step,
+                  "regions: risers up to this tall stay walkable and connected [m] (Recast's "
+                  "walkableClimb), 0 = off")
+      ->capture_default_str();
+  cmd->add_option("--max-slope", max_slope,
+                  "walkable slope limit about up (given, from the pose or estimated) [deg]")
+      ->capture_default_str();
+}
+
 void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
   cmd->add_option("--intrinsics", a.intrinsics, "intrinsics JSON file (formats.md)");
   cmd->add_option("--camera", a.camera,
@@ -132,19 +150,8 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
   cmd->add_option("--min-component-area", c.connect.min_component_area,
                   "drop disjoint meshes smaller than this [m^2], 0 = keep all")
       ->capture_default_str();
-  cmd->add_option("--agent-height", c.connect.agent_height,
-                  "regions: no walkable surface under geometry lower than this [m], 0 = off")
-      ->capture_default_str();
-  cmd->add_option("--agent-radius", c.connect.agent_radius,
-                  "regions: keep the agent's centre this far from drop-offs and obstacles [m], "
-                  "0 = off")
-      ->capture_default_str();
-  cmd->add_option("--step-height", c.connect.step_height,
-                  "regions: risers up to this tall stay walkable and connected [m], 0 = off")
-      ->capture_default_str();
-  cmd->add_option("--max-slope", c.connect.max_slope,
-                  "walkable slope limit about up (given, from the pose or estimated) [deg]")
-      ->capture_default_str();
+  add_agent_options(cmd, c.connect.max_slope, c.connect.agent_radius, c.connect.agent_height,
+                    c.connect.step_height);
   cmd->add_flag("--no-filter", a.no_filter, "skip the bilateral pre-filter");
   cmd->add_option("--filter-radius", c.filter.radius, "bilateral window radius [px]")
       ->capture_default_str();
@@ -470,28 +477,16 @@ int run_render(const RenderArgs& a) {
   check_writable(a.camera_png, "-o");
   check_writable(a.top_png, "--top");
   const dn::LoadedNavMesh loaded = dn::load_navmesh_json(a.navmesh);
-  // The camera of the build: intrinsics, pose and depth scale from the file's params.
-  const nlohmann::json j = nlohmann::json::parse(dn::read_file(a.navmesh));
-  const auto& p = j["params"];
+  dn::require(loaded.intrinsics.has_value(),
+              a.navmesh + ": its params record no camera intrinsics (not from depthnav build?)");
   dn::RenderInput in;
   in.navmesh = &loaded.navmesh;
   in.up = loaded.up;
-  try {
-    const auto& k = p.at("intrinsics");
-    in.intrinsics = {k.at("width").get<int>(), k.at("height").get<int>(), k.at("fx").get<double>(),
-                     k.at("fy").get<double>(), k.at("cx").get<double>(),  k.at("cy").get<double>()};
-    if (p.contains("camera_to_world") && p["camera_to_world"].is_array()) {
-      dn::Mat4d m;
-      for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c) m(r, c) = p["camera_to_world"].at(r).at(c).get<double>();
-      in.camera_to_world = m;
-    }
-  } catch (const nlohmann::json::exception&) {
-    throw dn::Error(a.navmesh + ": params.intrinsics or params.camera_to_world is malformed");
-  }
+  in.intrinsics = *loaded.intrinsics;
+  in.camera_to_world = loaded.camera_to_world;
   dn::DepthImage depth;
   if (!a.depth.empty()) {
-    const double scale = p.value("depth_scale", 1000.0);
+    const double scale = loaded.depth_scale;
     dn::require(scale > 0, "--depth: the navmesh was not built from a depth PNG (no depth scale)");
     depth = dn::load_depth_png(a.depth, scale);
     in.depth = &depth;
@@ -658,16 +653,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bench->add_option("--cell-size", bench_config.cell_size, "Recast cell size [m] (ch = cs / 2)")
       ->capture_default_str();
-  bench->add_option("--max-slope", bench_config.max_slope, "agent: walkable slope [deg]")
-      ->capture_default_str();
-  bench->add_option("--agent-radius", bench_config.agent_radius, "agent radius [m]")
-      ->capture_default_str();
-  bench->add_option("--agent-height", bench_config.agent_height, "agent height [m]")
-      ->capture_default_str();
-  bench
-      ->add_option("--step-height", bench_config.agent_climb,
-                   "agent climb [m] (Recast's walkableClimb)")
-      ->capture_default_str();
+  add_agent_options(bench, bench_config.max_slope, bench_config.agent_radius,
+                    bench_config.agent_height, bench_config.agent_climb);
   bench->add_flag("--scaling", bench_config.scaling, "also time 160x120 ... 1280x960 frames");
   bench->add_flag("--thesis", bench_config.thesis, "also reproduce the thesis' tables 5.10-5.15");
   bench->add_flag("--no-compare", bench_no_compare, "skip the side-by-side comparison");
@@ -695,14 +682,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   live->add_option("--up", live_up, "up X,Y,Z in the camera frame (default: the accelerometer)");
   live->add_option("--method", live_method, "regions or unify")->capture_default_str();
-  live->add_option("--max-slope", live_build.connect.max_slope, "walkable slope [deg]")
-      ->capture_default_str();
-  live->add_option("--agent-radius", live_build.connect.agent_radius, "agent radius [m]")
-      ->capture_default_str();
-  live->add_option("--agent-height", live_build.connect.agent_height, "agent height [m]")
-      ->capture_default_str();
-  live->add_option("--step-height", live_build.connect.step_height, "agent step [m]")
-      ->capture_default_str();
+  add_agent_options(live, live_build.connect.max_slope, live_build.connect.agent_radius,
+                    live_build.connect.agent_height, live_build.connect.step_height);
   live->add_flag("-q,--quiet", live_quiet, "print only the summary");
 
   RenderArgs render_args;
