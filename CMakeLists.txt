@@ -25,6 +25,7 @@ find_package(liblzf REQUIRED)  # PCD binary_compressed
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FREENECT REQUIRED IMPORTED_TARGET libfreenect)  # depthnav live
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # depthnav render
+pkg_check_modules(POLYCLIPPING REQUIRED IMPORTED_TARGET polyclipping)  # the agent: Clipper
 find_package(Threads REQUIRED)
 find_package(assimp REQUIRED)  # OBJ / PLY meshes in
 
@@ -67,6 +68,16 @@ add_library(depthnav
   src/navmesh/connect.cpp
   src/navmesh/up.cpp
   src/navmesh/regions.cpp
+  src/navmesh/partition.cpp
+  src/planes/cells.cpp
+  src/planes/grow.cpp
+  src/planes/up.cpp
+  src/planes/refine.cpp
+  src/planes/loops.cpp
+  src/planes/polygons.cpp
+  src/planes/partition_navmesh.cpp
+  src/planes/frame_builder.cpp
+  src/agent/agent.cpp
   src/graph/search_graph.cpp
   src/path/locate.cpp
   src/path/astar.cpp
@@ -75,13 +86,15 @@ add_library(depthnav
   src/bench/recast_baseline.cpp
   src/bench/bench.cpp
   src/bench/thesis.cpp
+  src/bench/floor_fit.cpp
 )
 target_include_directories(depthnav PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(depthnav SYSTEM PRIVATE ${RECAST_INCLUDE_DIR})
 target_link_libraries(depthnav PUBLIC Eigen3::Eigen ${RECAST_LIBRARY} ${DETOUR_LIBRARY}
                                PRIVATE PNG::PNG nlohmann_json::nlohmann_json liblzf::liblzf
-                                       PkgConfig::FREENECT PkgConfig::CAIRO Threads::Threads
+                                       PkgConfig::FREENECT PkgConfig::CAIRO PkgConfig::POLYCLIPPING
+                                       Threads::Threads
                                        assimp::assimp)
 target_compile_options(depthnav PRIVATE ${DEPTHNAV_WARNINGS})
 

@@ -5,7 +5,7 @@
 
 PACKAGES := cmake g++ make pkg-config libeigen3-dev libpng-dev nlohmann-json3-dev libcli11-dev \
             libgtest-dev libbenchmark-dev librecast-dev liblzf-dev libfreenect-dev \
-            libfreenect-bin libassimp-dev libcairo2-dev
+            libfreenect-bin libassimp-dev libcairo2-dev libpolyclipping-dev
 JOBS     ?= $(shell nproc 2>/dev/null || echo 2)
 BUILD    ?= build
 ASAN     ?= build-asan

@@ -1,6 +1,7 @@
 // The pipeline: each stage is one call; this file only sequences them and times them.
 #include "depthnav/pipeline.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -144,10 +145,23 @@ void validate(const BuildConfig& c) {
     for (const auto& [value, name] : {std::pair{c.connect.agent_height, "--agent-height"},
                                       std::pair{c.connect.agent_radius, "--agent-radius"},
                                       std::pair{c.connect.step_height, "--step-height"}}) {
-      require(value == 0,
-              std::string(name) + ": needs --method regions (the published method has no agent)");
+      require(value == 0, std::string(name) +
+                              ": needs --method planes or regions (the published method has no "
+                              "agent)");
     }
   }
+  const PlanesConfig& pl = c.planes;
+  require(pl.cell_size >= 4 && pl.cell_size <= 64, "--cell-size-px: must be in 4..64");
+  require(std::isfinite(pl.noise_multiple) && pl.noise_multiple >= 0.5 && pl.noise_multiple <= 20,
+          "--plane-noise: must be finite and in 0.5..20 (multiples of the depth noise sigma)");
+  require(std::isfinite(pl.min_valid_fraction) && pl.min_valid_fraction > 0 &&
+              pl.min_valid_fraction <= 1,
+          "--min-valid-fraction: must be in (0, 1]");
+  require(pl.min_region_cells >= 1 && pl.min_region_cells <= 1000000,
+          "--min-region-cells: must be in 1..1000000");
+  require(std::isfinite(pl.disparity_step) && pl.disparity_step >= 0 && pl.disparity_step <= 0.1,
+          "--disparity-step: must be finite and in 0..0.1");
+  require(pl.threads >= 1 && pl.threads <= 64, "--threads: must be in 1..64");
   require(finite_at_least(c.connect.min_component_area, 0),
           "--min-component-area: must be finite and >= 0");
   require(finite_at_least(c.connect.max_slope, 0) && c.connect.max_slope <= 90,
@@ -158,16 +172,109 @@ void validate(const BuildConfig& c) {
   }
 }
 
+StageTimes median_stage_times(const std::vector<StageTimes>& runs) {
+  StageTimes out;
+  if (runs.empty()) return out;
+  auto median = [&](double StageTimes::*field) {
+    std::vector<double> v;
+    for (const StageTimes& t : runs) v.push_back(t.*field);
+    std::sort(v.begin(), v.end());
+    const size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  };
+  for (double StageTimes::*field :
+       {&StageTimes::load, &StageTimes::filter, &StageTimes::mesh, &StageTimes::unify,
+        &StageTimes::connect, &StageTimes::cells, &StageTimes::planes, &StageTimes::labels,
+        &StageTimes::polygons, &StageTimes::agent, &StageTimes::partition, &StageTimes::graph,
+        &StageTimes::write}) {
+    out.*field = median(field);
+  }
+  return out;
+}
+
+const char* method_name(Method method) {
+  switch (method) {
+    case Method::kUnify:
+      return "unify";
+    case Method::kRegions:
+      return "regions";
+    default:
+      return "planes";
+  }
+}
+
+Method parse_method(const std::string& name) {
+  if (name == "planes") return Method::kPlanes;
+  if (name == "regions") return Method::kRegions;
+  if (name == "unify") return Method::kUnify;
+  throw Error("--method: expected planes, regions or unify, got '" + name + "'");
+}
+
+SurfaceMesh frame_surface(const DepthImage& depth, const BuildConfig& config) {
+  const DepthImage filtered = bilateral_filter(depth, config.filter);
+  PointGrid grid = backproject(filtered, config.camera.intrinsics, config.camera.camera_to_world);
+  return triangulate(std::move(grid), filtered, config.triangulate);
+}
+
+PinholeCloud fit_pinhole(const PointGrid& g) {
+  // u = fx (x / z) + cx: a line through (x / z, u) per axis, fitted over the valid points.
+  double n = 0, sa = 0, su = 0, saa = 0, sau = 0, sb = 0, sv = 0, sbb = 0, sbv = 0;
+  const Vec3d c = g.camera_center.cast<double>();
+  for (int v = 0; v < g.height; ++v) {
+    for (int u = 0; u < g.width; ++u) {
+      const size_t i = static_cast<size_t>(v) * g.width + u;
+      if (!g.valid[i]) continue;
+      const Vec3d p = g.points[i].cast<double>() - c;
+      if (!(p.z() > 1e-6)) continue;
+      const double a = p.x() / p.z(), b = p.y() / p.z();
+      n += 1, sa += a, su += u, saa += a * a, sau += a * u;
+      sb += b, sv += v, sbb += b * b, sbv += b * v;
+    }
+  }
+  require(n >= 100, "organized cloud: fewer than 100 valid points in front of the camera");
+  const double da = n * saa - sa * sa, db = n * sbb - sb * sb;
+  require(da > 0 && db > 0, "organized cloud: its points do not spread across the image");
+  PinholeCloud out;
+  Intrinsics& k = out.intrinsics;
+  k.width = g.width, k.height = g.height;
+  k.fx = (n * sau - sa * su) / da, k.cx = (su - k.fx * sa) / n;
+  k.fy = (n * sbv - sb * sv) / db, k.cy = (sv - k.fy * sb) / n;
+  double err = 0;
+  out.depth = DepthImage{g.width, g.height, std::vector<float>(g.points.size(), 0.0f)};
+  for (int v = 0; v < g.height; ++v) {
+    for (int u = 0; u < g.width; ++u) {
+      const size_t i = static_cast<size_t>(v) * g.width + u;
+      if (!g.valid[i]) continue;
+      const Vec3d p = g.points[i].cast<double>() - c;
+      if (!(p.z() > 1e-6)) continue;
+      const double eu = k.fx * p.x() / p.z() + k.cx - u, ev = k.fy * p.y() / p.z() + k.cy - v;
+      err += eu * eu + ev * ev;
+      out.depth.depth[i] = static_cast<float>(p.z());
+    }
+  }
+  out.rms_px = std::sqrt(err / n);
+  require(std::isfinite(k.fx) && std::isfinite(k.fy) && k.fx > 0 && k.fy > 0 && out.rms_px <= 0.5,
+          "organized cloud: its points are not a pinhole projection of their grid (rms " +
+              std::to_string(out.rms_px) + " px); use --method regions");
+  return out;
+}
+
 BuildResult build_from_depth(const DepthImage& depth, const BuildConfig& config) {
   validate(config);
+  if (config.method == Method::kPlanes) {
+    FrameBuilder builder;
+    return builder.build(depth, config);
+  }
   require(depth.width > 0 && depth.height > 0 &&
               depth.depth.size() == static_cast<size_t>(depth.width) * depth.height,
           "depth image is empty");
   BuildResult r;
-  for (float z : depth.depth) {
-    require(std::isfinite(z) && z >= 0, "depth image holds a negative or non-finite depth");
+  bool finite = true;
+  for (const float z : depth.depth) {
+    finite = finite && std::isfinite(z) && z >= 0;
     r.stats.valid_pixels += z > 0;
   }
+  require(finite, "depth image holds a negative or non-finite depth");
   require(r.stats.valid_pixels > 0, "depth image has no valid pixel (all depths are 0)");
   auto t = Clock::now();
   const DepthImage filtered = bilateral_filter(depth, config.filter);
@@ -185,6 +292,19 @@ BuildResult build_from_depth(const DepthImage& depth, const BuildConfig& config)
 
 BuildResult build_from_points(PointGrid grid, const BuildConfig& config) {
   validate(config);
+  if (config.method == Method::kPlanes) {
+    require(grid.width >= 2 && grid.height >= 2 &&
+                grid.points.size() == static_cast<size_t>(grid.width) * grid.height &&
+                grid.valid.size() == grid.points.size(),
+            "point grid is empty or inconsistent");
+    PinholeCloud cloud = fit_pinhole(grid);
+    BuildConfig c = config;
+    c.camera.intrinsics = cloud.intrinsics;
+    c.camera.intrinsics_from_user = true;
+    FrameBuilder builder;
+    BuildResult r = builder.build(cloud.depth, c);
+    return r;
+  }
   require(grid.width >= 2 && grid.height >= 2 &&
               grid.points.size() == static_cast<size_t>(grid.width) * grid.height &&
               grid.valid.size() == grid.points.size(),
@@ -226,6 +346,9 @@ BuildResult build_from_points(PointGrid grid, const BuildConfig& config) {
 
 BuildResult build_from_mesh(SurfaceMesh mesh, const BuildConfig& config) {
   validate(config);
+  require(config.method != Method::kPlanes,
+          "--method planes: needs a depth frame or an organized cloud; use --method regions for "
+          "meshes");
   BuildResult r;
   auto t = Clock::now();
   if (mesh.twins.size() != 3 * mesh.triangles.size() ||

@@ -17,7 +17,7 @@ target_compile_definitions(depthnav_test_support PUBLIC
   DEPTHNAV_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   DEPTHNAV_CLI="$<TARGET_FILE:depthnav_cli>")
 
-foreach(name geometry thesis_fixture surface io e2e_synth real_data path walkable regions cli bench export datasets pcd live meshes render)
+foreach(name geometry thesis_fixture surface io e2e_synth real_data path walkable regions cli bench export datasets pcd live meshes render floor partition planes)
   add_executable(test_${name} test_${name}.cpp)
   target_link_libraries(test_${name} PRIVATE depthnav_test_support GTest::gtest_main)
   target_compile_options(test_${name} PRIVATE ${DEPTHNAV_WARNINGS})
@@ -31,6 +31,9 @@ target_link_libraries(test_pcd PRIVATE liblzf::liblzf)
 add_dependencies(test_live depthnav_cli)
 target_link_libraries(test_render PRIVATE PkgConfig::CAIRO)
 add_dependencies(test_render depthnav_cli)
+
+target_include_directories(test_partition PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(test_planes PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 # Fuzz corpus replay (the libFuzzer targets themselves: make fuzz).
 add_executable(test_fuzz_regressions test_fuzz_regressions.cpp fuzz/fuzz_targets.cpp)

@@ -142,6 +142,8 @@ TEST_F(Cli, SceneWithOnlyASpeckIsAnEmptyScene) {
   expect_bad("build " + path("speck.png") + " -o " + path("out.json"), "empty navmesh");
   expect_bad("build " + path("speck.png") + " --method unify -o " + path("out.json"),
              "empty navmesh");
+  expect_bad("build " + path("speck.png") + " --method regions -o " + path("out.json"),
+             "empty navmesh");
 }
 
 TEST_F(Cli, AbsurdParameters) {
@@ -165,7 +167,7 @@ TEST_F(Cli, AbsurdParameters) {
   expect_bad(base + "--agent-height -1", "--agent-height");
   expect_bad(base + "--step-height nan", "--step-height");
   expect_bad(base + "--up nan,0,1", "--up");
-  expect_bad(base + "--method unify --agent-radius 0.05", "--method regions");
+  expect_bad(base + "--method unify --agent-radius 0.05", "needs --method planes or regions");
 }
 
 TEST_F(Cli, AgentOptionsAreRecorded) {
@@ -241,8 +243,12 @@ TEST_F(Cli, BothMethods) {
   const std::string base = "build " + path("t.png") + " --pose " + path("t.png.gt.json") + " ";
   ASSERT_EQ(depthnav(base + "--method unify -o " + path("u.json")), 0) << output_;
   EXPECT_NE(output_.find("method unify"), std::string::npos) << output_;
-  ASSERT_EQ(depthnav(base + "-o " + path("r.json")), 0) << output_;
+  ASSERT_EQ(depthnav(base + "--method regions -o " + path("r.json")), 0) << output_;
   EXPECT_NE(output_.find("method regions"), std::string::npos) << output_;
+  ASSERT_EQ(depthnav(base + "-o " + path("p.json")), 0) << output_;
+  EXPECT_NE(output_.find("method planes"), std::string::npos) << output_;
+  EXPECT_NE(read_file(path("p.json")).find("\"method\":\"planes\""), std::string::npos);
+  EXPECT_EQ(depthnav("validate " + path("p.json")), 0) << output_;
   EXPECT_NE(read_file(path("u.json")).find("\"method\":\"unify\""), std::string::npos);
   EXPECT_NE(read_file(path("r.json")).find("\"method\":\"regions\""), std::string::npos);
   EXPECT_EQ(depthnav("validate " + path("u.json")), 0) << output_;

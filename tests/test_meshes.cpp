@@ -127,6 +127,7 @@ TEST(Meshes, ObjAndPlyGiveTheFloorAroundTheBox) {
   }
   // With an agent: the floor keeps 0.2 m from the box and the edges; a path goes round the box.
   BuildConfig config;
+  config.method = Method::kRegions;  // meshes have no pixel grid for planes
   config.connect.up = Vec3d::UnitY();
   config.connect.agent_radius = 0.2;
   const BuildResult r = build_from_mesh(load_triangle_mesh((dir / "scene.obj").string()), config);
@@ -169,6 +170,7 @@ TEST(Meshes, RecastTestMeshes) {
   if (nav.empty() || dungeon.empty()) GTEST_SKIP() << "shared data not present";
   for (const std::string& file : {nav, dungeon}) {
     BuildConfig config;
+    config.method = Method::kRegions;    // meshes have no pixel grid for planes
     config.connect.up = Vec3d::UnitY();  // Recast meshes are Y-up
     config.connect.min_component_area = 0.5;
     const BuildResult r = build_from_mesh(load_triangle_mesh(file), config);

@@ -103,29 +103,31 @@ TEST(Walkability, SlopeLimitIsAParameter) {
 
 TEST(Walkability, AgentHeightNeedsClearance) {
   // The floor under the table has 0.57 m of clearance (the slab's top is observed above it).
-  auto under_table_walkable = [](double agent_height) {
-    test::SceneCase c = test::table_case(true, 1, Method::kRegions);
-    c.config.connect.agent_height = agent_height;
-    const BuildResult r = build_from_depth(c.frame.depth, c.config);
-    double area = 0;
-    for (int32_t p = 0; p < static_cast<int32_t>(r.navmesh.polygons.size()); ++p) {
-      const NavPolygon& q = r.navmesh.polygons[p];
-      if (!q.walkable) continue;
-      Vec3f centre = Vec3f::Zero();
-      for (int32_t v : r.navmesh.vertices_of(p)) centre += r.navmesh.vertices[v];
-      centre /= static_cast<float>(q.vertex_count);
-      if (std::abs(centre.z()) < 0.05f && std::abs(centre.x()) < 0.535f &&
-          std::abs(centre.y()) < 0.345f) {
-        area += q.area;
+  for (Method method : {Method::kPlanes, Method::kRegions}) {
+    auto under_table_walkable = [method](double agent_height) {
+      test::SceneCase c = test::table_case(true, 1, method);
+      c.config.connect.agent_height = agent_height;
+      const BuildResult r = build_from_depth(c.frame.depth, c.config);
+      double area = 0;
+      for (int32_t p = 0; p < static_cast<int32_t>(r.navmesh.polygons.size()); ++p) {
+        const NavPolygon& q = r.navmesh.polygons[p];
+        if (!q.walkable) continue;
+        Vec3f centre = Vec3f::Zero();
+        for (int32_t v : r.navmesh.vertices_of(p)) centre += r.navmesh.vertices[v];
+        centre /= static_cast<float>(q.vertex_count);
+        if (std::abs(centre.z()) < 0.05f && std::abs(centre.x()) < 0.535f &&
+            std::abs(centre.y()) < 0.345f) {
+          area += q.area;
+        }
       }
-    }
-    return area;
-  };
-  const double none = under_table_walkable(0), short_agent = under_table_walkable(0.5),
-               tall_agent = under_table_walkable(1.0);
-  EXPECT_GT(none, 0.3);
-  EXPECT_NEAR(short_agent, none, 0.02);  // 0.5 m fits under 0.57 m
-  EXPECT_LT(tall_agent, 0.02);           // 1.0 m does not
+      return area;
+    };
+    const double none = under_table_walkable(0), short_agent = under_table_walkable(0.5),
+                 tall_agent = under_table_walkable(1.0);
+    EXPECT_GT(none, 0.3) << method_name(method);
+    EXPECT_NEAR(short_agent, none, 0.02) << method_name(method);  // 0.5 m fits under 0.57 m
+    EXPECT_LT(tall_agent, 0.02) << method_name(method);           // 1.0 m does not
+  }
   test::SceneCase c = test::table_case(false, 1, Method::kRegions);
   c.config.connect.agent_height = -1;
   EXPECT_THROW(build_from_depth(c.frame.depth, c.config), Error);
@@ -253,106 +255,115 @@ const Pose kPoses[] = {
 
 TEST(Walkability, AgentRadiusKeepsClearOfDropsAndTheBox) {
   constexpr double kRadius = 0.05;
-  for (const Pose& pose : kPoses) {
-    SynthConfig s;
-    s.noise = pose.noise;
-    s.seed = pose.seed;
-    s.yaw_deg = pose.yaw;
-    s.pitch_deg = pose.pitch;
-    const SynthFrame f = render_scene(s);
-    BuildConfig config;
-    config.camera.camera_to_world = f.camera_to_world;
-    config.connect.agent_radius = kRadius;
-    const BuildResult r = build_from_depth(f.depth, config);
-    const std::string where = "noise " + std::to_string(pose.noise) + " seed " +
-                              std::to_string(pose.seed) + " yaw " + std::to_string(pose.yaw);
-    EXPECT_GT(r.stats.eroded_triangles, 0) << where;
-    EXPECT_LE(r.navmesh.polygons.size(), 200u) << where;
-    // No walkable table-top point within the radius (less 5 mm) of the edge or the box.
-    double nearest_edge = INFINITY, nearest_box = INFINITY;
-    for (const Vec3f& p : table_top_boundary(r.navmesh, 0.002f)) {
-      nearest_edge = std::min(nearest_edge, table_edge_distance(p.x(), p.y()));
-      nearest_box = std::min(nearest_box, box_distance(p.x(), p.y()));
+  for (Method method : {Method::kPlanes, Method::kRegions})
+    for (const Pose& pose : kPoses) {
+      SynthConfig s;
+      s.noise = pose.noise;
+      s.seed = pose.seed;
+      s.yaw_deg = pose.yaw;
+      s.pitch_deg = pose.pitch;
+      const SynthFrame f = render_scene(s);
+      BuildConfig config;
+      config.method = method;
+      config.camera.camera_to_world = f.camera_to_world;
+      config.connect.agent_radius = kRadius;
+      const BuildResult r = build_from_depth(f.depth, config);
+      const std::string where = std::string(method_name(method)) + " noise " +
+                                std::to_string(pose.noise) + " seed " + std::to_string(pose.seed) +
+                                " yaw " + std::to_string(pose.yaw);
+      EXPECT_GT(static_cast<double>(r.stats.eroded_triangles) + r.stats.eroded_area, 0) << where;
+      EXPECT_LE(r.navmesh.polygons.size(), 200u) << where;
+      // No walkable table-top point within the radius (less 5 mm) of the edge or the box.
+      double nearest_edge = INFINITY, nearest_box = INFINITY;
+      for (const Vec3f& p : table_top_boundary(r.navmesh, 0.002f)) {
+        nearest_edge = std::min(nearest_edge, table_edge_distance(p.x(), p.y()));
+        nearest_box = std::min(nearest_box, box_distance(p.x(), p.y()));
+      }
+      EXPECT_GE(nearest_edge, kRadius - 0.005) << where;
+      EXPECT_GE(nearest_box, kRadius - 0.005) << where;
+      // It still covers the walkable area the camera sees, eroded.
+      const double truth = true_eroded_table_area(f, kRadius);
+      const double got = walkable_area_at(r.navmesh, kTableZ);
+      EXPECT_GT(got, 0.95 * truth) << where;
+      EXPECT_LT(got, 1.02 * truth) << where;
+      std::printf(
+          "[ radius  ] %s: %zu polygons, table top %.4f of %.4f m^2 (%.1f%%), nearest edge "
+          "%.4f m, box %.4f m\n",
+          where.c_str(), r.navmesh.polygons.size(), got, truth, 100 * got / truth, nearest_edge,
+          nearest_box);
     }
-    EXPECT_GE(nearest_edge, kRadius - 0.005) << where;
-    EXPECT_GE(nearest_box, kRadius - 0.005) << where;
-    // It still covers the walkable area the camera sees, eroded.
-    const double truth = true_eroded_table_area(f, kRadius);
-    const double got = walkable_area_at(r.navmesh, kTableZ);
-    EXPECT_GT(got, 0.95 * truth) << where;
-    EXPECT_LT(got, 1.02 * truth) << where;
-    std::printf(
-        "[ radius  ] %s: %zu polygons, table top %.4f of %.4f m^2 (%.1f%%), nearest edge "
-        "%.4f m, box %.4f m\n",
-        where.c_str(), r.navmesh.polygons.size(), got, truth, 100 * got / truth, nearest_edge,
-        nearest_box);
-  }
 }
 
 TEST(Walkability, PathAroundTheBoxKeepsTheRadius) {
   constexpr double kRadius = 0.05;
-  for (bool noise : {false, true}) {
-    test::SceneCase c = test::table_case(noise, 1, Method::kRegions);
-    c.config.connect.agent_radius = kRadius;
-    const BuildResult r = build_from_depth(c.frame.depth, c.config);
-    const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitZ());
-    PathQuery q;
-    q.from = {-0.05f, 0.05f, 0.61f};
-    q.to = {0.45f, 0.05f, 0.61f};
-    const PathResult p = find_path(index, q);
-    ASSERT_TRUE(p.found) << "noise " << noise;
-    double nearest = INFINITY;
-    for (size_t i = 1; i < p.points.size(); ++i) {
-      const Vec3f &a = p.points[i - 1], &b = p.points[i];
-      for (int k = 0; k <= 200; ++k) {
-        const Vec3f x = a + (k / 200.0f) * (b - a);
-        nearest = std::min(nearest, box_distance(x.x(), x.y()));
+  for (Method method : {Method::kPlanes, Method::kRegions})
+    for (bool noise : {false, true}) {
+      test::SceneCase c = test::table_case(noise, 1, method);
+      c.config.connect.agent_radius = kRadius;
+      const BuildResult r = build_from_depth(c.frame.depth, c.config);
+      const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitZ());
+      PathQuery q;
+      q.from = {-0.05f, 0.05f, 0.61f};
+      // Right of the box, in front of its occlusion shadow (which the agent erodes too).
+      q.to = {0.47f, -0.09f, 0.61f};
+      const PathResult p = find_path(index, q);
+      ASSERT_TRUE(p.found) << "noise " << noise;
+      double nearest = INFINITY;
+      for (size_t i = 1; i < p.points.size(); ++i) {
+        const Vec3f &a = p.points[i - 1], &b = p.points[i];
+        for (int k = 0; k <= 200; ++k) {
+          const Vec3f x = a + (k / 200.0f) * (b - a);
+          nearest = std::min(nearest, box_distance(x.x(), x.y()));
+        }
       }
+      EXPECT_GE(nearest, kRadius - 0.005) << "noise " << noise;
+      EXPECT_LT((p.points.front() - q.from).norm(), 0.005) << "noise " << noise;
+      EXPECT_LT((p.points.back() - q.to).norm(), 0.005) << "noise " << noise;
+      const double truth =
+          shortest_around_box_front({q.from.x(), q.from.y()}, {q.to.x(), q.to.y()}, kRadius);
+      EXPECT_LE(p.length, 1.02 * truth) << "noise " << noise;
+      EXPECT_GE(p.length, 0.98 * truth) << "noise " << noise;
+      std::printf("[ path    ] %s noise %d: %.4f m (true %.4f m), nearest the box %.4f m\n",
+                  method_name(method), noise, p.length, truth, nearest);
+      q.to = {0.0f, 1.5f, 0.0f};  // the floor: 0.61 m is not a step
+      EXPECT_FALSE(find_path(index, q).found);
     }
-    EXPECT_GE(nearest, kRadius - 0.005) << "noise " << noise;
-    const double truth =
-        shortest_around_box_front({q.from.x(), q.from.y()}, {q.to.x(), q.to.y()}, kRadius);
-    EXPECT_LE(p.length, 1.02 * truth) << "noise " << noise;
-    EXPECT_GE(p.length, 0.98 * truth) << "noise " << noise;
-    std::printf("[ path    ] noise %d: %.4f m (true %.4f m), nearest the box %.4f m\n", noise,
-                p.length, truth, nearest);
-    q.to = {0.0f, 1.5f, 0.0f};  // the floor: 0.61 m is not a step
-    EXPECT_FALSE(find_path(index, q).found);
-  }
 }
 
 TEST(Walkability, StepHeightConnectsTheLowPlatformOnly) {
-  for (bool noise : {false, true}) {
-    SynthConfig s;
-    s.scene = SceneKind::kSteps;
-    s.noise = noise;
-    const SynthFrame f = render_scene(s);
-    auto reachable = [&](double step_height, const Vec3f& from, const Vec3f& to, double radius = 0,
-                         double height = 0) {
-      BuildConfig config;
-      config.camera.camera_to_world = f.camera_to_world;
-      config.connect.step_height = step_height;
-      config.connect.agent_radius = radius;
-      config.connect.agent_height = height;
-      const BuildResult r = build_from_depth(f.depth, config);
-      const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitZ());
-      PathQuery q;
-      q.from = from;
-      q.to = to;
-      q.snap = 0.05;
-      return find_path(index, q).found;
-    };
-    const Vec3f floor(-0.3f, -0.7f, 0.0f), low(-0.3f, 0.0f, 0.1f), high(0.3f, 0.1f, 0.3f);
-    EXPECT_TRUE(reachable(0.15, floor, low)) << "noise " << noise;
-    EXPECT_FALSE(reachable(0.15, floor, high)) << "noise " << noise;
-    EXPECT_FALSE(reachable(0.15, low, high)) << "noise " << noise;
-    EXPECT_FALSE(reachable(0.0, floor, low)) << "noise " << noise;   // off: every riser cuts
-    EXPECT_FALSE(reachable(0.05, floor, low)) << "noise " << noise;  // 0.10 m is too tall
-    EXPECT_TRUE(reachable(0.35, low, high)) << "noise " << noise;    // 0.20 m is low enough
-    // A robot 0.8 m tall and 0.25 m across still climbs the step (and only that one).
-    EXPECT_TRUE(reachable(0.12, floor, low, 0.125, 0.8)) << "noise " << noise;
-    EXPECT_FALSE(reachable(0.12, floor, high, 0.125, 0.8)) << "noise " << noise;
-  }
+  for (Method method : {Method::kPlanes, Method::kRegions})
+    for (bool noise : {false, true}) {
+      SynthConfig s;
+      s.scene = SceneKind::kSteps;
+      s.noise = noise;
+      const SynthFrame f = render_scene(s);
+      auto reachable = [&](double step_height, const Vec3f& from, const Vec3f& to,
+                           double radius = 0, double height = 0) {
+        BuildConfig config;
+        config.method = method;
+        config.camera.camera_to_world = f.camera_to_world;
+        config.connect.step_height = step_height;
+        config.connect.agent_radius = radius;
+        config.connect.agent_height = height;
+        const BuildResult r = build_from_depth(f.depth, config);
+        const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitZ());
+        PathQuery q;
+        q.from = from;
+        q.to = to;
+        q.snap = 0.05;
+        return find_path(index, q).found;
+      };
+      const Vec3f floor(-0.3f, -0.7f, 0.0f), low(-0.3f, 0.0f, 0.1f), high(0.3f, 0.1f, 0.3f);
+      EXPECT_TRUE(reachable(0.15, floor, low)) << "noise " << noise;
+      EXPECT_FALSE(reachable(0.15, floor, high)) << "noise " << noise;
+      EXPECT_FALSE(reachable(0.15, low, high)) << "noise " << noise;
+      EXPECT_FALSE(reachable(0.0, floor, low)) << "noise " << noise;   // off: every riser cuts
+      EXPECT_FALSE(reachable(0.05, floor, low)) << "noise " << noise;  // 0.10 m is too tall
+      EXPECT_TRUE(reachable(0.35, low, high)) << "noise " << noise;    // 0.20 m is low enough
+      // A robot 0.8 m tall and 0.25 m across still climbs the step (and only that one).
+      EXPECT_TRUE(reachable(0.12, floor, low, 0.125, 0.8)) << "noise " << noise;
+      EXPECT_FALSE(reachable(0.12, floor, high, 0.125, 0.8)) << "noise " << noise;
+    }
 }
 
 TEST(Walkability, AgentOptionsNeedRegionsAndSaneValues) {

@@ -2,8 +2,11 @@
 // (depthnav bench). Every number is measured in the same run, A/B interleaved.
 #pragma once
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "depthnav/types.hpp"
 
 namespace depthnav {
 
@@ -25,6 +28,26 @@ struct BenchConfig {
   double agent_height = 1.0;   // [m]
   double agent_climb = 0.05;   // [m] depthnav --step-height, Recast walkableClimb
   double cell_size = 0.01;     // [m] Recast's cs (ch = cs / 2)
+  // depthnav's methods measured side by side (planes, regions, unify; the first is "depthnav"
+  // in the report and answers the queries). The published method has no agent: it builds
+  // without one.
+  std::vector<std::string> methods = {"planes", "regions", "unify"};
+  // A user's frame (--input): a depth PNG, PGM or dataset folder (frame input_frame), with its
+  // camera (default: the Kinect v1 intrinsics, or the dataset's), pose and up; replaces `inputs`.
+  std::string input;
+  int64_t input_frame = -1;
+  double input_depth_scale = 0;  // PNG units per metre; 0 = 1000 (or the dataset's)
+  std::optional<Intrinsics> input_intrinsics;
+  std::optional<Mat4d> input_pose;
+  std::optional<Vec3d> input_up;
+  // Floor recall on every real frame of data_dir (no ground truth needed): the floor fitted by
+  // RANSAC, each method built without pose and with --agent-radius 0, and the share of the floor
+  // pixels their walkable polygons cover (depthnav/floor.hpp), beside Recast's.
+  bool floor = true;
+  // depthnav live under fakenect over a dump of synthetic frames with Kinect disparity steps
+  // (frames per second, mean build time); needs `cli`, the depthnav executable.
+  bool live = false;
+  std::string cli;
 };
 
 // Throws Error naming the option when a parameter is out of its limits.

@@ -1,6 +1,7 @@
 // depthnav: every parameter of the pipeline, in one explicit config (cf. Recast's rcConfig).
 #pragma once
 #include <optional>
+#include <string>
 
 #include "depthnav/types.hpp"
 
@@ -54,16 +55,16 @@ struct ConnectConfig {
   double min_component_area = 0.001;  // [m^2] [Limit: >= 0]
   std::optional<Vec3d> up;            // world up; enables walkability (slope limit)
   double max_slope = 45.0;  // [deg] walkable when the angle between normal and up is at most this
-  // Clearance (--method regions, with an up vector): no walkable surface where observed geometry
-  // lies between 5 cm and agent_height above it (under a low shelf or a table). 0 = off.
+  // Clearance (--method regions or planes, with an up vector): no walkable surface where observed
+  // geometry lies between 5 cm and agent_height above it (under a low shelf or a table). 0 = off.
   double agent_height = 0.0;  // [m] [Limit: >= 0]
-  // Erosion (--method regions, with an up vector): walkable surfaces shrink by this, so an agent's
-  // centre stays at least agent_radius (measured across up) from every drop-off, obstacle, hole
-  // and unobserved area, like Recast's rcErodeWalkableArea. 0 = off.
+  // Erosion (--method regions or planes, with an up vector): walkable surfaces shrink by this, so
+  // an agent's centre stays at least agent_radius (measured across up) from every drop-off,
+  // obstacle, hole and unobserved area, like Recast's rcErodeWalkableArea. 0 = off.
   double agent_radius = 0.0;  // [m] [Limit: >= 0]
-  // Steps (--method regions, with an up vector): a steep surface no taller than this (along up)
-  // between two walkable surfaces is a climbable step: it stays walkable and joins them into one
-  // disjoint mesh; taller ones cut the graph. 0 = off (every steep surface cuts).
+  // Steps (--method regions or planes, with an up vector): a steep surface no taller than this
+  // (along up) between two walkable surfaces is a climbable step: it stays walkable and joins them
+  // into one disjoint mesh; taller ones cut the graph. 0 = off (every steep surface cuts).
   double step_height = 0.0;  // [m] [Limit: >= 0]
 };
 
@@ -80,7 +81,26 @@ struct RegionsConfig {
   int max_verts_per_poly = 6;  // like Detour's DT_VERTS_PER_POLYGON; 0 = unlimited [Limit: 0, 3..]
 };
 
-enum class Method { kUnify, kRegions };
+// The cell-based planar front end (--method planes), after CAPE (Proenca & Gao 2018): planes are
+// fitted per cell from running sums of the back-projected points, grown into regions over the
+// cell graph against the sensor noise model, and resolved per pixel only along their boundaries.
+struct PlanesConfig {
+  int cell_size = 10;  // [pixels] cells are cell_size x cell_size (--cell-size-px) [Limit: 4..64]
+  // Tolerance k, in multiples of the depth noise sigma(z) (depth_noise_sigma): a cell is planar
+  // when its points' mean squared distance from their plane is at most (k sigma)^2, it joins a
+  // plane when its points' mean squared distance from that plane is, and a boundary pixel joins a
+  // plane when its depth is within k sigma of the plane's. [Limit: 0.5..20]
+  double noise_multiple = 3.0;
+  double min_valid_fraction = 0.5;  // a cell is fitted when this share of its pixels has a
+                                    // reading [Limit: (0, 1]]
+  int min_region_cells = 3;         // planes of fewer cells are released [Limit: >= 1]
+  // Kinect v1 depth steps: an 11-bit disparity unit is about disparity_step * z^2 metres deep;
+  // quantisation adds step^2 / 12 to the noise variance. 0 = a sensor without steps.
+  double disparity_step = 0.0031;  // [1/m] [Limit: 0..0.1]
+  int threads = 1;                 // worker threads for the per-pixel stages [Limit: 1..64]
+};
+
+enum class Method { kUnify, kRegions, kPlanes };
 
 // Where the depth comes from and how it maps to 3D.
 struct CameraConfig {
@@ -92,14 +112,20 @@ struct CameraConfig {
 
 // The whole build: one struct, every field documented above.
 struct BuildConfig {
-  Method method = Method::kRegions;  // kUnify: the published method
+  Method method = Method::kPlanes;  // kUnify: the published method; kRegions: per triangle
   CameraConfig camera;
   FilterConfig filter;
   TriangulateConfig triangulate;
   UnifyConfig unify;
-  RegionsConfig regions;
+  RegionsConfig regions;  // also the planes method's max_simplification_error, max_verts_per_poly
+  PlanesConfig planes;
   ConnectConfig connect;
 };
+
+// The name of a method as the CLI and the JSON spell it ("unify", "regions", "planes"), and back
+// (throws Error naming --method for anything else).
+const char* method_name(Method method);
+Method parse_method(const std::string& name);
 
 // Throws Error naming the offending option (e.g. "--phi-test: must be finite and >= 0") when a
 // parameter is out of its limits. Called by every pipeline entry point.

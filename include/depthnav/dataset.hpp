@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "depthnav/types.hpp"
 
@@ -58,5 +59,16 @@ Intrinsics camera_preset(const std::string& name);
 
 // Raw 11-bit Kinect disparity to metres (0 for no reading).
 float kinect_disparity_to_metres(uint16_t raw);
+
+// Metres to raw 11-bit Kinect disparity, rounded as the sensor reports it (its inverse: depth
+// steps of about 0.0031 z^2 m); 2047 (no reading) for 0 and depths outside 0.35..10 m.
+uint16_t kinect_metres_to_disparity(float z);
+
+// Writes a libfreenect record dump that fakenect replays and load_dataset_frame reads: per frame
+// an accelerometer sample from `up` (the camera frame, as the Kinect's accelerometer measures it)
+// and a d-*.pgm of raw disparity (little-endian), `interval` seconds apart, listed in INDEX.txt.
+// 640x480 frames only. Creates `dir`; throws Error naming it when it cannot be written.
+void write_fakenect_dump(const std::string& dir, const std::vector<DepthImage>& frames,
+                         const Vec3d& up, double interval_s);
 
 }  // namespace depthnav

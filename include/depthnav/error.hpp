@@ -13,7 +13,11 @@ class Error : public std::runtime_error {
   explicit Error(const std::string& message) : std::runtime_error(message) {}
 };
 
-// Throws Error(message) unless condition holds.
+// Throws Error(message) unless condition holds. The const char* form builds no string unless it
+// throws (for checks inside loops).
 void require(bool condition, const std::string& message);
+inline void require(bool condition, const char* message) {
+  if (!condition) throw Error(message);
+}
 
 }  // namespace depthnav

@@ -1,6 +1,8 @@
 // depthnav: the whole pipeline, one call per kind of input.
 #pragma once
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "depthnav/config.hpp"
 #include "depthnav/io.hpp"
@@ -12,13 +14,28 @@ namespace depthnav {
 // Wall time of each stage [ms].
 struct StageTimes {
   double load = 0;     // reading and decoding the input
-  double filter = 0;   // bilateral pre-filter
-  double mesh = 0;     // back-projection + triangulation + normals
-  double unify = 0;    // surface unification + convex test
+  double filter = 0;   // bilateral pre-filter (unify, regions)
+  double mesh = 0;     // back-projection + triangulation + normals (unify, regions)
+  double unify = 0;    // surface unification + convex test, or the regions polygonisation
   double connect = 0;  // obstacle cuts, disjoint meshes, walkability, vertex clean-up
-  double graph = 0;    // search space generation
-  double write = 0;    // serialising and writing outputs
+  // --method planes:
+  double cells = 0;      // per-cell sums and plane fits (the one pass over every pixel)
+  double planes = 0;     // region growing on the cell graph, merging, up, walkability
+  double labels = 0;     // pixel-exact boundaries and their loops
+  double polygons = 0;   // lifting, creases, conforming simplification
+  double agent = 0;      // clearance and erosion (Clipper)
+  double partition = 0;  // convex partition, links, disjoint meshes
+  double graph = 0;      // search space generation
+  double write = 0;      // serialising and writing outputs
+
+  double total() const {  // the build, without load and write
+    return filter + mesh + unify + connect + cells + planes + labels + polygons + agent +
+           partition + graph;
+  }
 };
+
+// The median of each stage's time over several builds (--repeat, benchmarks).
+StageTimes median_stage_times(const std::vector<StageTimes>& runs);
 
 struct BuildStats {
   int64_t valid_pixels = 0;
@@ -33,6 +50,24 @@ struct BuildStats {
   int64_t step_regions = 0;             // climbable steps found by --step-height
   int64_t folded_polygons = 0;          // regions: left out, not convex once placed in 3D
   int64_t failed_regions = 0;           // regions: could not be triangulated (left out)
+  // --method planes (see planes.hpp for what each stage counts):
+  int64_t cells = 0, planar_cells = 0;  // cells of the grid, and those found planar
+  int64_t merged_planes = 0;            // planes merged into a coplanar one across a gap
+  int64_t refined_pixels = 0;           // pixels resolved one by one
+  int64_t pinch_pixels = 0;             // set to none to keep boundaries simple
+  int64_t dropped_islands = 0;          // loops of < 16 pixels left out...
+  int64_t dropped_island_pixels = 0;    // ...and their pixels
+  int64_t filled_holes = 0;             // holes of < 16 pixels filled
+  int64_t crease_chains = 0, shared_chains = 0, private_chains = 0;  // boundary chains
+  int64_t restored_chains = 0, unshared_chains = 0;  // repairs that kept the loops simple
+  int64_t image_frame_regions = 0;                   // regions partitioned in the image (fallback)
+  double eroded_area = 0;         // [m^2] walkable area removed by --agent-radius
+  double low_clearance_area = 0;  // [m^2] walkable area removed by --agent-height
+  int64_t dropped_pieces = 0;     // walkable pieces under 1 mm^2 left by the erosion
+  int64_t slivers = 0;            // polygons under 1 mm^2 left out
+  int64_t repaired_polygons = 0;  // touching rings partitioned shrunk by 2 um
+  int64_t failed_polygons = 0;    // refused by the exact partition (left out; a bug)
+  int64_t repeat = 1;             // builds of this input (--repeat); times: warm medians
   StageTimes ms;
 };
 
@@ -46,18 +81,54 @@ struct BuildResult {
   std::optional<Vec3f> up;
   UpSource up_source = UpSource::kNone;
   double up_confidence = 0;  // [0, 1], for estimated up vectors (1 otherwise)
+  std::string up_note;       // why an estimated up vector is weak (empty: it is not)
 };
 
+// Builds navmeshes frame after frame with one set of buffers, as a live loop does: after the
+// first frame of a size, --method planes reuses every buffer of its own (Clipper, which the agent
+// stage uses, still allocates its small working lists). The other methods run as one-shot builds.
+// The result is valid until the next call. Not thread-safe; use one builder per thread.
+class FrameBuilder {
+ public:
+  FrameBuilder();
+  ~FrameBuilder();
+  FrameBuilder(const FrameBuilder&) = delete;
+  FrameBuilder& operator=(const FrameBuilder&) = delete;
+  // Depth frame -> navmesh + search graph, as build_from_depth. Throws Error as it does.
+  const BuildResult& build(const DepthImage& depth, const BuildConfig& config);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The per-frame triangle mesh of a depth frame (bilateral filter, back-projection,
+// triangulation, as --method regions and unify use it), for baselines and --gltf-surface.
+SurfaceMesh frame_surface(const DepthImage& depth, const BuildConfig& config);
+
+// Pinhole intrinsics of an organized cloud's grid, fitted by least squares to its points
+// (u = fx x/z + cx, v = fy y/z + cy, points relative to the camera centre), and the cloud's depth
+// image (z of each point). Throws Error when the points are not a pinhole projection of their
+// grid (rms residual over 0.5 px) or too few are valid.
+struct PinholeCloud {
+  Intrinsics intrinsics;
+  DepthImage depth;
+  double rms_px = 0;  // residual of the fit
+};
+PinholeCloud fit_pinhole(const PointGrid& grid);
+
 // Depth frame -> navmesh + search graph. Validates the config first. Throws Error on an empty
-// scene (no valid pixel, or no triangle survives).
+// scene (no valid pixel, or no triangle or plane survives). --method planes runs a FrameBuilder.
 BuildResult build_from_depth(const DepthImage& depth, const BuildConfig& config);
 
-// Organized point cloud (e.g. load_organized_pcd) -> navmesh: triangulated on its grid like a
-// depth frame, the range from the camera centre standing in for depth (filtered the same way).
-// The camera pose, if any, maps the points to the world; the intrinsics are not used.
+// Organized point cloud (e.g. load_organized_pcd) -> navmesh. --method planes fits the grid's
+// pinhole intrinsics (fit_pinhole) and builds from its depth image; the other methods
+// triangulate it on its grid like a depth frame, the range from the camera centre standing in for
+// depth (filtered the same way). The camera pose, if any, maps the points to the world.
 BuildResult build_from_points(PointGrid grid, const BuildConfig& config);
 
-// Triangle mesh (vertices + triangles, normals/twins filled by finish_mesh if absent) -> navmesh.
+// Triangle mesh (vertices + triangles, normals/twins filled by finish_mesh if absent) -> navmesh
+// (--method regions or unify; planes needs a depth frame or an organized cloud).
 BuildResult build_from_mesh(SurfaceMesh mesh, const BuildConfig& config);
 
 // Describes where the input came from, for the "params" block of the JSON.

@@ -20,9 +20,10 @@ const char* scene_name(SceneKind scene);
 
 struct SynthConfig {
   SceneKind scene = SceneKind::kTable;
-  Intrinsics intrinsics;  // image size and pinhole model of the rendered frame
-  bool noise = false;     // Kinect axial noise sigma(z) (method.md 1) and mm quantisation
-  uint64_t seed = 1;      // noise seed: same seed, same frame
+  Intrinsics intrinsics;   // image size and pinhole model of the rendered frame
+  bool noise = false;      // Kinect axial noise sigma(z) (method.md 1) and mm quantisation
+  bool disparity = false;  // then quantised as a Kinect v1 reports it: 11-bit disparity steps
+  uint64_t seed = 1;       // noise seed: same seed, same frame
   // Camera pose in the world (Z up, floor at z = 0). Defaults per scene when negative:
   // table: 1.2 m above the floor, 40 deg down; flat: 1.0 m above, looking straight down;
   // steps: 1.3 m above, 45 deg down.

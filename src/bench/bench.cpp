@@ -15,13 +15,17 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <optional>
 
 #include "bench/thesis.hpp"
+#include "depthnav/dataset.hpp"
 #include "depthnav/error.hpp"
+#include "depthnav/floor.hpp"
 #include "depthnav/io.hpp"
+#include "depthnav/navmesh.hpp"
 #include "depthnav/path.hpp"
 #include "depthnav/pipeline.hpp"
 #include "depthnav/recast_baseline.hpp"
@@ -149,9 +153,50 @@ const RealFrame kRealFrames[] = {
      "sevenscenes_redkitchen_f000000-000199/frame-000000.pose.txt"},
 };
 
+// The user's frame (--input) with its camera, pose and up, as `depthnav build` would take it.
+Input user_input(const BenchConfig& b) {
+  Input in;
+  in.name = b.input;
+  in.config = agent_config(b);
+  CameraConfig& cam = in.config.camera;
+  if (std::filesystem::is_directory(b.input)) {
+    FrameSelector which;
+    if (b.input_frame >= 0) which.index = b.input_frame;
+    DatasetFrame f = load_dataset_frame(b.input, which, b.input_depth_scale);
+    in.depth = std::move(f.depth);
+    in.name = b.input + " frame " + std::to_string(f.index);
+    if (f.camera_to_world) cam.camera_to_world = f.camera_to_world;
+    if (f.up) in.config.connect.up = f.up;
+    if (f.intrinsics) cam.intrinsics = *f.intrinsics, cam.intrinsics_from_user = true;
+  } else {
+    require(b.input_frame < 0, b.input + ": --frame needs a dataset folder");
+    in.depth = load_depth_png(b.input, b.input_depth_scale > 0 ? b.input_depth_scale : 1000.0);
+  }
+  if (b.input_intrinsics) cam.intrinsics = *b.input_intrinsics, cam.intrinsics_from_user = true;
+  if (!cam.intrinsics_from_user) {
+    require(in.depth.width == 640 && in.depth.height == 480,
+            b.input + ": image is " + std::to_string(in.depth.width) + "x" +
+                std::to_string(in.depth.height) +
+                " but the default Kinect v1 intrinsics are for 640x480; pass --intrinsics or "
+                "--fx/--fy/--cx/--cy");
+  }
+  require(cam.intrinsics.width == in.depth.width && cam.intrinsics.height == in.depth.height,
+          b.input + ": image is " + std::to_string(in.depth.width) + "x" +
+              std::to_string(in.depth.height) + " but the intrinsics are for " +
+              std::to_string(cam.intrinsics.width) + "x" + std::to_string(cam.intrinsics.height));
+  if (b.input_pose) cam.camera_to_world = b.input_pose;
+  if (b.input_up) in.config.connect.up = b.input_up;
+  validate(in.config);
+  return in;
+}
+
 std::vector<Input> make_inputs(const BenchConfig& b, std::vector<std::string>& skipped,
                                const Log& log) {
   std::vector<Input> out;
+  if (!b.input.empty()) {
+    out.push_back(user_input(b));
+    return out;
+  }
   for (const std::string& name : b.inputs) {
     if (name == "table" || name == "table-noisy") {
       SynthConfig s;
@@ -495,117 +540,185 @@ Json compare_queries(const BuildResult& ours, const RecastResult& recast, const 
   return out;
 }
 
-// ---- One input, both sides ----
+// ---- One input, every method and Recast ----
 
-struct Sides {
-  std::vector<double> ours_total, filter, mesh, regions, graph, recast_total;
-  std::map<std::string, std::vector<double>> recast_stage;
+// A depthnav method on one input: its config (the published method builds without the agent)
+// and its builder (planes reuses buffers from run to run, as a live loop does).
+struct MethodRun {
+  std::string name;
+  BuildConfig config;
+  FrameBuilder builder;
+  std::vector<double> total;
+  std::map<std::string, std::vector<double>> stages;
+  std::optional<BuildResult> first;
 };
+
+BuildConfig method_config(const BuildConfig& base, const std::string& name) {
+  BuildConfig c = base;
+  c.method = parse_method(name);
+  if (c.method == Method::kUnify) {
+    c.connect.agent_radius = c.connect.agent_height = c.connect.step_height = 0;
+  }
+  return c;
+}
+
+// The stages a method reports, by name.
+std::vector<std::pair<const char*, double>> stage_list(const BuildResult& r) {
+  const StageTimes& t = r.stats.ms;
+  return {{"filter", t.filter},       {"mesh", t.mesh},         {"unify_or_regions", t.unify},
+          {"connect", t.connect},     {"cells", t.cells},       {"planes", t.planes},
+          {"labels", t.labels},       {"polygons", t.polygons}, {"agent", t.agent},
+          {"partition", t.partition}, {"graph", t.graph}};
+}
+
+int64_t walkable_polygons(const NavMesh& m) {
+  int64_t n = 0;
+  for (const NavPolygon& p : m.polygons) n += p.walkable;
+  return n;
+}
+
+int64_t walkable_components(const NavMesh& m) {
+  std::vector<uint8_t> seen(static_cast<size_t>(m.components), 0);
+  int64_t n = 0;
+  for (const NavPolygon& p : m.polygons) {
+    if (p.walkable && !seen[p.component]) seen[p.component] = 1, ++n;
+  }
+  return n;
+}
 
 Json compare_input(const Input& in, const BenchConfig& cfg, const Log& log) {
   const RecastConfig rc = recast_config(cfg);
-  Sides s;
-  std::optional<BuildResult> ours;
+  std::vector<std::unique_ptr<MethodRun>> methods;
+  for (const std::string& name : cfg.methods) {
+    auto m = std::make_unique<MethodRun>();
+    m->name = name;
+    m->config = method_config(in.config, name);
+    methods.push_back(std::move(m));
+  }
+  // Recast runs on the per-frame triangle mesh (what --method regions and unify polygonise), in
+  // the same frame, with the up vector depthnav's default method used.
+  const SurfaceMesh surface = frame_surface(in.depth, in.config);
+  std::vector<double> recast_total;
+  std::map<std::string, std::vector<double>> recast_stage;
   std::optional<RecastResult> recast;
   Vec3f up = Vec3f::UnitZ();
-  // Run -1 warms up both sides (first-touch page faults, caches) and is not counted.
+  // Run -1 warms every side up (first-touch page faults, caches) and is not counted.
   for (int run = -1; run < cfg.runs; ++run) {
-    const auto t0 = Clock::now();
-    BuildResult r = build_from_depth(in.depth, in.config);
-    const double total = ms_since(t0);
-    require(r.up.has_value(), "bench: " + in.name + ": no up vector (none could be estimated)");
-    up = *r.up;
-    // Recast on the very same triangles, in the same frame, with the same up.
-    RecastResult b = build_recast(r.surface, up, rc);
+    for (auto& m : methods) {
+      const auto t0 = Clock::now();
+      const BuildResult& r = m->builder.build(in.depth, m->config);
+      const double total = ms_since(t0);
+      if (!m->first) {
+        require(r.up.has_value(), "bench: " + in.name + ": no up vector (none could be estimated)");
+        m->first = r;
+      }
+      if (run < 0) continue;
+      m->total.push_back(total);
+      for (const auto& [name, v] : stage_list(r)) m->stages[name].push_back(v);
+    }
+    up = *methods.front()->first->up;
+    RecastResult b = build_recast(surface, up, rc);
     if (run < 0) continue;
-    s.ours_total.push_back(total);
-    s.filter.push_back(r.stats.ms.filter);
-    s.mesh.push_back(r.stats.ms.mesh);
-    s.regions.push_back(r.stats.ms.unify);
-    s.graph.push_back(r.stats.ms.connect + r.stats.ms.graph);
-    s.recast_total.push_back(b.ms.total);
+    recast_total.push_back(b.ms.total);
     const std::pair<const char*, double> st[] = {
         {"rasterize", b.ms.rasterize},     {"filter", b.ms.filter},
         {"compact", b.ms.compact},         {"erode", b.ms.erode},
         {"distance", b.ms.distance},       {"regions", b.ms.regions},
         {"contours", b.ms.contours},       {"poly_mesh", b.ms.poly_mesh},
         {"detail_mesh", b.ms.detail_mesh}, {"navmesh_data", b.ms.navmesh_data}};
-    for (const auto& [name, v] : st) s.recast_stage[name].push_back(v);
-    if (!ours) ours = std::move(r), recast = std::move(b);
+    for (const auto& [name, v] : st) recast_stage[name].push_back(v);
+    if (!recast) recast = std::move(b);
   }
+  const BuildResult& ours = *methods.front()->first;
   Json j;
   j["name"] = in.name;
   j["pixels"] = static_cast<int64_t>(in.depth.width) * in.depth.height;
-  j["triangles"] = ours->surface.triangles.size();
+  j["triangles"] = surface.triangles.size();
   j["up"] = {up.x(), up.y(), up.z()};
-  j["up_source"] = up_source_name(ours->up_source);
+  j["up_source"] = up_source_name(ours.up_source);
   j["recast_cell_size_m"] = rc.cell_size;
   j["recast_cell_height_m"] = rc.cell_height;
   j["recast_grid"] = {recast->grid_width, recast->grid_height};
-  const Footprint fa = navmesh_footprint(ours->navmesh, up);
-  const Footprint fb = recast_footprint(*recast, fa);
+  const Footprint fb_like = navmesh_footprint(ours.navmesh, up);
+  const Footprint fb = recast_footprint(*recast, fb_like);
   std::optional<Footprint> ft;
-  if (in.truth) ft = truth_footprint(*in.truth, cfg, fa);
-  double mem_ours = -1, mem_recast = -1;
-  if (cfg.memory) {
-    mem_ours = child_peak_mb([&] { (void)build_from_depth(in.depth, in.config); });
-    const SurfaceMesh& tri = ours->surface;
-    mem_recast = child_peak_mb([&] { (void)build_recast(tri, up, rc); });
-  }
+  if (in.truth) ft = truth_footprint(*in.truth, cfg, fb_like);
   auto opt = [](double v) { return v < 0 ? Json() : Json(v); };
-  const Spread ot = spread(s.ours_total), bt = spread(s.recast_total);
-  j["depthnav"] = {{"stages_ms",
-                    {{"filter", to_json(spread(s.filter))},
-                     {"mesh", to_json(spread(s.mesh))},
-                     {"regions", to_json(spread(s.regions))},
-                     {"graph", to_json(spread(s.graph))},
-                     {"total", to_json(ot)}}},
-                   {"polygons", ours->navmesh.polygons.size()},
-                   {"vertices", ours->navmesh.vertices.size()},
-                   {"walkable_area_m2", area(fa)},
-                   {"iou", ft ? Json(iou(fa, *ft)) : Json()},
-                   {"peak_memory_mb", opt(mem_ours)}};
-  Json stages;
-  for (const auto& [name, v] : s.recast_stage) stages[name] = to_json(spread(v));
-  stages["total"] = to_json(bt);
-  j["recast"] = {{"stages_ms", stages},
-                 {"polygons", recast->polygons},
-                 {"vertices", recast->vertices},
-                 {"walkable_area_m2", area(fb)},
-                 {"iou", ft ? Json(iou(fb, *ft)) : Json()},
-                 {"peak_memory_mb", opt(mem_recast)}};
-  j["truth_walkable_area_m2"] = ft ? Json(area(*ft)) : Json();
-  j["ratio_total_depthnav_over_recast"] = bt.median > 0 ? ot.median / bt.median : 0.0;
-  j["queries"] = compare_queries(*ours, *recast, fa, fb, cfg);
-
-  log(format("\n### %s (%lld px, %zu triangles; Recast cs %.3f m, ch %.3f m, grid %d x %d)",
-             in.name.c_str(), static_cast<long long>(j["pixels"].get<int64_t>()),
-             ours->surface.triangles.size(), rc.cell_size, rc.cell_height, recast->grid_width,
-             recast->grid_height));
-  log("| | total [ms] median (min-max) | polygons | vertices | walkable [m^2] | IoU | peak MB |");
-  log("|---|---|---|---|---|---|---|");
   auto iou_text = [](const Json& v) {
     return v.is_null() ? std::string("-") : format("%.3f", v.get<double>());
   };
   auto mem_text = [](double v) { return v < 0 ? std::string("-") : format("%.1f", v); };
-  log(format("| depthnav | %.1f (%.1f-%.1f) | %zu | %zu | %.3f | %s | %s |", ot.median, ot.min,
-             ot.max, ours->navmesh.polygons.size(), ours->navmesh.vertices.size(), area(fa),
-             iou_text(j["depthnav"]["iou"]).c_str(), mem_text(mem_ours).c_str()));
-  log(format("| Recast | %.1f (%.1f-%.1f) | %lld | %lld | %.3f | %s | %s |", bt.median, bt.min,
+  const Spread bt = spread(recast_total);
+  log(format("\n### %s (%lld px, %zu triangles for Recast; cs %.3f m, ch %.3f m, grid %d x %d)",
+             in.name.c_str(), static_cast<long long>(j["pixels"].get<int64_t>()),
+             surface.triangles.size(), rc.cell_size, rc.cell_height, recast->grid_width,
+             recast->grid_height));
+  log("| | total [ms] median (min-max) | polygons (walkable) | walkable meshes | walkable [m^2] | "
+      "IoU | peak MB |");
+  log("|---|---|---|---|---|---|---|");
+  Json by_method;
+  for (auto& m : methods) {
+    const BuildResult& r = *m->first;
+    const Footprint fa = navmesh_footprint(r.navmesh, up);
+    double mem = -1;
+    if (cfg.memory) {
+      mem = child_peak_mb([&] {
+        FrameBuilder fresh;  // one-shot, as `depthnav build` runs
+        (void)fresh.build(in.depth, m->config);
+      });
+    }
+    Json stages;
+    for (const auto& [name, v] : m->stages) {
+      if (spread(v).max > 0) stages[name] = to_json(spread(v));
+    }
+    const Spread ot = spread(m->total);
+    stages["total"] = to_json(ot);
+    by_method[m->name] = {{"stages_ms", stages},
+                          {"polygons", r.navmesh.polygons.size()},
+                          {"walkable_polygons", walkable_polygons(r.navmesh)},
+                          {"components", r.navmesh.components},
+                          {"walkable_components", walkable_components(r.navmesh)},
+                          {"vertices", r.navmesh.vertices.size()},
+                          {"walkable_area_m2", area(fa)},
+                          {"iou", ft ? Json(iou(fa, *ft)) : Json()},
+                          {"peak_memory_mb", opt(mem)},
+                          {"agent", m->config.connect.agent_radius > 0},
+                          {"ratio_total_over_recast", bt.median > 0 ? ot.median / bt.median : 0.0}};
+    log(format("| depthnav %s%s | %.2f (%.2f-%.2f) | %zu (%lld) | %lld | %.3f | %s | %s |",
+               m->name.c_str(), m->config.connect.agent_radius > 0 ? "" : " (no agent)", ot.median,
+               ot.min, ot.max, r.navmesh.polygons.size(),
+               static_cast<long long>(walkable_polygons(r.navmesh)),
+               static_cast<long long>(walkable_components(r.navmesh)), area(fa),
+               iou_text(by_method[m->name]["iou"]).c_str(), mem_text(mem).c_str()));
+  }
+  double mem_recast = -1;
+  if (cfg.memory) mem_recast = child_peak_mb([&] { (void)build_recast(surface, up, rc); });
+  Json stages;
+  for (const auto& [name, v] : recast_stage) stages[name] = to_json(spread(v));
+  stages["total"] = to_json(bt);
+  j["recast"] = {{"stages_ms", stages},
+                 {"polygons", recast->polygons},
+                 {"walkable_polygons", recast->polygons},
+                 {"vertices", recast->vertices},
+                 {"walkable_area_m2", area(fb)},
+                 {"iou", ft ? Json(iou(fb, *ft)) : Json()},
+                 {"peak_memory_mb", opt(mem_recast)}};
+  log(format("| Recast | %.2f (%.2f-%.2f) | %lld (%lld) | - | %.3f | %s | %s |", bt.median, bt.min,
              bt.max, static_cast<long long>(recast->polygons),
-             static_cast<long long>(recast->vertices), area(fb),
+             static_cast<long long>(recast->polygons), area(fb),
              iou_text(j["recast"]["iou"]).c_str(), mem_text(mem_recast).c_str()));
-  log(
-      format("depthnav/Recast time: %.2f; depthnav stages: filter %.1f, mesh %.1f, regions %.1f, "
-             "graph %.2f ms; Recast: rasterize %.1f, regions %.1f, detail %.1f ms",
-             j["ratio_total_depthnav_over_recast"].get<double>(), spread(s.filter).median,
-             spread(s.mesh).median, spread(s.regions).median, spread(s.graph).median,
-             spread(s.recast_stage["rasterize"]).median, spread(s.recast_stage["regions"]).median,
-             spread(s.recast_stage["detail_mesh"]).median));
+  j["methods"] = by_method;
+  j["depthnav"] = by_method[methods.front()->name];
+  j["depthnav"]["method"] = methods.front()->name;
+  j["truth_walkable_area_m2"] = ft ? Json(area(*ft)) : Json();
+  j["ratio_total_depthnav_over_recast"] = j["depthnav"]["ratio_total_over_recast"].get<double>();
+  j["queries"] = compare_queries(ours, *recast, fb_like, fb, cfg);
+  log(format("depthnav %s / Recast time: %.3f", methods.front()->name.c_str(),
+             j["ratio_total_depthnav_over_recast"].get<double>()));
   const Json& q = j["queries"];
   if (q.contains("both_found")) {
     log(
-        format("queries (%d pairs): depthnav %.1f us median, found %d; Detour %.1f us, found %d; "
+        format("queries (%d pairs): depthnav %.2f us median, found %d; Detour %.2f us, found %d; "
                "length depthnav/Detour median %.3f, depthnav > 1%% longer on %d",
                cfg.queries, q["depthnav"]["micros"]["median"].get<double>(),
                q["depthnav"]["found"].get<int>(), q["detour"]["micros"]["median"].get<double>(),
@@ -613,6 +726,235 @@ Json compare_input(const Input& in, const BenchConfig& cfg, const Log& log) {
                q["depthnav_longer_by_1pct"].get<int>()));
   }
   return j;
+}
+
+// ---- Floor recall on real frames ----
+
+struct FloorFrame {
+  std::string name;
+  DepthImage depth;
+  Intrinsics k;
+};
+
+// Every real depth frame of data_dir that is present (skipped ones are listed).
+std::vector<FloorFrame> floor_frames(const BenchConfig& b, std::vector<std::string>& skipped,
+                                     const Log& log) {
+  namespace fs = std::filesystem;
+  std::vector<FloorFrame> out;
+  if (!b.input.empty()) {  // the user's frame only
+    Input in = user_input(b);
+    out.push_back({in.name, std::move(in.depth), in.config.camera.intrinsics});
+    return out;
+  }
+  auto add_png = [&](const std::string& name, const std::string& rel, double scale,
+                     const Intrinsics& k) {
+    const fs::path p = fs::path(b.data_dir) / rel;
+    if (!fs::exists(p)) {
+      skipped.push_back(name + ": " + p.string() + " not found");
+      log("skipped " + skipped.back());
+      return;
+    }
+    out.push_back({name, load_depth_png(p.string(), scale), k});
+  };
+  const Intrinsics fr1{640, 480, 517.3, 516.5, 318.6, 255.3};
+  const Intrinsics fr2{640, 480, 520.9, 521.0, 325.1, 249.7};
+  const Intrinsics s7{640, 480, 585, 585, 320, 240};
+  add_png("TUM fr1_xyz 1305031102.160407", "tum_fr1_xyz_pair/depth/1305031102.160407.png", 5000,
+          fr1);
+  add_png("TUM fr1_xyz 1305031102.262886", "tum_fr1_xyz_pair/depth/1305031102.262886.png", 5000,
+          fr1);
+  add_png("TUM fr2_desk 1", "tum_fr2_desk_pair_slambook/1_depth.png", 5000, fr2);
+  add_png("TUM fr2_desk 2", "tum_fr2_desk_pair_slambook/2_depth.png", 5000, fr2);
+  for (const char* f : {"000000", "000100", "000199"}) {
+    add_png(std::string("7-Scenes redkitchen ") + f,
+            std::string("sevenscenes_redkitchen_f000000-000199/frame-") + f + ".depth.png", 1000,
+            s7);
+  }
+  const fs::path dump = fs::path(b.data_dir) / "fakenect_dump_20111009_desk_15frames";
+  if (fs::is_directory(dump)) {
+    FrameSelector which;
+    which.index = 0;
+    DatasetFrame f = load_dataset_frame(dump.string(), which);
+    out.push_back({"fakenect desk frame 0", std::move(f.depth),
+                   f.intrinsics.value_or(camera_preset("kinect-depth"))});
+  } else {
+    skipped.push_back("fakenect desk: " + dump.string() + " not found");
+    log("skipped " + skipped.back());
+  }
+  for (const char* rel : {"pcl_test_organized_clouds/office1.pcd",
+                          "pcl_test_organized_clouds/milk_cartoon_all_small_clorox.pcd",
+                          "pcl_pairwise_room_5frames/capture0001.pcd"}) {
+    const fs::path p = fs::path(b.data_dir) / rel;
+    if (!fs::exists(p)) {
+      skipped.push_back(std::string(rel) + " not found");
+      log("skipped " + skipped.back());
+      continue;
+    }
+    PinholeCloud c = fit_pinhole(load_organized_pcd(p.string()));
+    out.push_back({std::string("PCD ") + p.filename().string(), std::move(c.depth), c.intrinsics});
+  }
+  return out;
+}
+
+// A navmesh of Recast's walkable polygons, for floor_recall.
+NavMesh recast_navmesh(const RecastResult& r) {
+  NavMesh m;
+  for (const auto& loop : r.walkable) {
+    NavPolygon q;
+    q.first_vertex = static_cast<int32_t>(m.polygon_vertices.size());
+    Vec3f n = Vec3f::Zero();
+    for (size_t i = 0; i < loop.size(); ++i) {
+      m.polygon_vertices.push_back(static_cast<int32_t>(m.vertices.size()));
+      m.vertices.push_back(loop[i]);
+      n += loop[i].cross(loop[(i + 1) % loop.size()]);
+    }
+    q.vertex_count = static_cast<int32_t>(loop.size());
+    q.normal = n.norm() > 0 ? Vec3f(n.normalized()) : Vec3f::UnitZ();
+    m.polygons.push_back(q);
+  }
+  m.components = 1;
+  return m;
+}
+
+Json floor_report(const BenchConfig& cfg, std::vector<std::string>& skipped, const Log& log) {
+  log("\n### Floor recall on real frames (no pose, estimated up, --agent-radius 0)");
+  log("Floor: RANSAC, largest plane facing image-up within 50 degrees (floor.hpp). Recall: share "
+      "of its pixels inside walkable polygons within 5 cm.");
+  log("| frame | floor px | up error [deg] | planes recall | walkable polys | walkable meshes | "
+      "regions recall | walkable polys | walkable meshes | Recast recall | walkable polys |");
+  log("|---|---|---|---|---|---|---|---|---|---|---|");
+  Json rows = Json::array();
+  for (const FloorFrame& f : floor_frames(cfg, skipped, log)) {
+    const FloorFit floor = fit_floor(f.depth, f.k);
+    Json row;
+    row["name"] = f.name;
+    row["floor_pixels"] = floor.pixels;
+    if (!floor.found) {
+      row["note"] = "no floor found";
+      rows.push_back(row);
+      log(format("| %s | - | - | - | - | - | - | - | - | - | - |", f.name.c_str()));
+      continue;
+    }
+    BuildConfig base = agent_config(cfg);
+    base.connect.agent_radius = 0;
+    base.connect.agent_height = 0;
+    base.camera.intrinsics = f.k;
+    base.camera.intrinsics_from_user = true;
+    std::map<std::string, Json> by;
+    std::optional<Vec3f> up;
+    for (const std::string& name : {std::string("planes"), std::string("regions")}) {
+      const BuildConfig c = method_config(base, name);
+      try {
+        const BuildResult r = build_from_depth(f.depth, c);
+        const FloorRecall rec = floor_recall(floor, f.depth, f.k, r.navmesh);
+        Json m = {{"recall", rec.recall},
+                  {"walkable_polygons", walkable_polygons(r.navmesh)},
+                  {"walkable_components", walkable_components(r.navmesh)},
+                  {"components", r.navmesh.components}};
+        if (r.up) {
+          m["up_error_deg"] = unification_angle(r.up->cast<double>(), floor.normal);
+          if (name == "planes") up = r.up;
+        }
+        by[name] = m;
+      } catch (const Error& e) {
+        by[name] = {{"error", e.what()}};
+      }
+    }
+    Json rec = Json();
+    if (up) {
+      RecastConfig rc = recast_config(cfg);
+      rc.agent_radius = 0;
+      const RecastResult b = build_recast(frame_surface(f.depth, base), *up, rc);
+      const FloorRecall r = floor_recall(floor, f.depth, f.k, recast_navmesh(b));
+      rec = {{"recall", r.recall}, {"walkable_polygons", b.polygons}};
+    }
+    row["planes"] = by["planes"];
+    row["regions"] = by["regions"];
+    row["recast"] = rec;
+    rows.push_back(row);
+    auto num = [](const Json& m, const char* key, const char* fmt) {
+      return m.is_object() && m.contains(key) ? format(fmt, m[key].get<double>())
+                                              : std::string("-");
+    };
+    log(format("| %s | %lld | %s | %s | %s | %s | %s | %s | %s | %s | %s |", f.name.c_str(),
+               static_cast<long long>(floor.pixels),
+               num(by["planes"], "up_error_deg", "%.1f").c_str(),
+               num(by["planes"], "recall", "%.3f").c_str(),
+               num(by["planes"], "walkable_polygons", "%.0f").c_str(),
+               num(by["planes"], "walkable_components", "%.0f").c_str(),
+               num(by["regions"], "recall", "%.3f").c_str(),
+               num(by["regions"], "walkable_polygons", "%.0f").c_str(),
+               num(by["regions"], "walkable_components", "%.0f").c_str(),
+               num(rec, "recall", "%.3f").c_str(), num(rec, "walkable_polygons", "%.0f").c_str()));
+  }
+  return rows;
+}
+
+// ---- depthnav live under fakenect ----
+
+Json live_report(const BenchConfig& cfg, const Log& log) {
+  namespace fs = std::filesystem;
+  Json out;
+  if (cfg.cli.empty() || std::system("command -v fakenect > /dev/null 2>&1") != 0) {
+    out["note"] = "fakenect (libfreenect-bin) or the depthnav executable not available";
+    log("\nlive: skipped (" + out["note"].get<std::string>() + ")");
+    return out;
+  }
+  // 40 distinct frames: fresh Kinect noise and disparity steps each, the camera turning 20
+  // degrees, 1 ms apart (fakenect sleeps for the recorded gaps).
+  const fs::path dir =
+      fs::temp_directory_path() / ("depthnav_bench_live_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  std::vector<DepthImage> frames;
+  Vec3d up = Vec3d::UnitZ();
+  const int n = 40;
+  for (int i = 0; i < n; ++i) {
+    SynthConfig s;
+    s.noise = true;
+    s.disparity = true;
+    s.seed = 100 + i;
+    s.yaw_deg = 20.0 * i / (n - 1) - 10.0;
+    const SynthFrame f = render_scene(s);
+    up = f.camera_to_world.block<3, 3>(0, 0).transpose() * Vec3d::UnitZ();
+    frames.push_back(f.depth);
+  }
+  write_fakenect_dump(dir.string(), frames, up, 0.001);
+  log("\n### depthnav live under fakenect (40 synthetic table frames, Kinect disparity steps, "
+      "agent on)");
+  log("| method | frames | mean build [ms] | frames per second |");
+  log("|---|---|---|---|");
+  for (const std::string& m : cfg.methods) {
+    if (m == "unify") continue;  // no agent
+    const std::string cmd = "fakenect '" + dir.string() + "' '" + cfg.cli + "' live --frames " +
+                            std::to_string(n) + " --timeout 5 -q --method " + m +
+                            format(
+                                " --agent-radius %g --agent-height %g "
+                                "--step-height %g --max-slope %g 2>&1",
+                                cfg.agent_radius, cfg.agent_height, cfg.agent_climb, cfg.max_slope);
+    FILE* pipe = ::popen(cmd.c_str(), "r");
+    std::string text;
+    if (pipe) {
+      char buf[4096];
+      size_t got;
+      while ((got = std::fread(buf, 1, sizeof buf, pipe)) > 0) text.append(buf, got);
+      ::pclose(pipe);
+    }
+    long long built = 0, written = 0;
+    double mean = 0, fps = 0;
+    const size_t at = text.find("live: ");
+    if (at == std::string::npos ||
+        std::sscanf(text.c_str() + at,
+                    "live: %lld frames built, %lld navmeshes written, mean build %lf ms, %lf fps",
+                    &built, &written, &mean, &fps) != 4) {
+      out[m] = {{"error", text.substr(0, 300)}};
+      log("| " + m + " | failed | - | - |");
+      continue;
+    }
+    out[m] = {{"frames", built}, {"mean_build_ms", mean}, {"fps", fps}};
+    log(format("| %s | %lld | %.2f | %.1f |", m.c_str(), built, mean, fps));
+  }
+  fs::remove_all(dir);
+  return out;
 }
 
 // ---- Scaling ----
@@ -632,7 +974,8 @@ double fitted_exponent(const std::vector<double>& x, const std::vector<double>& 
 
 Json scaling(const BenchConfig& cfg, const Log& log) {
   const RecastConfig rc = recast_config(cfg);
-  log("\n### Scaling: synth table, noisy, by frame size");
+  const std::string method = cfg.methods.front();
+  log("\n### Scaling: synth table, noisy, by frame size (depthnav --method " + method + ")");
   log("| size | pixels | depthnav [ms] | depthnav peak MB | Recast [ms] | Recast peak MB |");
   log("|---|---|---|---|---|---|");
   Json rows = Json::array();
@@ -644,20 +987,24 @@ Json scaling(const BenchConfig& cfg, const Log& log) {
     const double f = 525.0 * w / 640.0;
     s.intrinsics = {w, h, f, f, (w - 1) / 2.0, (h - 1) / 2.0};
     Input in = synth_input("", s, cfg);
+    in.config = method_config(in.config, method);
+    const SurfaceMesh surface = frame_surface(in.depth, in.config);
     std::vector<double> a, b;
-    std::optional<BuildResult> first;
+    FrameBuilder builder;
     for (int run = -1; run < cfg.runs; ++run) {  // run -1 warms up
       const auto t0 = Clock::now();
-      BuildResult r = build_from_depth(in.depth, in.config);
+      (void)builder.build(in.depth, in.config);
       const double total = ms_since(t0);
-      const double recast = build_recast(r.surface, *r.up, rc).ms.total;
+      const double recast = build_recast(surface, Vec3f::UnitZ(), rc).ms.total;
       if (run >= 0) a.push_back(total), b.push_back(recast);
-      if (!first) first = std::move(r);
     }
     double mo = -1, mr = -1;
     if (cfg.memory) {
-      mo = child_peak_mb([&] { (void)build_from_depth(in.depth, in.config); });
-      mr = child_peak_mb([&] { (void)build_recast(first->surface, *first->up, rc); });
+      mo = child_peak_mb([&] {
+        FrameBuilder fresh;
+        (void)fresh.build(in.depth, in.config);
+      });
+      mr = child_peak_mb([&] { (void)build_recast(surface, Vec3f::UnitZ(), rc); });
     }
     const double pixels = static_cast<double>(w) * h;
     px.push_back(pixels);
@@ -670,7 +1017,7 @@ Json scaling(const BenchConfig& cfg, const Log& log) {
                     {"depthnav_peak_mb", mo < 0 ? Json() : Json(mo)},
                     {"recast_ms", to_json(spread(b))},
                     {"recast_peak_mb", mr < 0 ? Json() : Json(mr)}});
-    log(format("| %dx%d | %.0f | %.1f | %.1f | %.1f | %.1f |", w, h, pixels, spread(a).median, mo,
+    log(format("| %dx%d | %.0f | %.2f | %.1f | %.1f | %.1f |", w, h, pixels, spread(a).median, mo,
                spread(b).median, mr));
   }
   Json out;
@@ -715,7 +1062,9 @@ void validate(const BenchConfig& c) {
           "--step-height: must be finite and in 0..10 m");
   require(std::isfinite(c.max_slope) && c.max_slope >= 0 && c.max_slope <= 90,
           "--max-slope: must be finite and in 0..90 degrees");
-  require(c.compare || c.scaling || c.thesis, "bench: nothing to run");
+  require(!c.methods.empty(), "--methods: give at least one of planes, regions, unify");
+  for (const std::string& m : c.methods) (void)parse_method(m);
+  require(c.compare || c.scaling || c.thesis || c.floor || c.live, "bench: nothing to run");
 }
 
 std::string run_bench(const BenchConfig& cfg, const Log& log) {
@@ -727,10 +1076,11 @@ std::string run_bench(const BenchConfig& cfg, const Log& log) {
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   Json j;
   j["format"] = "depthnav-bench";
-  j["version"] = 1;
+  j["version"] = 2;
   j["machine"] = machine_line();
   j["runs"] = cfg.runs;
   j["queries"] = cfg.queries;
+  j["methods"] = cfg.methods;
   j["agent"] = {{"max_slope_deg", cfg.max_slope},
                 {"radius_m", cfg.agent_radius},
                 {"height_m", cfg.agent_height},
@@ -748,6 +1098,9 @@ std::string run_bench(const BenchConfig& cfg, const Log& log) {
     j["inputs"] = inputs;
   }
   j["skipped"] = skipped;
+  if (cfg.floor) j["floor_recall"] = floor_report(cfg, skipped, log);
+  j["skipped"] = skipped;
+  if (cfg.live) j["live"] = live_report(cfg, log);
   if (cfg.scaling) j["scaling"] = scaling(cfg, log);
   if (cfg.thesis) j["thesis"] = detail::thesis_tables(cfg.runs, log);
   return j.dump(2) + "\n";

@@ -154,6 +154,52 @@ const char* dataset_kind_name(DatasetKind kind) {
   }
 }
 
+uint16_t kinect_metres_to_disparity(float z) {
+  if (!(z >= 0.35f && z <= 10.0f)) return 2047;
+  const long raw = std::lround((1.0 / z - 3.3309495161) / -0.0030711016);
+  return raw > 0 && raw < 2047 ? static_cast<uint16_t>(raw) : 2047;
+}
+
+void write_fakenect_dump(const std::string& dir, const std::vector<DepthImage>& frames,
+                         const Vec3d& up, double interval_s) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  require(std::filesystem::is_directory(dir), dir + ": cannot create the dump folder");
+  require(std::isfinite(interval_s) && interval_s > 0, "fakenect dump: interval must be > 0");
+  const Vec3d u = up.normalized();
+  // The accelerometer's axes are the depth camera's with y and z flipped (see load_dataset_frame);
+  // 819 counts per g.
+  const int16_t accel[6] = {static_cast<int16_t>(std::lround(819 * u.x())),
+                            static_cast<int16_t>(std::lround(-819 * u.y())),
+                            static_cast<int16_t>(std::lround(-819 * u.z())),
+                            0,
+                            0,
+                            0};
+  std::string index;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const DepthImage& f = frames[i];
+    require(f.width == 640 && f.height == 480 && f.depth.size() == 640u * 480u,
+            dir + ": fakenect dumps hold 640x480 frames");
+    char stamp[64];
+    std::snprintf(stamp, sizeof stamp, "%.6f-%u", 100.0 + static_cast<double>(i) * interval_s,
+                  static_cast<unsigned>(1000 + i));
+    const std::string a = std::string("a-") + stamp + ".dump";
+    const std::string d = std::string("d-") + stamp + ".pgm";
+    std::string pgm = "P5 640 480 65535\n";
+    pgm.reserve(pgm.size() + 2 * f.depth.size());
+    for (const float z : f.depth) {
+      const uint16_t raw = kinect_metres_to_disparity(z);
+      pgm.push_back(static_cast<char>(raw & 0xff));
+      pgm.push_back(static_cast<char>(raw >> 8));
+    }
+    write_files_atomically({{(std::filesystem::path(dir) / a).string(),
+                             std::string(reinterpret_cast<const char*>(accel), sizeof accel)},
+                            {(std::filesystem::path(dir) / d).string(), pgm}});
+    index += a + "\n" + d + "\n";
+  }
+  write_files_atomically({{(std::filesystem::path(dir) / "INDEX.txt").string(), index}});
+}
+
 float kinect_disparity_to_metres(uint16_t raw) {
   if (raw == 0 || raw >= 2047) return 0.0f;
   const double inv = raw * -0.0030711016 + 3.3309495161;

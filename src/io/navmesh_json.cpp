@@ -47,7 +47,12 @@ nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input)
   p["triangulate"] = {{"max_depth_jump", c.triangulate.max_depth_jump},
                       {"min_depth", c.triangulate.min_depth},
                       {"max_depth", c.triangulate.max_depth}};
-  p["method"] = c.method == Method::kRegions ? "regions" : "unify";
+  p["method"] = method_name(c.method);
+  p["planes"] = {{"cell_size_px", c.planes.cell_size},
+                 {"noise_multiple", c.planes.noise_multiple},
+                 {"min_valid_fraction", c.planes.min_valid_fraction},
+                 {"min_region_cells", c.planes.min_region_cells},
+                 {"disparity_step", c.planes.disparity_step}};
   p["regions"] = {{"max_angle", c.regions.max_angle},
                   {"min_distance", c.regions.min_distance},
                   {"noise_multiple", c.regions.noise_multiple},
@@ -148,7 +153,26 @@ void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildC
       {"valid_pixels", s.valid_pixels},
       {"dropped_components", m.dropped_components},
       {"dropped_polygons", m.dropped_polygons},
-      {"graph_nodes", static_cast<int64_t>(r.graph.nodes.size())}};
+      {"graph_nodes", static_cast<int64_t>(r.graph.nodes.size())},
+      {"cells", s.cells},
+      {"planar_cells", s.planar_cells},
+      {"merged_planes", s.merged_planes},
+      {"refined_pixels", s.refined_pixels},
+      {"pinch_pixels", s.pinch_pixels},
+      {"dropped_islands", s.dropped_islands},
+      {"dropped_island_pixels", s.dropped_island_pixels},
+      {"filled_holes", s.filled_holes},
+      {"crease_chains", s.crease_chains},
+      {"shared_chains", s.shared_chains},
+      {"private_chains", s.private_chains},
+      {"restored_chains", s.restored_chains},
+      {"unshared_chains", s.unshared_chains},
+      {"image_frame_regions", s.image_frame_regions},
+      {"dropped_pieces", s.dropped_pieces},
+      {"slivers", s.slivers},
+      {"repaired_polygons", s.repaired_polygons},
+      {"failed_polygons", s.failed_polygons},
+      {"repeat", s.repeat}};
   w.raw("  \"stats\": {");
   for (const auto& [name, value] : counts) {
     w.raw('"');
@@ -157,11 +181,19 @@ void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildC
     w.number(value);
     w.raw(", ");
   }
+  w.raw("\"eroded_area\": ");
+  w.number(s.eroded_area);
+  w.raw(", \"low_clearance_area\": ");
+  w.number(s.low_clearance_area);
+  w.raw(", ");
   w.raw(record_timings ? "\"timings_recorded\": true" : "\"timings_recorded\": false");
   w.raw(",\n    \"stage_ms\": {");
   const std::pair<const char*, double> stages[] = {
-      {"load", s.ms.load},   {"filter", s.ms.filter},   {"mesh", s.ms.mesh},
-      {"unify", s.ms.unify}, {"connect", s.ms.connect}, {"graph", s.ms.graph}};
+      {"load", s.ms.load},     {"filter", s.ms.filter},       {"mesh", s.ms.mesh},
+      {"unify", s.ms.unify},   {"connect", s.ms.connect},     {"cells", s.ms.cells},
+      {"planes", s.ms.planes}, {"labels", s.ms.labels},       {"polygons", s.ms.polygons},
+      {"agent", s.ms.agent},   {"partition", s.ms.partition}, {"graph", s.ms.graph},
+      {"build", s.ms.total()}};
   bool first = true;
   for (const auto& [name, ms] : stages) {
     if (!first) w.raw(", ");

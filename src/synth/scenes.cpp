@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "depthnav/dataset.hpp"
 #include "depthnav/error.hpp"
 #include "depthnav/surface.hpp"
 #include "depthnav/synth.hpp"
@@ -238,6 +239,10 @@ SynthFrame render_scene(const SynthConfig& config) {
       double z = best;  // camera-frame depth, since dir has camera z = 1
       if (config.noise && std::isfinite(z))
         z = std::round((z + kinect_axial_sigma(z) * gauss.next()) * 1000.0) / 1000.0;
+      if (config.disparity && std::isfinite(z)) {
+        z = kinect_disparity_to_metres(kinect_metres_to_disparity(static_cast<float>(z)));
+        if (!(z > 0)) z = std::numeric_limits<double>::infinity();
+      }
       const size_t i = static_cast<size_t>(v) * k.width + u;
       if (std::isfinite(z) && z >= kMinRange && z <= kMaxRange) {
         frame.depth.depth[i] = static_cast<float>(z);
@@ -283,6 +288,7 @@ std::string ground_truth_json(const SynthFrame& frame, const SynthConfig& config
   j["version"] = 1;
   j["scene"] = scene_name(config.scene);
   j["noise"] = config.noise;
+  j["disparity"] = config.disparity;
   j["seed"] = config.seed;
   const Intrinsics& k = frame.intrinsics;
   j["intrinsics"] = {{"width", k.width}, {"height", k.height}, {"fx", k.fx},

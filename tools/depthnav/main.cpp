@@ -75,7 +75,8 @@ struct BuildArgs {
   double timestamp = std::nan("");
   bool depth_scale_given = false;
   double weld = 1e-4;  // meshes
-  std::string method = "regions";
+  std::string method;  // empty: planes, or regions for meshes
+  int repeat = 1;      // --repeat: builds of the same input with one FrameBuilder
   double depth_scale = 1000.0;
   double fx = NAN, fy = NAN, cx = NAN, cy = NAN;
   bool no_filter = false, reproducible = false, quiet = false;
@@ -122,8 +123,24 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
   cmd->add_option("--up", a.up,
                   "world up vector X,Y,Z (default: world +Z with --pose, else estimated)");
   cmd->add_option("--method", a.method,
-                  "regions (planar regions, few convex polygons; default) or unify (the "
-                  "published method)");
+                  "planes (cell-based planes; default for frames and clouds), regions (planar "
+                  "regions of the triangle mesh; default for meshes) or unify (the published "
+                  "method)");
+  cmd->add_option("--cell-size-px", c.planes.cell_size, "planes: cell size [px]")
+      ->capture_default_str();
+  cmd->add_option("--plane-noise", c.planes.noise_multiple,
+                  "planes: plane tolerance in multiples of the depth noise sigma(z)")
+      ->capture_default_str();
+  cmd->add_option("--min-region-cells", c.planes.min_region_cells,
+                  "planes: planes of fewer cells are released")
+      ->capture_default_str();
+  cmd->add_option("--disparity-step", c.planes.disparity_step,
+                  "planes: Kinect depth step per z^2 [1/m] (quantisation noise), 0 = none")
+      ->capture_default_str();
+  cmd->add_option("--repeat", a.repeat,
+                  "build the input N times in one process (one FrameBuilder); stage_ms are "
+                  "the medians of the warm runs")
+      ->capture_default_str();
   cmd->add_option("--max-verts-per-poly", c.regions.max_verts_per_poly,
                   "regions: vertices per polygon at most (0 = unlimited)")
       ->capture_default_str();
@@ -172,7 +189,7 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
   cmd->add_option("--detour", a.detour,
                   "also write Detour navmesh data (RecastDemo's MSET .bin; needs an up vector)");
   cmd->add_option("--ply", a.ply, "also write the polygons as PLY, coloured by disjoint mesh");
-  cmd->add_option("--gltf", a.gltf, "also write the navmesh as binary glTF 2.0 (.glb)");
+  cmd->add_option("--glb,--gltf", a.gltf, "also write the navmesh as binary glTF 2.0 (.glb)");
   cmd->add_flag("--gltf-surface", a.gltf_surface, "put the input surface in the .glb too");
   cmd->add_option("--graphml", a.graphml, "also write the search graph as GraphML");
   cmd->add_option("--dot", a.dot, "also write the search graph as Graphviz DOT");
@@ -222,28 +239,100 @@ void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int imag
     throw dn::Error("--components: expected region or edge, got '" + a.components + "'");
   }
   c.filter.enabled = !a.no_filter;
-  if (a.method == "regions") {
-    c.method = dn::Method::kRegions;
-  } else if (a.method == "unify") {
-    c.method = dn::Method::kUnify;
-  } else {
-    throw dn::Error("--method: expected regions or unify, got '" + a.method + "'");
+  if (!a.method.empty()) c.method = dn::parse_method(a.method);
+  dn::require(a.repeat >= 1 && a.repeat <= 100000, "--repeat: must be in 1..100000");
+}
+
+// What a build left out, and why, on stderr (nothing is dropped silently).
+void print_notes(const dn::BuildResult& r, const dn::BuildConfig& c) {
+  const dn::BuildStats& s = r.stats;
+  if (r.navmesh.dropped_components > 0) {
+    std::fprintf(stderr,
+                 "depthnav: note: left out %d disjoint meshes (%d polygons) smaller than "
+                 "--min-component-area %g m^2\n",
+                 r.navmesh.dropped_components, r.navmesh.dropped_polygons,
+                 c.connect.min_component_area);
+  }
+  if (c.method == dn::Method::kPlanes) {
+    if (s.dropped_islands > 0) {
+      std::fprintf(stderr,
+                   "depthnav: note: left out %lld plane pieces of fewer than 16 pixels (%lld "
+                   "pixels)\n",
+                   static_cast<long long>(s.dropped_islands),
+                   static_cast<long long>(s.dropped_island_pixels));
+    }
+    if (s.slivers > 0 || s.dropped_pieces > 0) {
+      std::fprintf(stderr, "depthnav: note: left out %lld polygons under 1 mm^2\n",
+                   static_cast<long long>(s.slivers + s.dropped_pieces));
+    }
+    if (s.failed_polygons > 0) {
+      std::fprintf(stderr,
+                   "depthnav: note: left out %lld polygons the convex partition refused (a bug: "
+                   "please report it with this input)\n",
+                   static_cast<long long>(s.failed_polygons));
+    }
+    if (s.image_frame_regions > 0) {
+      std::fprintf(stderr,
+                   "depthnav: note: %lld planes kept their pixel boundaries (their simplified "
+                   "loops could not be made simple)\n",
+                   static_cast<long long>(s.image_frame_regions));
+    }
+  } else if (c.method == dn::Method::kRegions) {
+    if (s.failed_regions > 0 || s.folded_polygons > 0) {
+      std::fprintf(stderr,
+                   "depthnav: note: left out %lld regions that could not be triangulated and "
+                   "%lld polygons that fold once placed in 3D\n",
+                   static_cast<long long>(s.failed_regions),
+                   static_cast<long long>(s.folded_polygons));
+    }
+  }
+  if (r.up_source == dn::UpSource::kEstimated && !r.up_note.empty()) {
+    std::fprintf(stderr, "depthnav: note: the estimated up vector is weak: %s (give --up)\n",
+                 r.up_note.c_str());
   }
 }
 
 void print_summary(const dn::BuildResult& r, const dn::BuildConfig& c, double write_ms) {
   const dn::BuildStats& s = r.stats;
   const bool regions = c.method == dn::Method::kRegions;
-  std::printf(
-      "triangles in %lld, polygons out %lld, disjoint meshes %d (%d smaller dropped), "
-      "graph nodes %zu\n",
-      static_cast<long long>(s.triangles_in), static_cast<long long>(s.polygons_out),
-      r.navmesh.components, r.navmesh.dropped_components, r.graph.nodes.size());
+  if (c.method == dn::Method::kPlanes) {
+    std::printf(
+        "method planes: cells %lld (%lld planar), planes %lld, polygons out %lld, disjoint meshes "
+        "%d "
+        "(%d smaller dropped), graph nodes %zu\n",
+        static_cast<long long>(s.cells), static_cast<long long>(s.planar_cells),
+        static_cast<long long>(s.regions), static_cast<long long>(s.polygons_out),
+        r.navmesh.components, r.navmesh.dropped_components, r.graph.nodes.size());
+  } else {
+    std::printf(
+        "triangles in %lld, polygons out %lld, disjoint meshes %d (%d smaller dropped), "
+        "graph nodes %zu\n",
+        static_cast<long long>(s.triangles_in), static_cast<long long>(s.polygons_out),
+        r.navmesh.components, r.navmesh.dropped_components, r.graph.nodes.size());
+  }
   if (r.up) {
     std::printf("up (%.4f, %.4f, %.4f), %s", r.up->x(), r.up->y(), r.up->z(),
                 dn::up_source_name(r.up_source));
     if (r.up_source == dn::UpSource::kEstimated) std::printf(", confidence %.2f", r.up_confidence);
     std::printf("\n");
+  }
+  if (c.method == dn::Method::kPlanes) {
+    const dn::ConnectConfig& k = c.connect;
+    if (k.agent_radius > 0 || k.agent_height > 0 || k.step_height > 0) {
+      std::printf(
+          "agent: radius %.3f m eroded %.3f m^2, height %.3f m left out %.3f m^2, step %.3f m "
+          "found %lld steps\n",
+          k.agent_radius, s.eroded_area, k.agent_height, s.low_clearance_area, k.step_height,
+          static_cast<long long>(s.step_regions));
+    }
+    std::printf(
+        "time [ms]: load %.1f, cells %.2f, planes %.2f, labels %.2f, polygons %.2f, agent "
+        "%.2f, partition %.2f, graph %.2f, write %.1f; build %.2f%s\n",
+        s.ms.load, s.ms.cells, s.ms.planes, s.ms.labels, s.ms.polygons, s.ms.agent, s.ms.partition,
+        s.ms.graph, write_ms, s.ms.total(),
+        s.repeat > 1 ? (" (median of " + std::to_string(s.repeat - 1) + " warm runs)").c_str()
+                     : "");
+    return;
   }
   if (regions) {
     std::printf("method regions: %lld planar regions\n", static_cast<long long>(s.regions));
@@ -374,19 +463,55 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
   } else {
     finish_config(a, c, cloud ? cloud->width : depth.width, cloud ? cloud->height : depth.height);
   }
+  // Meshes have no pixels to tile into cells: the regions method is their default.
+  if (surface && a.method.empty()) c.method = dn::Method::kRegions;
   dn::BuildResult r;
+  std::vector<dn::StageTimes> times;
   try {
-    r = surface ? dn::build_from_mesh(std::move(*surface), c)
-        : cloud ? dn::build_from_points(std::move(*cloud), c)
-                : dn::build_from_depth(depth, c);
+    if (cloud && c.method == dn::Method::kPlanes) {
+      // An organized cloud is a depth frame of its fitted pinhole camera.
+      dn::PinholeCloud fit = dn::fit_pinhole(*cloud);
+      c.camera.intrinsics = fit.intrinsics;
+      depth = std::move(fit.depth);
+      cloud.reset();
+    }
+    if (surface) {
+      for (int i = 0; i < a.repeat; ++i) {
+        r = dn::build_from_mesh(i + 1 < a.repeat ? *surface : std::move(*surface), c);
+        times.push_back(r.stats.ms);
+      }
+    } else if (cloud) {
+      for (int i = 0; i < a.repeat; ++i) {
+        r = dn::build_from_points(i + 1 < a.repeat ? *cloud : std::move(*cloud), c);
+        times.push_back(r.stats.ms);
+      }
+    } else {
+      dn::FrameBuilder builder;
+      const dn::BuildResult* last = nullptr;
+      for (int i = 0; i < a.repeat; ++i) {
+        last = &builder.build(depth, c);
+        times.push_back(last->stats.ms);
+      }
+      r = *last;
+    }
+    if (a.gltf_surface && r.surface.triangles.empty() && !depth.depth.empty()) {
+      r.surface = dn::frame_surface(depth, c);
+    }
   } catch (const dn::Error& e) {
     const std::string what = e.what();
     // Option errors already name the option; data errors get the file name.
     if (what.rfind("--", 0) == 0) throw;
     throw dn::Error(a.input + ": " + what);
   }
+  if (a.repeat > 1) {  // the median of the warm runs (the first one pays the page faults)
+    r.stats.ms = dn::median_stage_times({times.begin() + 1, times.end()});
+  } else {
+    r.stats.ms = times.front();
+  }
+  r.stats.repeat = a.repeat;
   r.stats.ms.load = load_ms;
   const double write_ms = write_outputs(r, c, in, a);
+  print_notes(r, c);
   if (!a.quiet) {
     print_summary(r, c, write_ms);
     std::printf("wrote %s", a.output.c_str());
@@ -402,6 +527,9 @@ struct SynthArgs {
   std::string scene, output, ground_truth;
   double depth_scale = 1000.0;
   int width = 640, height = 480;
+  std::string fakenect;  // also write a fakenect dump of `frames` distinct frames
+  int frames = 40;
+  double interval = 1.0 / 30.0;  // [s] between the dump's frames
 };
 
 dn::SynthFrame render(const SynthArgs& a, dn::SynthConfig& s) {
@@ -526,26 +654,26 @@ int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const std::string& out
   }
   c.camera.intrinsics = dn::camera_preset(camera);
   c.camera.intrinsics_from_user = true;
-  dn::require(method == "regions" || method == "unify",
-              "--method: expected regions or unify, got '" + method + "'");
-  c.method = method == "regions" ? dn::Method::kRegions : dn::Method::kUnify;
+  c.method = dn::parse_method(method);
   const std::optional<dn::Vec3d> given_up =
       up.empty() ? std::nullopt : std::optional<dn::Vec3d>(parse_vec3(up, "--up"));
   dn::validate(c);
   int64_t built = 0, written = 0;
   double build_ms_sum = 0;
+  dn::FrameBuilder builder;  // one set of buffers for the whole stream
+  dn::BuildConfig fc = c;
   const auto t0 = Clock::now();
   const dn::LiveStop why = dn::run_kinect(lc, [&](const dn::LiveFrame& f) {
-    dn::BuildConfig fc = c;
     fc.connect.up = given_up ? given_up : f.up;
     const auto t = Clock::now();
-    dn::BuildResult r;
+    const dn::BuildResult* built_frame = nullptr;
     try {
-      r = dn::build_from_depth(f.depth, fc);
+      built_frame = &builder.build(f.depth, fc);
     } catch (const dn::Error& e) {  // an empty or unusable frame: report, go on
       std::fprintf(stderr, "frame %lld: skipped: %s\n", static_cast<long long>(f.index), e.what());
       return true;
     }
+    const dn::BuildResult& r = *built_frame;
     const double ms = ms_since(t);
     build_ms_sum += ms;
     ++built;
@@ -610,6 +738,17 @@ int main(int argc, char** argv) {
   synth->add_option("scene", synth_args.scene, "table | flat | steps")->required();
   synth->add_option("-o,--output", synth_args.output, "depth PNG to write")->required();
   synth->add_flag("--noise", synth_config.noise, "Kinect axial noise + mm quantisation");
+  synth->add_flag("--disparity", synth_config.disparity,
+                  "quantise depth as a Kinect v1 does (11-bit disparity steps)");
+  synth->add_option("--fakenect", synth_args.fakenect,
+                    "also write a libfreenect dump (fakenect replays it) of --frames distinct "
+                    "frames: fresh noise each, the camera turning 20 degrees");
+  synth->add_option("--frames", synth_args.frames, "frames of the --fakenect dump")
+      ->capture_default_str();
+  synth
+      ->add_option("--interval", synth_args.interval,
+                   "seconds between the dump's frames (fakenect replays at this pace)")
+      ->capture_default_str();
   synth->add_option("--seed", synth_config.seed, "noise seed")->capture_default_str();
   synth->add_option("--ground-truth", synth_args.ground_truth, "ground-truth JSON to write");
   synth->add_option("--depth-scale", synth_args.depth_scale, "PNG units per metre")
@@ -655,6 +794,26 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   add_agent_options(bench, bench_config.max_slope, bench_config.agent_radius,
                     bench_config.agent_height, bench_config.agent_climb);
+  std::string bench_methods, bench_intrinsics, bench_pose, bench_up;
+  double bench_fx = NAN, bench_fy = NAN, bench_cx = NAN, bench_cy = NAN;
+  bool bench_no_floor = false;
+  bench->add_option("--methods", bench_methods,
+                    "comma-separated depthnav methods side by side (default planes,regions,unify)");
+  bench->add_option("--input", bench_config.input,
+                    "your own frame (depth PNG or dataset folder) instead of --inputs");
+  bench->add_option("--frame", bench_config.input_frame, "--input folder: which frame");
+  bench->add_option("--depth-scale", bench_config.input_depth_scale,
+                    "--input PNG units per metre (default 1000)");
+  bench->add_option("--intrinsics", bench_intrinsics, "--input intrinsics JSON");
+  bench->add_option("--fx", bench_fx, "--input focal length x [px]");
+  bench->add_option("--fy", bench_fy, "--input focal length y [px]");
+  bench->add_option("--cx", bench_cx, "--input principal point x [px]");
+  bench->add_option("--cy", bench_cy, "--input principal point y [px]");
+  bench->add_option("--pose", bench_pose, "--input camera-to-world 4x4 JSON");
+  bench->add_option("--up", bench_up, "--input world up X,Y,Z");
+  bench->add_flag("--no-floor", bench_no_floor, "skip the floor recall on the real frames");
+  bench->add_flag("--live", bench_config.live,
+                  "also time depthnav live under fakenect (synthetic frames, disparity steps)");
   bench->add_flag("--scaling", bench_config.scaling, "also time 160x120 ... 1280x960 frames");
   bench->add_flag("--thesis", bench_config.thesis, "also reproduce the thesis' tables 5.10-5.15");
   bench->add_flag("--no-compare", bench_no_compare, "skip the side-by-side comparison");
@@ -663,7 +822,7 @@ int main(int argc, char** argv) {
 
   dn::LiveConfig live_config;
   dn::BuildConfig live_build;
-  std::string live_out, live_up, live_camera = "kinect-depth", live_method = "regions";
+  std::string live_out, live_up, live_camera = "kinect-depth", live_method = "planes";
   bool live_quiet = false;
   CLI::App* live = app.add_subcommand(
       "live",
@@ -681,7 +840,7 @@ int main(int argc, char** argv) {
   live->add_option("--camera", live_camera, "intrinsics preset (see build --camera)")
       ->capture_default_str();
   live->add_option("--up", live_up, "up X,Y,Z in the camera frame (default: the accelerometer)");
-  live->add_option("--method", live_method, "regions or unify")->capture_default_str();
+  live->add_option("--method", live_method, "planes, regions or unify")->capture_default_str();
   add_agent_options(live, live_build.connect.max_slope, live_build.connect.agent_radius,
                     live_build.connect.agent_height, live_build.connect.step_height);
   live->add_flag("-q,--quiet", live_quiet, "print only the summary");
@@ -729,6 +888,36 @@ int main(int argc, char** argv) {
       }
       bench_config.compare = !bench_no_compare;
       bench_config.memory = !bench_no_memory;
+      bench_config.floor = !bench_no_floor;
+      if (!bench_methods.empty()) {
+        bench_config.methods.clear();
+        std::stringstream list(bench_methods);
+        for (std::string item; std::getline(list, item, ',');) bench_config.methods.push_back(item);
+      }
+      if (!bench_config.input.empty()) {
+        dn::require(fs::exists(bench_config.input), bench_config.input + ": no such file");
+        if (!bench_intrinsics.empty()) {
+          bench_config.input_intrinsics = dn::load_intrinsics_json(bench_intrinsics);
+        }
+        if (!std::isnan(bench_fx) || !std::isnan(bench_fy) || !std::isnan(bench_cx) ||
+            !std::isnan(bench_cy)) {
+          dn::Intrinsics k = bench_config.input_intrinsics.value_or(dn::Intrinsics{});
+          if (!std::isnan(bench_fx)) k.fx = bench_fx;
+          if (!std::isnan(bench_fy)) k.fy = bench_fy;
+          if (!std::isnan(bench_cx)) k.cx = bench_cx;
+          if (!std::isnan(bench_cy)) k.cy = bench_cy;
+          bench_config.input_intrinsics = k;
+        }
+        if (!bench_pose.empty()) bench_config.input_pose = dn::load_pose_json(bench_pose);
+        if (!bench_up.empty()) bench_config.input_up = parse_vec3(bench_up, "--up");
+      } else {
+        dn::require(bench_intrinsics.empty() && bench_pose.empty() && bench_up.empty() &&
+                        std::isnan(bench_fx) && std::isnan(bench_fy) && std::isnan(bench_cx) &&
+                        std::isnan(bench_cy) && bench_config.input_frame < 0,
+                    "--intrinsics/--fx/--pose/--up/--frame: describe --input FILE");
+      }
+      std::error_code ec;
+      bench_config.cli = fs::read_symlink("/proc/self/exe", ec).string();
       const std::string json = dn::run_bench(bench_config, [](const std::string& line) {
         std::printf("%s\n", line.c_str());
         std::fflush(stdout);
@@ -750,6 +939,30 @@ int main(int argc, char** argv) {
         files.emplace_back(synth_args.ground_truth, dn::ground_truth_json(frame, synth_config));
       }
       dn::write_files_atomically(files);
+      if (!synth_args.fakenect.empty()) {
+        dn::require(synth_args.frames >= 1 && synth_args.frames <= 100000,
+                    "--frames: must be in 1..100000");
+        dn::require(std::isfinite(synth_args.interval) && synth_args.interval > 0 &&
+                        synth_args.interval <= 10,
+                    "--interval: must be in (0, 10] s");
+        dn::require(synth_args.width == 640 && synth_args.height == 480,
+                    "--fakenect: fakenect replays 640x480 frames only");
+        std::vector<dn::DepthImage> frames;
+        dn::Vec3d up = dn::Vec3d::UnitZ();
+        for (int i = 0; i < synth_args.frames; ++i) {
+          dn::SynthConfig s = synth_config;
+          s.seed = synth_config.seed + static_cast<uint64_t>(i);
+          s.noise = true;
+          s.disparity = true;
+          s.yaw_deg = synth_config.yaw_deg +
+                      (synth_args.frames > 1 ? 20.0 * i / (synth_args.frames - 1) - 10.0 : 0.0);
+          const dn::SynthFrame f = render(synth_args, s);
+          up = f.camera_to_world.block<3, 3>(0, 0).transpose() * dn::Vec3d::UnitZ();
+          frames.push_back(f.depth);
+        }
+        dn::write_fakenect_dump(synth_args.fakenect, frames, up, synth_args.interval);
+        std::printf("wrote %d frames to %s\n", synth_args.frames, synth_args.fakenect.c_str());
+      }
       return 0;
     }
     if (*validate) {
@@ -773,7 +986,8 @@ int main(int argc, char** argv) {
       dn::SynthConfig s;
       s.noise = true;
       s.seed = 1;
-      SynthArgs sa{"table", png, gt};
+      SynthArgs sa;
+      sa.scene = "table", sa.output = png, sa.ground_truth = gt;
       const dn::SynthFrame frame = render(sa, s);
       dn::write_files_atomically({{png, dn::encode_depth_png(frame.depth, 1000.0)},
                                   {gt, dn::ground_truth_json(frame, s)}});

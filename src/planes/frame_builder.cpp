@@ -1,0 +1,191 @@
+// The FrameBuilder: --method planes stage by stage on buffers that live from frame to frame.
+// This file only sequences the stages of planes.hpp, times them and maps the result to the world.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "depthnav/error.hpp"
+#include "depthnav/graph.hpp"
+#include "depthnav/navmesh.hpp"
+#include "depthnav/pipeline.hpp"
+#include "depthnav/planes.hpp"
+
+namespace depthnav {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point& t) {
+  const auto now = Clock::now();
+  const double ms = std::chrono::duration<double, std::milli>(now - t).count();
+  t = now;
+  return ms;
+}
+
+}  // namespace
+
+struct FrameBuilder::Impl {
+  BuildResult result;
+  DepthImage masked;  // the frame with readings outside [min_depth, max_depth] removed
+  CellGrid cells;
+  PlaneSet planes;
+  std::vector<PlaneClass> classes;
+  LabelImage labels;
+  RegionLoops loops;
+  PlanarPolygons polygons;
+
+  void build_planes(const DepthImage& depth, const BuildConfig& config);
+};
+
+FrameBuilder::FrameBuilder() : impl_(std::make_unique<Impl>()) {}
+FrameBuilder::~FrameBuilder() = default;
+
+const BuildResult& FrameBuilder::build(const DepthImage& depth, const BuildConfig& config) {
+  if (config.method != Method::kPlanes) {
+    impl_->result = build_from_depth(depth, config);
+    return impl_->result;
+  }
+  validate(config);
+  impl_->build_planes(depth, config);
+  return impl_->result;
+}
+
+void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildConfig& config) {
+  const Intrinsics& k = config.camera.intrinsics;
+  require(depth_in.width > 0 && depth_in.height > 0 &&
+              depth_in.depth.size() == static_cast<size_t>(depth_in.width) * depth_in.height,
+          "depth image is empty");
+  require(depth_in.width == k.width && depth_in.height == k.height,
+          "depth image is " + std::to_string(depth_in.width) + "x" +
+              std::to_string(depth_in.height) + " but the intrinsics are for " +
+              std::to_string(k.width) + "x" + std::to_string(k.height));
+  BuildResult& r = result;
+  r.stats = BuildStats{};
+  r.surface = SurfaceMesh{};
+  r.up.reset();
+  r.up_source = UpSource::kNone;
+  r.up_confidence = 0;
+  r.up_note.clear();
+  bool finite = true;
+  for (const float z : depth_in.depth) {
+    finite = finite && std::isfinite(z) && z >= 0;
+    r.stats.valid_pixels += z > 0;
+  }
+  require(finite, "depth image holds a negative or non-finite depth");
+  require(r.stats.valid_pixels > 0, "depth image has no valid pixel (all depths are 0)");
+  const DepthImage* depth = &depth_in;
+  const TriangulateConfig& range = config.triangulate;
+  if (range.min_depth > 0 || range.max_depth > 0) {
+    masked = depth_in;
+    const double hi = range.max_depth > 0 ? range.max_depth : INFINITY;
+    for (float& z : masked.depth) {
+      if (z < range.min_depth || z > hi) z = 0;
+    }
+    depth = &masked;
+  }
+  auto t = Clock::now();
+  // 1. Cells.
+  compute_cells(*depth, k, config.planes, range, cells);
+  r.stats.cells = static_cast<int64_t>(cells.state.size());
+  r.stats.planar_cells = std::count(cells.state.begin(), cells.state.end(), CellState::kPlanar);
+  r.stats.ms.cells = ms_since(t);
+  // 2. Planes, up, walkability.
+  grow_planes(cells, config.planes, planes);
+  require(!planes.planes.empty(),
+          "empty navmesh: no planar surface (no " + std::to_string(config.planes.min_region_cells) +
+              " neighbouring cells of " + std::to_string(config.planes.cell_size) + "x" +
+              std::to_string(config.planes.cell_size) +
+              " pixels fit a plane within the sensor noise (" +
+              std::to_string(r.stats.planar_cells) + " planar cells of " +
+              std::to_string(r.stats.cells) + "))");
+  r.stats.regions = static_cast<int64_t>(planes.planes.size());
+  r.stats.merged_planes = planes.merged;
+  // Up in the camera frame: given (a world vector, mapped back with the pose), the world +Z of a
+  // posed frame, or estimated from the planes.
+  const std::optional<Mat4d>& pose = config.camera.camera_to_world;
+  const Eigen::Matrix3d to_camera =
+      pose ? Eigen::Matrix3d(pose->block<3, 3>(0, 0).transpose()) : Eigen::Matrix3d::Identity();
+  std::optional<Vec3d> up_camera;
+  if (config.connect.up) {
+    up_camera = (to_camera * config.connect.up->normalized()).normalized();
+    r.up_source = UpSource::kGiven;
+    r.up_confidence = 1;
+  } else if (pose) {
+    up_camera = (to_camera * Vec3d::UnitZ()).normalized();
+    r.up_source = UpSource::kPose;
+    r.up_confidence = 1;
+  } else {
+    const PlanesUpEstimate e = estimate_up_from_planes(planes);
+    if (e.found) {
+      up_camera = e.up;
+      r.up_source = UpSource::kEstimated;
+      r.up_confidence = e.confidence;
+      if (e.weak) r.up_note = e.note;
+    }
+  }
+  const ConnectConfig& agent = config.connect;
+  const bool wants_agent = agent.agent_radius > 0 || agent.agent_height > 0;
+  require(up_camera.has_value() || !(wants_agent || agent.step_height > 0),
+          "--agent-radius/--agent-height/--step-height: need an up vector (give --up or --pose; "
+          "none could be estimated from the scene)");
+  classify_planes(planes, up_camera, config.connect.max_slope, classes);
+  r.stats.ms.planes = ms_since(t);
+  // 3. Pixel-exact boundaries and their loops.
+  refine_labels(*depth, k, cells, planes, classes, config.planes,
+                up_camera ? config.connect.step_height : 0.0, labels);
+  trace_region_loops(labels, loops);
+  r.stats.refined_pixels = labels.refined_pixels;
+  r.stats.pinch_pixels = labels.pinch_pixels;
+  r.stats.dropped_islands = labels.dropped_islands + loops.dropped_islands;
+  r.stats.dropped_island_pixels = labels.dropped_island_pixels + loops.dropped_island_pixels;
+  r.stats.filled_holes = loops.filled_holes;
+  r.stats.ms.labels = ms_since(t);
+  // 4. Planar polygons: creases, shared chains, steps, simplification.
+  PolygonStats ps;
+  make_planar_polygons(loops, labels, planes, classes, k, up_camera, config, polygons, ps);
+  r.stats.crease_chains = ps.crease_chains;
+  r.stats.shared_chains = ps.shared_chains;
+  r.stats.private_chains = ps.private_chains;
+  r.stats.restored_chains = ps.restored_chains;
+  r.stats.unshared_chains = ps.unshared_chains;
+  r.stats.image_frame_regions = ps.image_frame_regions;
+  r.stats.step_regions = ps.step_planes;
+  r.stats.ms.polygons = ms_since(t);
+  // 5. The agent.
+  if (up_camera && wants_agent) {
+    AgentStats as;
+    apply_agent(*depth, k, labels, agent, config.regions.max_simplification_error, polygons, as);
+    r.stats.eroded_area = as.eroded_area;
+    r.stats.low_clearance_area = as.low_clearance_area;
+    r.stats.dropped_pieces = as.dropped_pieces;
+  }
+  r.stats.ms.agent = ms_since(t);
+  // 6. Convex polygons, links, disjoint meshes.
+  PartitionStats pt;
+  partition_planar_polygons(polygons, config, r.navmesh, pt);
+  r.stats.slivers = pt.slivers;
+  r.stats.repaired_polygons = pt.repaired;
+  r.stats.failed_polygons = pt.failed;
+  r.stats.polygons_out = static_cast<int64_t>(r.navmesh.polygons.size());
+  require(!r.navmesh.polygons.empty(),
+          "empty navmesh: every surface found (" + std::to_string(planes.planes.size()) +
+              " planes) is smaller than --min-component-area (" +
+              std::to_string(config.connect.min_component_area) + " m^2)");
+  // The world frame.
+  if (pose) {
+    const Eigen::Matrix3f rot = pose->block<3, 3>(0, 0).cast<float>();
+    const Vec3f shift = pose->block<3, 1>(0, 3).cast<float>();
+    for (Vec3f& v : r.navmesh.vertices) v = rot * v + shift;
+    for (NavPolygon& q : r.navmesh.polygons) q.normal = (rot * q.normal).normalized();
+  }
+  if (up_camera) {
+    const Vec3d world_up = pose ? Vec3d(pose->block<3, 3>(0, 0) * *up_camera) : *up_camera;
+    r.up = world_up.normalized().cast<float>();
+  }
+  r.stats.ms.partition = ms_since(t);
+  r.graph = build_search_graph(r.navmesh);
+  r.stats.ms.graph = ms_since(t);
+  r.stats.triangles_in = 0;
+}
+
+}  // namespace depthnav

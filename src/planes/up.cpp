@@ -1,0 +1,104 @@
+// Stage 3 of --method planes: the up vector from the planes when no pose gives it, and the
+// walkability of each plane.
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "depthnav/planes.hpp"
+
+namespace depthnav {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+}  // namespace
+
+PlanesUpEstimate estimate_up_from_planes(const PlaneSet& set) {
+  PlanesUpEstimate out;
+  const auto& planes = set.planes;
+  if (planes.empty()) {
+    out.note = "no plane in view";
+    return out;
+  }
+  // Hand-held and robot cameras keep gravity near the image's up direction (within 50 degrees
+  // for most; up to 70 for a camera looking steeply down). Walls facing the camera are near 90.
+  const Vec3d image_up(0, -1, 0);
+  const double cos_prior = std::cos(70 * kDeg);
+  double total = 0, largest_up = 0;
+  for (const PlaneRegion& p : planes) {
+    total += p.area;
+    if (p.plane.normal.dot(image_up) >= cos_prior) largest_up = std::max(largest_up, p.area);
+  }
+  // The floor: among large planes facing image-up, the lowest below the camera (the camera is
+  // on every plane's normal side, so its height above plane p is p.plane.d).
+  int32_t best = -1;
+  for (int32_t i = 0; i < static_cast<int32_t>(planes.size()); ++i) {
+    const PlaneRegion& p = planes[i];
+    if (p.plane.normal.dot(image_up) < cos_prior || p.area < 0.2 * largest_up) continue;
+    if (best < 0 || p.plane.d > planes[best].plane.d + 0.02 ||
+        (std::abs(p.plane.d - planes[best].plane.d) <= 0.02 && p.area > planes[best].area)) {
+      best = i;
+    }
+  }
+  bool fallback = false;
+  if (best < 0) {  // nothing faces image-up: the largest plane (facing the camera, by definition)
+    best = 0;
+    fallback = true;
+  }
+  Vec3d up = planes[best].plane.normal;
+  // Refine: planes parallel to it (floor pieces, table tops) pull the normal, area-weighted;
+  // planes perpendicular to it (walls) constrain it: minimise sum w (n_wall . u)^2 +
+  // sum w |n_h x u|^2, i.e. the smallest eigenvector of sum w n_wall n_wall' + sum w (I - n_h
+  // n_h').
+  const double cos10 = std::cos(10 * kDeg), sin10 = std::sin(10 * kDeg);
+  Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+  double parallel = 0, perpendicular = 0;
+  for (const PlaneRegion& p : planes) {
+    const double c = p.plane.normal.dot(up);
+    if (c >= cos10) {
+      m += p.area * (Eigen::Matrix3d::Identity() - p.plane.normal * p.plane.normal.transpose());
+      parallel += p.area;
+    } else if (std::abs(c) <= sin10) {
+      m += p.area * p.plane.normal * p.plane.normal.transpose();
+      perpendicular += p.area;
+    }
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m);
+  Vec3d refined = eig.eigenvectors().col(0);
+  if (refined.allFinite() && refined.norm() > 0.5) {
+    refined.normalize();
+    if (refined.dot(up) < 0) refined = -refined;
+    if (refined.dot(up) >= cos10) up = refined;
+  }
+  out.up = up;
+  out.found = true;
+  out.floor_plane = best;
+  out.confidence = total > 0 ? std::min(1.0, (parallel + perpendicular) / total) : 0.0;
+  if (fallback) {
+    out.weak = true;
+    out.note = "no plane faces within 70 degrees of the image's up direction; took the largest";
+  } else if (planes[best].area < 0.05 * total && planes[best].area < 0.25) {
+    out.weak = true;
+    out.note = "the floor candidate is small";
+  } else if (out.confidence < 0.5) {
+    out.weak = true;
+    out.note = "few planes are parallel or perpendicular to it";
+  }
+  return out;
+}
+
+void classify_planes(const PlaneSet& set, const std::optional<Vec3d>& up, double max_slope,
+                     std::vector<PlaneClass>& out) {
+  out.assign(set.planes.size(), PlaneClass::kWalkable);
+  if (!up) return;
+  const Vec3d u = up->normalized();
+  const double cos_slope = std::cos(max_slope * kDeg);
+  for (size_t p = 0; p < set.planes.size(); ++p) {
+    // The camera-facing normal: a floor seen from above faces up, a ceiling down.
+    out[p] = set.planes[p].plane.normal.dot(u) >= cos_slope - 1e-12 ? PlaneClass::kWalkable
+                                                                    : PlaneClass::kObstacle;
+  }
+}
+
+}  // namespace depthnav

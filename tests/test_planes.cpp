@@ -1,0 +1,530 @@
+// --method planes, stage by stage: cell fits on exact planes, growing and merging across a gap,
+// the up estimate, pixel-exact creases, loops, crease vertices, and the navmesh contract.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <set>
+
+#include "depthnav/error.hpp"
+#include "depthnav/navmesh.hpp"
+#include "depthnav/pipeline.hpp"
+#include "depthnav/planes.hpp"
+#include "depthnav/surface.hpp"
+#include "depthnav/synth.hpp"
+#include "navmesh/partition.hpp"
+#include "support.hpp"
+
+using namespace depthnav;
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+double degrees(const Vec3d& a, const Vec3d& b) {
+  return unification_angle(a, b);
+}
+
+// A depth frame of planes seen from the camera at the origin: each pixel takes the nearest plane
+// in front of it (planes given as n.p + d = 0), optionally limited to a region of the image.
+struct PlaneSpec {
+  Plane plane;
+  std::function<bool(int u, int v)> covers = [](int, int) { return true; };
+};
+
+DepthImage render_planes(const std::vector<PlaneSpec>& planes, const Intrinsics& k) {
+  DepthImage d{k.width, k.height, std::vector<float>(static_cast<size_t>(k.width) * k.height, 0)};
+  for (int v = 0; v < k.height; ++v) {
+    for (int u = 0; u < k.width; ++u) {
+      double best = INFINITY;
+      for (const PlaneSpec& p : planes) {
+        if (!p.covers(u, v)) continue;
+        const auto x = ray_plane(pixel_ray(u, v, k), p.plane);
+        if (x && x->z() < best && x->z() < 8) best = x->z();
+      }
+      if (std::isfinite(best))
+        d.depth[static_cast<size_t>(v) * k.width + u] = static_cast<float>(best);
+    }
+  }
+  return d;
+}
+
+// Kinect-like noise (axial sigma(z), then 11-bit disparity steps), deterministic.
+void add_noise(DepthImage& d, uint64_t seed) {
+  uint64_t s = seed;
+  auto uniform = [&s] {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return (static_cast<double>(s >> 11) + 0.5) / 9007199254740992.0;
+  };
+  for (float& z : d.depth) {
+    if (!(z > 0)) continue;
+    const double g =
+        std::sqrt(-2 * std::log(uniform())) * std::cos(2 * std::numbers::pi * uniform());
+    const double noisy = z + kinect_axial_sigma(z) * g;
+    const double step = 0.0031 * noisy * noisy;
+    z = static_cast<float>(std::round(noisy / step) * step);
+  }
+}
+
+Plane make_plane(const Vec3d& normal, const Vec3d& point) {
+  Plane p;
+  p.normal = normal.normalized();
+  p.d = -p.normal.dot(point);
+  if (p.d < 0) p.normal = -p.normal, p.d = -p.d;
+  return p;
+}
+
+// A floor 1.2 m below a camera pitched 40 degrees down (camera frame: y down, z forward).
+Plane floor_plane(double height = 1.2, double pitch_deg = 40) {
+  const double p = pitch_deg * kDeg;
+  const Vec3d up(0, -std::cos(p), -std::sin(p));  // world up seen from the camera
+  return make_plane(up, -height * up);
+}
+
+Vec3d up_of(const Plane& floor) {
+  return floor.normal;
+}
+
+// The contract every navmesh must keep (issue: convex within 0.1 mm, planar within 5 mm, no
+// polygon under 1 mm^2), and a valid JSON.
+void expect_contract(const BuildResult& r, const BuildConfig& c, const std::string& where) {
+  const NavMesh& m = r.navmesh;
+  int bad_convex = 0, bad_planar = 0, bad_area = 0;
+  for (int32_t p = 0; p < static_cast<int32_t>(m.polygons.size()); ++p) {
+    std::vector<Vec3f> pts;
+    for (int32_t v : m.vertices_of(p)) pts.push_back(m.vertices[v]);
+    if (!is_convex(pts, m.polygons[p].normal, 1e-4)) {
+      ++bad_convex;
+      std::printf("[ convex  ] %s: polygon %d (%s, %d vertices, %.2g m^2) not convex\n",
+                  where.c_str(), p, m.polygons[p].walkable ? "walkable" : "obstacle",
+                  m.polygons[p].vertex_count, m.polygons[p].area);
+    }
+    if (test::polygon_plane_error(m, p) > 0.005) {
+      ++bad_planar;
+      std::printf("[ planar  ] %s: polygon %d (%s, %d vertices) %.1f mm off its plane\n",
+                  where.c_str(), p, m.polygons[p].walkable ? "walkable" : "obstacle",
+                  m.polygons[p].vertex_count, 1000 * test::polygon_plane_error(m, p));
+    }
+    bad_area += m.polygons[p].area < 1e-6;
+  }
+  EXPECT_EQ(bad_convex, 0) << where;
+  EXPECT_EQ(bad_planar, 0) << where;
+  EXPECT_EQ(bad_area, 0) << where;
+  EXPECT_EQ(r.stats.failed_polygons, 0) << where;
+  const auto problems = validate_navmesh_json(navmesh_json(r, c, {"t"}), 1e-4);
+  EXPECT_TRUE(problems.empty()) << where << ": " << (problems.empty() ? "" : problems.front());
+}
+
+}  // namespace
+
+TEST(PointSums, FitIsExactOnAPlane) {
+  const Plane truth = make_plane(Vec3d(0.2, -0.9, -0.4), Vec3d(0.1, 0.5, 2.0));
+  PointSums s;
+  const Vec3d a = truth.normal.unitOrthogonal(), b = truth.normal.cross(a);
+  const Vec3d origin = -truth.d * truth.normal;
+  for (int i = 0; i < 10; ++i) {
+    for (int j = 0; j < 7; ++j) s.add(origin + (0.03 * i) * a + (0.05 * j - 0.1) * b);
+  }
+  const PlaneFit f = fit_plane(s);
+  ASSERT_TRUE(f.ok);
+  EXPECT_LT(degrees(f.plane.normal, truth.normal), 1e-6);
+  EXPECT_NEAR(f.plane.d, truth.d, 1e-9);
+  EXPECT_LT(f.mse, 1e-18);
+  // The sums test against another plane equals the mean of the squared distances.
+  const Plane other = make_plane(Vec3d(0, -1, 0), Vec3d(0, 0.8, 0));
+  double direct = 0;
+  for (int i = 0; i < 10; ++i) {
+    for (int j = 0; j < 7; ++j) {
+      const double d = other.distance(origin + (0.03 * i) * a + (0.05 * j - 0.1) * b);
+      direct += d * d / 70;
+    }
+  }
+  EXPECT_NEAR(mean_squared_distance(s, other), direct, 1e-12);
+  // Sums add: two halves make the whole.
+  PointSums h1, h2;
+  for (int i = 0; i < 10; ++i) (i < 5 ? h1 : h2).add(origin + (0.03 * i) * a);
+  h1.add(h2);
+  EXPECT_EQ(h1.n, 10);
+  EXPECT_FALSE(fit_plane(h1).ok);  // collinear points fit no plane
+}
+
+TEST(PlanesCells, ExactPlanesAreFittedExactly) {
+  const Intrinsics k;
+  const Plane floor = floor_plane();
+  const DepthImage d = render_planes({{floor}}, k);
+  CellGrid g;
+  compute_cells(d, k, PlanesConfig{}, TriangulateConfig{}, g);
+  EXPECT_EQ(g.cols, 64);
+  EXPECT_EQ(g.rows, 48);
+  int planar = 0, fitted = 0;
+  double worst = 0;
+  for (size_t c = 0; c < g.state.size(); ++c) {
+    if (g.state[c] == CellState::kEmpty) continue;
+    ++fitted;
+    planar += g.state[c] == CellState::kPlanar;
+    worst = std::max(worst, degrees(g.plane[c].normal, floor.normal));
+    EXPECT_NEAR(g.plane[c].d, floor.d, 1e-3) << "cell " << c;
+  }
+  EXPECT_GT(fitted, 1500);  // the floor fills the lower part of the view
+  EXPECT_EQ(planar, fitted);
+  EXPECT_LT(worst, 0.05);  // float depths: exact to a few thousandths of a degree
+}
+
+TEST(PlanesCells, DepthEdgesAndMissingPixelsAreNotPlanar) {
+  const Intrinsics k;
+  // A wall facing the camera 2 m away, a board 1 m away in front of its left half.
+  const Plane wall = make_plane(Vec3d(0, 0, -1), Vec3d(0, 0, 2.0));
+  const Plane board = make_plane(Vec3d(0, 0, -1), Vec3d(0, 0, 1.0));
+  DepthImage d = render_planes({{wall}, {board, [](int u, int) { return u < 315; }}}, k);
+  // Cells 0..9 of row 0 lose 60% of their pixels.
+  for (int v = 0; v < 10; ++v) {
+    for (int u = 0; u < 100; ++u) {
+      if ((u + v) % 5 < 3) d.depth[static_cast<size_t>(v) * k.width + u] = 0;
+    }
+  }
+  CellGrid g;
+  compute_cells(d, k, PlanesConfig{}, TriangulateConfig{}, g);
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(g.state[g.index(i, 0)], CellState::kEmpty) << i;
+  // The cell across the edge (pixels 310..319) holds both depths.
+  for (int j = 2; j < g.rows; ++j) EXPECT_EQ(g.state[g.index(31, j)], CellState::kNonPlanar) << j;
+  for (int j = 2; j < g.rows; ++j) EXPECT_EQ(g.state[g.index(20, j)], CellState::kPlanar) << j;
+}
+
+TEST(PlanesGrow, NoisyFloorAndWallAreTwoPlanes) {
+  const Intrinsics k;
+  const Plane floor = floor_plane(1.2, 30);
+  // A wall 2.5 m ahead (perpendicular to the floor).
+  const double p = 30 * kDeg;
+  const Vec3d forward(0, -std::sin(p), std::cos(p));  // horizontal, camera frame
+  const Plane wall = make_plane(-forward, 2.5 * forward);
+  DepthImage d = render_planes({{floor}, {wall}}, k);
+  add_noise(d, 7);
+  CellGrid g;
+  PlanesConfig pc;
+  compute_cells(d, k, pc, TriangulateConfig{}, g);
+  PlaneSet set;
+  grow_planes(g, pc, set);
+  ASSERT_GE(set.planes.size(), 2u);
+  int floors = 0, walls = 0;
+  double floor_cells = 0, all = 0;
+  for (const PlaneRegion& r : set.planes) {
+    all += r.cells;
+    if (degrees(r.plane.normal, floor.normal) < 2) ++floors, floor_cells += r.cells;
+    if (degrees(r.plane.normal, wall.normal) < 3) ++walls;
+  }
+  EXPECT_EQ(floors, 1);
+  EXPECT_EQ(walls, 1);
+  EXPECT_GT(floor_cells / all, 0.5);
+  // Planes come largest first.
+  for (size_t i = 1; i < set.planes.size(); ++i) {
+    EXPECT_GE(set.planes[i - 1].area, set.planes[i].area);
+  }
+}
+
+TEST(PlanesGrow, TheSamePlaneAcrossAGapIsMerged) {
+  const Intrinsics k;
+  const Plane floor = floor_plane();
+  // A cable-like strip of missing depth cuts the floor in two from top to bottom.
+  DepthImage d = render_planes({{floor}}, k);
+  add_noise(d, 3);
+  for (int v = 0; v < k.height; ++v) {
+    for (int u = 300; u < 325; ++u) d.depth[static_cast<size_t>(v) * k.width + u] = 0;
+  }
+  CellGrid g;
+  PlanesConfig pc;
+  compute_cells(d, k, pc, TriangulateConfig{}, g);
+  PlaneSet set;
+  grow_planes(g, pc, set);
+  ASSERT_GE(set.planes.size(), 1u);
+  // One plane holds cells on both sides of the gap.
+  const int32_t p = set.cell_plane[g.index(5, 40)];
+  ASSERT_GE(p, 0);
+  EXPECT_EQ(set.cell_plane[g.index(58, 40)], p);
+  EXPECT_GE(set.merged, 1);
+}
+
+TEST(PlanesUp, EstimatedWithinFiveDegreesWithoutAPose) {
+  // Synthetic scenes under several poses: the floor (the lowest large plane facing image-up).
+  struct Pose {
+    SceneKind scene;
+    double pitch, roll, yaw;
+  };
+  const Pose poses[] = {{SceneKind::kTable, 40, 0, 0},     {SceneKind::kTable, 30, 15, 20},
+                        {SceneKind::kTable, 55, -20, -30}, {SceneKind::kSteps, 45, 5, 0},
+                        {SceneKind::kSteps, 35, -10, 40},  {SceneKind::kTable, 25, 0, 90}};
+  for (const Pose& pose : poses) {
+    for (bool noise : {false, true}) {
+      SynthConfig s;
+      s.scene = pose.scene;
+      s.pitch_deg = pose.pitch, s.roll_deg = pose.roll, s.yaw_deg = pose.yaw;
+      s.noise = noise;
+      s.disparity = noise;
+      const SynthFrame f = render_scene(s);
+      BuildConfig config;  // camera frame, no pose, no up
+      const BuildResult r = build_from_depth(f.depth, config);
+      ASSERT_TRUE(r.up.has_value());
+      EXPECT_EQ(r.up_source, UpSource::kEstimated);
+      const Vec3d truth = f.camera_to_world.block<3, 3>(0, 0).transpose() * Vec3d::UnitZ();
+      EXPECT_LT(degrees(r.up->cast<double>(), truth), 5.0)
+          << "pitch " << pose.pitch << " roll " << pose.roll << " noise " << noise;
+      EXPECT_TRUE(r.up_note.empty()) << r.up_note;
+    }
+  }
+}
+
+TEST(PlanesLabels, CreaseBetweenTwoPlanesIsPixelExact) {
+  const Intrinsics k;
+  const Plane floor = floor_plane(1.2, 30);
+  const double p = 30 * kDeg;
+  const Vec3d forward(0, -std::sin(p), std::cos(p));
+  const Plane wall = make_plane(-forward, 2.0 * forward);
+  DepthImage clean = render_planes({{floor}, {wall}}, k);
+  DepthImage d = clean;
+  add_noise(d, 11);
+  CellGrid g;
+  PlanesConfig pc;
+  compute_cells(d, k, pc, TriangulateConfig{}, g);
+  PlaneSet set;
+  grow_planes(g, pc, set);
+  std::vector<PlaneClass> classes;
+  classify_planes(set, up_of(floor), 45, classes);
+  LabelImage labels;
+  refine_labels(d, k, g, set, classes, pc, 0.0, labels);
+  // Per column: the first floor row (from the top) against the true crease row.
+  int32_t floor_id = -1;
+  for (size_t i = 0; i < set.planes.size(); ++i) {
+    if (degrees(set.planes[i].plane.normal, floor.normal) < 2) floor_id = static_cast<int32_t>(i);
+  }
+  ASSERT_GE(floor_id, 0);
+  int off = 0, columns = 0;
+  for (int u = 20; u < k.width - 20; u += 7) {
+    int truth = -1, got = -1;
+    for (int v = 0; v < k.height && (truth < 0 || got < 0); ++v) {
+      const Vec3d ray = pixel_ray(u, v, k);
+      const auto on_floor = ray_plane(ray, floor), on_wall = ray_plane(ray, wall);
+      if (truth < 0 && on_floor && (!on_wall || on_floor->z() < on_wall->z())) truth = v;
+      if (got < 0 && labels.label[static_cast<size_t>(v) * k.width + u] == floor_id) got = v;
+    }
+    ++columns;
+    off += std::abs(got - truth) > 2;
+  }
+  EXPECT_LE(off, columns / 20) << off << " of " << columns << " columns more than 2 px off";
+}
+
+TEST(PlanesLoops, SquaresHolesAndNeighbours) {
+  LabelImage l;
+  l.width = 8, l.height = 6;
+  l.label.assign(48, -1);
+  // Plane 0: a 6x4 block with a 2x2 hole; plane 1: a 1x1 speck is too small, a 4x4 block right
+  // of... (kept simple: plane 1 fills the hole).
+  for (int v = 1; v < 5; ++v) {
+    for (int u = 1; u < 7; ++u) l.label[v * 8 + u] = 0;
+  }
+  for (int v = 2; v < 4; ++v) {
+    for (int u = 3; u < 5; ++u) l.label[v * 8 + u] = -1;
+  }
+  RegionLoops loops;
+  trace_region_loops(l, loops);
+  // A 4-pixel hole is under kMinLoopPixels: filled.
+  ASSERT_EQ(loops.loops(), 1);
+  EXPECT_EQ(loops.filled_holes, 1);
+  // The outer loop: 4 corners, clockwise in the image.
+  EXPECT_EQ(loops.loop_offsets[1] - loops.loop_offsets[0], 4);
+  // A bigger hole, and a second plane inside it: two loops of plane 0? No: one outer and one
+  // hole of 0, and the loop of plane 1, which sees plane 0 across every edge.
+  LabelImage m;
+  m.width = m.height = 12;
+  m.label.assign(144, 0);
+  for (int v = 3; v < 9; ++v) {
+    for (int u = 3; u < 9; ++u) m.label[v * 12 + u] = 1;
+  }
+  trace_region_loops(m, loops);
+  ASSERT_EQ(loops.loops(), 3);
+  int holes = 0;
+  for (int32_t i = 0; i < loops.loops(); ++i) {
+    const int32_t o = loops.loop_offsets[i], n = loops.loop_offsets[i + 1] - o;
+    EXPECT_EQ(n, 4);
+    int64_t area2 = 0;
+    for (int32_t j = 0; j < n; ++j) {
+      const int32_t a = loops.vertices[o + j], b = loops.vertices[o + (j + 1) % n];
+      area2 += static_cast<int64_t>(a % 13) * (b / 13) - static_cast<int64_t>(b % 13) * (a / 13);
+    }
+    if (area2 < 0) ++holes;
+    if (loops.loop_plane[i] == 1) {
+      for (int32_t j = 0; j < n; ++j) EXPECT_EQ(loops.across[o + j], 0);
+    }
+  }
+  EXPECT_EQ(holes, 1);
+}
+
+TEST(PlanesLoops, IslandsUnderSixteenPixelsAreErased) {
+  LabelImage l;
+  l.width = l.height = 20;
+  l.label.assign(400, 0);
+  l.label[5 * 20 + 5] = 1;  // one pixel of plane 1 inside plane 0
+  RegionLoops loops;
+  trace_region_loops(l, loops);
+  EXPECT_EQ(loops.dropped_islands, 1);
+  EXPECT_EQ(l.label[5 * 20 + 5], -1);
+  EXPECT_EQ(loops.loops(), 1);  // plane 0's outline; its 1-pixel hole is filled
+}
+
+TEST(PlanesPolygons, CreaseVerticesLieOnBothPlanes) {
+  // A floor and a 10 degree ramp rising from it: both walkable, one surface, their boundary a
+  // crease shared by both.
+  const Intrinsics k;
+  const Plane floor = floor_plane(1.2, 40);
+  const double p = 40 * kDeg;
+  const Vec3d up(0, -std::cos(p), -std::sin(p)), forward(0, -std::sin(p), std::cos(p));
+  const Vec3d foot = -1.2 * up + 1.6 * forward;  // the ramp starts 1.6 m ahead of the camera
+  const Vec3d ramp_normal = std::cos(10 * kDeg) * up - std::sin(10 * kDeg) * forward;
+  const Plane ramp = make_plane(ramp_normal, foot);
+  auto beyond = [&](int u, int v) {
+    const auto x = ray_plane(pixel_ray(u, v, k), floor);
+    return !x || (*x - foot).dot(forward) > 0;
+  };
+  DepthImage d = render_planes({{floor, [&](int u, int v) { return !beyond(u, v); }},
+                                {ramp, [&](int u, int v) { return beyond(u, v); }}},
+                               k);
+  add_noise(d, 5);
+  BuildConfig c;
+  c.connect.up = up;  // camera frame (no pose)
+  const BuildResult r = build_from_depth(d, c);
+  expect_contract(r, c, "ramp");
+  std::printf("ramp: %lld planes, %zu polygons, chains crease %lld shared %lld private %lld\n",
+              static_cast<long long>(r.stats.regions), r.navmesh.polygons.size(),
+              static_cast<long long>(r.stats.crease_chains),
+              static_cast<long long>(r.stats.shared_chains),
+              static_cast<long long>(r.stats.private_chains));
+  EXPECT_GT(r.stats.crease_chains, 0);
+  // Shared vertices: on both planes (as fitted: within the fit's noise of the true ones).
+  int on_both = 0;
+  for (const Portal& portal : r.navmesh.portals) {
+    const NavPolygon &a = r.navmesh.polygons[portal.a], &b = r.navmesh.polygons[portal.b];
+    if (a.normal.dot(b.normal) > 0.9999f) continue;  // two polygons of one plane
+    for (int32_t v : {portal.va, portal.vb}) {
+      const Vec3d x = r.navmesh.vertices[v].cast<double>();
+      EXPECT_LT(std::abs(floor.distance(x)), 0.01);
+      EXPECT_LT(std::abs(ramp.distance(x)), 0.01);
+      ++on_both;
+    }
+  }
+  EXPECT_GT(on_both, 0);
+  // One walkable surface.
+  std::set<int32_t> walkable;
+  for (const NavPolygon& q : r.navmesh.polygons) {
+    if (q.walkable) walkable.insert(q.component);
+  }
+  EXPECT_EQ(walkable.size(), 1u);
+}
+
+TEST(PlanesNavmesh, SyntheticScenesKeepTheContract) {
+  for (SceneKind scene : {SceneKind::kTable, SceneKind::kSteps, SceneKind::kFlat}) {
+    for (bool noise : {false, true}) {
+      for (bool agent : {false, true}) {
+        SynthConfig s;
+        s.scene = scene;
+        s.noise = noise;
+        s.disparity = noise;
+        if (scene == SceneKind::kFlat) s.pitch_deg = 60;
+        const SynthFrame f = render_scene(s);
+        BuildConfig c;
+        c.camera.camera_to_world = f.camera_to_world;
+        if (agent) {
+          c.connect.agent_radius = 0.05;
+          c.connect.agent_height = 1.0;
+          c.connect.step_height = 0.05;
+        }
+        const BuildResult r = build_from_depth(f.depth, c);
+        const std::string where =
+            std::string(scene_name(scene)) + (noise ? " noisy" : "") + (agent ? " agent" : "");
+        expect_contract(r, c, where);
+        EXPECT_LE(r.navmesh.components, 20) << where;
+      }
+    }
+  }
+}
+
+TEST(PlanesNavmesh, RealFramesKeepTheContract) {
+  struct Frame {
+    const char* path;
+    double scale;
+    Intrinsics k;
+  };
+  const Frame frames[] = {
+      {"tum_fr1_xyz_pair/depth/1305031102.160407.png",
+       5000,
+       {640, 480, 517.3, 516.5, 318.6, 255.3}},
+      {"tum_fr1_xyz_pair/depth/1305031102.262886.png",
+       5000,
+       {640, 480, 517.3, 516.5, 318.6, 255.3}},
+      {"tum_fr2_desk_pair_slambook/1_depth.png", 5000, {640, 480, 520.9, 521.0, 325.1, 249.7}},
+      {"tum_fr2_desk_pair_slambook/2_depth.png", 5000, {640, 480, 520.9, 521.0, 325.1, 249.7}},
+      {"sevenscenes_redkitchen_f000000-000199/frame-000000.depth.png",
+       1000,
+       {640, 480, 585, 585, 320, 240}},
+      {"sevenscenes_redkitchen_f000000-000199/frame-000100.depth.png",
+       1000,
+       {640, 480, 585, 585, 320, 240}},
+      {"sevenscenes_redkitchen_f000000-000199/frame-000199.depth.png",
+       1000,
+       {640, 480, 585, 585, 320, 240}}};
+  int tested = 0;
+  for (const Frame& f : frames) {
+    const std::string path = test::shared_data(f.path);
+    if (path.empty()) continue;
+    const DepthImage d = load_depth_png(path, f.scale);
+    for (bool agent : {false, true}) {
+      BuildConfig c;
+      c.camera.intrinsics = f.k;
+      c.camera.intrinsics_from_user = true;
+      if (agent) {
+        c.connect.agent_radius = 0.05;
+        c.connect.agent_height = 1.0;
+        c.connect.step_height = 0.05;
+      }
+      const BuildResult r = build_from_depth(d, c);
+      expect_contract(r, c, std::string(f.path) + (agent ? " agent" : ""));
+      EXPECT_LE(r.navmesh.components, 100) << f.path;
+      ++tested;
+    }
+  }
+  if (tested == 0) GTEST_SKIP() << "shared data not present";
+}
+
+TEST(PlanesNavmesh, BadInputsAreErrors) {
+  const Intrinsics k;
+  BuildConfig c;
+  DepthImage zeros{640, 480, std::vector<float>(640 * 480, 0.0f)};
+  EXPECT_THROW(build_from_depth(zeros, c), Error);
+  DepthImage wrong{320, 240, std::vector<float>(320 * 240, 1.0f)};
+  EXPECT_THROW(build_from_depth(wrong, c), Error);
+  DepthImage nan_depth{640, 480, std::vector<float>(640 * 480, 1.0f)};
+  nan_depth.depth[100] = std::nanf("");
+  EXPECT_THROW(build_from_depth(nan_depth, c), Error);
+  // Random noise: no planar surface at all.
+  DepthImage noise{640, 480, std::vector<float>(640 * 480, 0.0f)};
+  uint64_t s = 9;
+  for (float& z : noise.depth) {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    z = 0.5f + 3.0f * static_cast<float>(s >> 40) / 16777216.0f;
+  }
+  try {
+    (void)build_from_depth(noise, c);
+    ADD_FAILURE() << "noise built a navmesh";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no planar surface"), std::string::npos) << e.what();
+  }
+  for (auto edit : std::vector<std::function<void(BuildConfig&)>>{
+           [](BuildConfig& b) { b.planes.cell_size = 2; },
+           [](BuildConfig& b) { b.planes.cell_size = 100; },
+           [](BuildConfig& b) { b.planes.noise_multiple = std::nan(""); },
+           [](BuildConfig& b) { b.planes.noise_multiple = 0.1; },
+           [](BuildConfig& b) { b.planes.min_valid_fraction = 0; },
+           [](BuildConfig& b) { b.planes.disparity_step = -1; }}) {
+    BuildConfig bad;
+    edit(bad);
+    EXPECT_THROW(validate(bad), Error);
+  }
+}
