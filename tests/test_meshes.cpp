@@ -2,7 +2,9 @@
 // with a box, Y-up like OBJ files), and Recast's standard test meshes from ../shared/data.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -180,5 +182,49 @@ TEST(Meshes, RecastTestMeshes) {
     const auto problems = validate_navmesh_json(navmesh_json(r, config, {file, "mesh", 0.0}),
                                                 2 * config.unify.convex_tolerance);
     EXPECT_TRUE(problems.empty()) << file << ": " << problems.front();
+  }
+}
+
+TEST(Meshes, CurvedTerrainIsSplitIntoPlanarPieces) {
+  // Rolling ground, 4 x 4 m in 0.08 m quads (5,000 triangles), heights within +-0.15 m and slopes
+  // under 20 degrees: all of it walkable, and no polygon may flatten the curve onto one plane.
+  const fs::path dir = test::temp_dir("meshes_terrain");
+  Mesh m;
+  constexpr int n = 50;
+  auto height = [](double x, double z) { return 0.15 * std::sin(1.3 * x) * std::cos(0.9 * z); };
+  for (int i = 0; i <= n; ++i) {
+    for (int k = 0; k <= n; ++k) {
+      const double x = -2.0 + 0.08 * k, z = -2.0 + 0.08 * i;
+      m.v.emplace_back(static_cast<float>(x), static_cast<float>(height(x, z)),
+                       static_cast<float>(z));
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < n; ++k) {
+      const int32_t a = i * (n + 1) + k, b = a + 1, c = a + n + 1, d = c + 1;
+      m.t.push_back({a, c, b});
+      m.t.push_back({b, c, d});
+    }
+  }
+  ASSERT_EQ(m.t.size(), 5000u);
+  write_obj(m, dir / "terrain.obj");
+  for (Method method : {Method::kRegions, Method::kUnify}) {
+    BuildConfig config;
+    config.method = method;
+    config.connect.up = Vec3d::UnitY();
+    const BuildResult r =
+        build_from_mesh(load_triangle_mesh((dir / "terrain.obj").string()), config);
+    double walkable = 0, worst = 0;
+    for (int32_t p = 0; p < static_cast<int32_t>(r.navmesh.polygons.size()); ++p) {
+      walkable += r.navmesh.polygons[p].walkable ? r.navmesh.polygons[p].area : 0;
+      worst = std::max(worst, test::polygon_plane_error(r.navmesh, p));
+    }
+    const char* what = method_name(method);
+    EXPECT_LE(worst, 0.005) << what;
+    EXPECT_GT(walkable, 16.0) << what;  // the curved surface is a little larger than its 16 m^2
+    EXPECT_LT(walkable, 16.5) << what;
+    EXPECT_EQ(r.navmesh.components, 1) << what;
+    std::printf("[ terrain ] %s: %zu polygons, %.3f m^2 walkable, %.1f mm off plane at worst\n",
+                what, r.navmesh.polygons.size(), walkable, 1000 * worst);
   }
 }

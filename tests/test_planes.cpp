@@ -487,6 +487,10 @@ TEST(PlanesNavmesh, RealFramesKeepTheContract) {
       const BuildResult r = build_from_depth(d, c);
       expect_contract(r, c, std::string(f.path) + (agent ? " agent" : ""));
       EXPECT_LE(r.navmesh.components, 100) << f.path;
+      // Every plane's simplified boundary was repaired on its plane (none fell back to its
+      // pixel boundary, which gives thousands of polygons).
+      EXPECT_EQ(r.stats.image_frame_regions, 0) << f.path << (agent ? " agent" : "");
+      EXPECT_LE(r.navmesh.polygons.size(), 800u) << f.path << (agent ? " agent" : "");
       ++tested;
     }
   }

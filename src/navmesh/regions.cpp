@@ -239,6 +239,12 @@ std::vector<Region> grow_regions(const SurfaceMesh& mesh, const std::optional<Ve
         members.push_back(t);
         queue.push_back(t);
       };
+      auto corners_within = [&](int32_t t, const Vec3f& normal, const Vec3f& point, float tol) {
+        for (int32_t v : mesh.triangles[t]) {
+          if (std::abs(normal.dot(V[v] - point)) > tol) return false;
+        }
+        return true;
+      };
       members.clear();
       queue.clear();
       add(seed);
@@ -255,6 +261,7 @@ std::vector<Region> grow_regions(const SurfaceMesh& mesh, const std::optional<Ve
               (camera ? config.noise_multiple * kinect_axial_sigma((centre[u] - *camera).norm())
                       : 0.0));
           if (std::abs(n.dot(centre[u] - mu)) > tol) continue;
+          if (!camera && !corners_within(u, n, mu, tol)) continue;
           add(u);
           if (members.size() >= refit) {  // refit the plane as the region doubles
             refit *= 2;
@@ -263,8 +270,15 @@ std::vector<Region> grow_regions(const SurfaceMesh& mesh, const std::optional<Ve
             const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
             Vec3f fitted = eig.eigenvectors().col(0).cast<float>();
             if (fitted.dot(mesh.normals[seed]) < 0) fitted = -fitted;
-            n = fitted.normalized();
-            mu = m.cast<float>();
+            fitted.normalize();
+            // A mesh has no noise to average: keep every member's corners within the tolerance
+            // of the plane, so that curved ground is split into planar pieces instead of drifting
+            // (a refit that would leave members behind keeps the old plane).
+            bool keeps_members = true;
+            for (size_t i = 0; i < members.size() && keeps_members && !camera; ++i) {
+              keeps_members = corners_within(members[i], fitted, m.cast<float>(), tol);
+            }
+            if (keeps_members) n = fitted, mu = m.cast<float>();
           }
         }
       }
@@ -283,6 +297,7 @@ std::vector<Region> grow_regions(const SurfaceMesh& mesh, const std::optional<Ve
       if (fitted.dot(mesh.normals[seed].cast<double>()) < 0) fitted = -fitted;
       r.normal = fitted.normalized();
       r.centre = m;
+      if (!camera) r.normal = n.cast<double>(), r.centre = mu.cast<double>();  // see the refit
       r.area = weight;
       regions.push_back(std::move(r));
     }
@@ -1013,7 +1028,9 @@ Vec3f place_vertex(const Vec3f& v, const std::optional<Vec3f>& camera,
       if (sn > best) best = sn, ia = i, ib = j;
     }
   }
-  if (best < min_sin) return on_ray;
+  // Nearly parallel planes (curved ground): a mesh vertex lies within the growth tolerance of
+  // every region using it, which no single plane's projection keeps.
+  if (best < min_sin) return camera ? on_ray : v;
   const Region &A = regions[used[ia]], &B = regions[used[ib]];
   const Vec3d p = v.cast<double>();
   Vec3d x;

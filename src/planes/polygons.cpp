@@ -602,7 +602,8 @@ class Builder {
   //      plane's runs of consecutive non-shared chains as one polyline of its own ----
   struct Run {
     int32_t plane = -1;
-    int32_t first_seg = 0, seg_count = 0;  // segments of one loop, in walking order (cyclic)
+    int32_t loop = -1;
+    int32_t first_seg = 0, seg_count = 0;  // segments of the loop, in walking order (cyclic)
     bool cyclic = false;                   // the whole loop (no shared chain on it)
     bool one_sided = false;                // a walkable plane with an agent: grow <= 3 mm
     double tolerance = 0;                  // [m]
@@ -749,6 +750,7 @@ class Builder {
       auto new_run = [&](int32_t first, int32_t count, bool cyclic) {
         Run r;
         r.plane = plane_id;
+        r.loop = l;
         r.first_seg = first, r.seg_count = count, r.cyclic = cyclic;
         r.one_sided = agent && walkable(plane_id);
         r.tolerance = INFINITY;
@@ -959,7 +961,19 @@ class Builder {
     escalated_.push_back(key);
     if (ci < 0) {
       Run& run = runs_[ri];
-      if (run.refine >= kFullRefine) return false;
+      if (run.refine >= kFullRefine) {
+        // Every vertex kept and still crossing: the run's ends (junctions placed for the shared
+        // chains either side) fold it. Repair those chains for this plane.
+        const int32_t s0 = seg_offsets_[run.loop], n = seg_offsets_[run.loop + 1] - s0;
+        const int32_t k = run.first_seg - s0;
+        bool progress = false;
+        for (const int32_t s : {s0 + (k + n - 1) % n, s0 + (k + run.seg_count) % n}) {
+          if (shared(chains_[segs_[s].chain].mode)) {
+            progress |= escalate(segs_[s].chain, -1, p, dirty);
+          }
+        }
+        return progress;
+      }
       if (++run.refine == kFullRefine) ++stats_.restored_chains;
       simplify_run(ri);
       dirty[run.plane] = 1;
