@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "depthnav/io.hpp"
 #include "support.hpp"
@@ -255,4 +256,62 @@ TEST_F(Cli, BothMethods) {
   EXPECT_EQ(depthnav("validate " + path("r.json")), 0) << output_;
   expect_bad(base + "--method blob -o " + path("out.json"), "--method");
   expect_bad(base + "--max-verts-per-poly 2 -o " + path("out.json"), "--max-verts-per-poly");
+}
+
+TEST_F(Cli, RepeatRecordsTheMedianOfTheWarmRuns) {
+  make_table("t.png");
+  const std::string base = "build " + path("t.png") + " --pose " + path("t.png.gt.json") + " ";
+  ASSERT_EQ(depthnav(base + "--repeat 4 -o " + path("r.json")), 0) << output_;
+  EXPECT_NE(output_.find("median of 3 warm runs"), std::string::npos) << output_;
+  const nlohmann::json j = nlohmann::json::parse(read_file(path("r.json")));
+  EXPECT_EQ(j["stats"]["repeat"], 4);
+  for (const char* key : {"cells", "planes", "labels", "polygons", "agent", "partition", "graph"}) {
+    ASSERT_TRUE(j["stats"]["stage_ms"].contains(key)) << key;
+    EXPECT_GE(j["stats"]["stage_ms"][key].get<double>(), 0.0) << key;
+  }
+  EXPECT_GT(j["stats"]["stage_ms"]["cells"].get<double>(), 0.0);
+  // The same navmesh as a single build.
+  ASSERT_EQ(depthnav(base + "-o " + path("once.json")), 0) << output_;
+  const nlohmann::json once = nlohmann::json::parse(read_file(path("once.json")));
+  EXPECT_EQ(once["stats"]["repeat"], 1);
+  EXPECT_EQ(j["polygons"], once["polygons"]);
+  EXPECT_EQ(j["vertices"], once["vertices"]);
+  expect_bad(base + "--repeat 0 -o " + path("out.json"), "--repeat");
+}
+
+TEST_F(Cli, PlanesOptionsAreCheckedAndRecorded) {
+  make_table("t.png");
+  const std::string base = "build " + path("t.png") + " --pose " + path("t.png.gt.json") + " ";
+  expect_bad(base + "--cell-size-px 2 -o " + path("out.json"), "--cell-size-px");
+  expect_bad(base + "--cell-size-px 1000 -o " + path("out.json"), "--cell-size-px");
+  expect_bad(base + "--plane-noise nan -o " + path("out.json"), "--plane-noise");
+  expect_bad(base + "--plane-noise 0 -o " + path("out.json"), "--plane-noise");
+  expect_bad(base + "--min-region-cells 0 -o " + path("out.json"), "--min-region-cells");
+  expect_bad(base + "--disparity-step -1 -o " + path("out.json"), "--disparity-step");
+  ASSERT_EQ(depthnav(base + "--cell-size-px 16 --plane-noise 4 -o " + path("p.json")), 0)
+      << output_;
+  const nlohmann::json j = nlohmann::json::parse(read_file(path("p.json")));
+  EXPECT_EQ(j["params"]["method"], "planes");
+  EXPECT_EQ(j["params"]["planes"]["cell_size_px"], 16);
+  EXPECT_EQ(j["params"]["planes"]["noise_multiple"], 4.0);
+  // 640 x 480 in 16 x 16 cells.
+  EXPECT_EQ(j["stats"]["cells"], 40 * 30);
+  EXPECT_EQ(depthnav("validate " + path("p.json")), 0) << output_;
+}
+
+TEST_F(Cli, BenchRunsOnTheUsersFrame) {
+  make_table("t.png");
+  ASSERT_EQ(depthnav("bench --input " + path("t.png") + " --pose " + path("t.png.gt.json") +
+                     " --runs 1 --queries 20 --no-memory --no-floor --methods planes -o " +
+                     path("b.json")),
+            0)
+      << output_;
+  EXPECT_NE(output_.find("| Recast |"), std::string::npos) << output_;
+  const nlohmann::json j = nlohmann::json::parse(read_file(path("b.json")));
+  ASSERT_EQ(j["inputs"].size(), 1u);
+  const auto& input = j["inputs"][0];
+  EXPECT_NE(input["name"].get<std::string>().find("t.png"), std::string::npos);
+  EXPECT_GE(input["depthnav"]["polygons"].get<int>(), 1);
+  EXPECT_GE(input["recast"]["polygons"].get<int>(), 1);
+  expect_bad("bench --input " + path("missing.png") + " --runs 1", "missing.png");
 }

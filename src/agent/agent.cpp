@@ -24,6 +24,10 @@ constexpr double kMinClearanceGap = 0.05;  // [m] geometry nearer the surface is
 constexpr double kStepBand = 0.01;         // [m] half-width of a step's footprint in the union
 // [m] round joins are polygons whose chords cut at most this far into the agent's circle.
 constexpr double kArcTolerance = 0.0015;
+// [m] before the erosion, the outline may move this far inwards and outwards when simplified
+constexpr double kPreErosionInward = 0.01;
+constexpr double kPreErosionOutward = 0.0005;
+constexpr double kOpening = 0.01;   // [m] see the erosion
 constexpr double kMinPiece = 1e-6;  // [m^2] smaller pieces left by the erosion go
 // [m] simplified eroded edges move at most this far outwards (towards the obstacle)
 constexpr double kErodedEdgeError = 0.003;
@@ -399,9 +403,22 @@ void apply_agent(const DepthImage& depth, const Intrinsics& k, const LabelImage&
     stats.low_clearance_area += std::max(0.0, before - cleared);
     cl::Paths e;
     if (radius > 0) {
+      // The outline first loses its pixel staircases (the offset's cost grows with its
+      // vertices and their self-overlaps): shrinking by up to kPreErosionInward, growing by at
+      // most kPreErosionOutward.
+      for (cl::Path& path : u) {
+        path = simplify_ring(path, kPreErosionInward / detail::kGridUnit,
+                             kPreErosionOutward / detail::kGridUnit);
+      }
       cl::ClipperOffset offset(2.0, kArcTolerance / detail::kGridUnit);
       offset.AddPaths(u, cl::jtRound, cl::etClosedPolygon);
-      offset.Execute(e, -radius / detail::kGridUnit);
+      offset.Execute(e, -(radius + kOpening) / detail::kGridUnit);
+      // An opening: slivers and spikes narrower than 2 kOpening (noise along the outline, no
+      // room to move) go, and what stays is exactly the erosion by the radius there.
+      cl::ClipperOffset open(2.0, kArcTolerance / detail::kGridUnit);
+      open.AddPaths(e, cl::jtRound, cl::etClosedPolygon);
+      e.clear();
+      open.Execute(e, kOpening / detail::kGridUnit);
       // The eroded outline (arcs, offset staircases) simplified: at most kErodedEdgeError
       // towards what it keeps clear of, kErodedInward away from it; then made simple again.
       const double in = std::min(max_error, kErodedInward) / detail::kGridUnit;

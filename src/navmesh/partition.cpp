@@ -372,17 +372,25 @@ struct Diagonal {
 struct EarClipper {
   static constexpr size_t kBlockBits = 4;  // blocks of 16^(level + 1) entries
   static constexpr size_t kMaxLevels = 8;
-  static constexpr uint8_t kUnknown = 0, kNotEar = 1;
   struct Node {
     IPoint at;   // the point
     int32_t id;  // its local id
     int32_t prv, nxt;
-    int32_t other;   // triangle across the edge node -> nxt, or -1
-    int32_t twin;    // node starting the other traversal of the same bridge, or -1
-    uint8_t reflex;  // strictly reflex (and alive)
-    uint8_t ear;     // kUnknown or kNotEar (see run)
+    int32_t other;     // triangle across the edge node -> nxt, or -1
+    int32_t twin;      // node starting the other traversal of the same bridge, or -1
+    uint8_t reflex;    // strictly reflex (and alive)
+    uint32_t version;  // bumped whenever its ear status may have changed
   };
   std::vector<Node> v;
+  struct QueuedEar {
+    uint64_t len2;  // squared length of its diagonal
+    int32_t node;
+    uint32_t version;
+  };
+  std::vector<QueuedEar> heap;  // min-heap by (len2, node)
+  static bool later(const QueuedEar& x, const QueuedEar& y) {
+    return x.len2 != y.len2 ? x.len2 > y.len2 : x.node > y.node;
+  }
   struct Entry {
     int64_t x, y;
     int32_t node;
@@ -509,8 +517,7 @@ struct EarClipper {
     diagonals = &out_diagonals;
     v.resize(static_cast<size_t>(n));
     for (int32_t i = 0; i < n; ++i) {
-      v[i] = {pts[ring[i]], ring[i], i == 0 ? n - 1 : i - 1, i + 1 == n ? 0 : i + 1, -1, -1, 0,
-              kUnknown};
+      v[i] = {pts[ring[i]], ring[i], i == 0 ? n - 1 : i - 1, i + 1 == n ? 0 : i + 1, -1, -1, 0, 0};
     }
     for (const auto& [i, j] : twins) {
       v[i].twin = j;
@@ -527,31 +534,48 @@ struct EarClipper {
       return std::tie(a.x, a.y, a.node) < std::tie(b.x, b.y, b.node);
     });
     index_blocks();
-    // Under W, clipping b changes the ear status of a and c only, so a node found not to be an
-    // ear is skipped until a neighbour of it is clipped: O(n) ear tests in all. The walk goes
-    // on from c. If every node left is known not to be an ear, all are tested once more before
-    // giving up (that never happens for valid input).
+    // Ears go shortest diagonal first (as Recast's triangulation picks them): clipping in walk
+    // order fans slivers out of one vertex, and Hertel-Mehlhorn cannot merge slivers back.
+    // Under W, clipping b changes the ear status of a and c only, so only they are tested again
+    // (entries of a node whose status may have changed carry an old version and are skipped). If
+    // no ear is queued while more than 3 nodes are left, all are tested once more before giving
+    // up (that never happens for valid input).
+    heap.clear();
+    auto queue_if_ear = [&](int32_t b) {
+      if (!is_ear(b)) return;
+      heap.push_back({dist2(v[v[b].prv].at, v[v[b].nxt].at), b, v[b].version});
+      std::push_heap(heap.begin(), heap.end(), later);
+    };
+    for (int32_t i = 0; i < n; ++i) {
+      if (is_ear(i)) heap.push_back({dist2(v[v[i].prv].at, v[v[i].nxt].at), i, 0});
+    }
+    std::make_heap(heap.begin(), heap.end(), later);
     int32_t left = n, ear = 0;
     bool retried = false;
     while (left > 3) {
-      for (int32_t steps = 0; v[ear].ear == kNotEar && steps < left; ++steps) ear = v[ear].nxt;
-      if (v[ear].ear == kNotEar) {
+      if (heap.empty()) {
         if (retried) return false;  // no ear at all: not a W ring
         retried = true;
-        for (int32_t k = 0; k < left; ++k, ear = v[ear].nxt) v[ear].ear = kUnknown;
+        for (int32_t k = 0; k < left; ++k, ear = v[ear].nxt) {
+          ++v[ear].version;
+          queue_if_ear(ear);
+        }
         continue;
       }
-      if (!is_ear(ear)) {
-        v[ear].ear = kNotEar;
-        ear = v[ear].nxt;
-        continue;
-      }
-      const int32_t a = v[ear].prv, c = v[ear].nxt;
-      emit(a, ear, c);
+      std::pop_heap(heap.begin(), heap.end(), later);
+      const QueuedEar q = heap.back();
+      heap.pop_back();
+      if (q.version != v[q.node].version) continue;  // stale
+      const int32_t b = q.node, a = v[b].prv, c = v[b].nxt;
+      emit(a, b, c);
       --left;
+      ++v[b].version;  // clipped: its entries are stale
       if (!update(a) || !update(c)) return false;
       if (dead > 32 && 2 * dead > reflex_by_x.size()) compact();
-      v[a].ear = v[c].ear = kUnknown;
+      ++v[a].version;
+      ++v[c].version;
+      queue_if_ear(a);
+      queue_if_ear(c);
       retried = false;
       ear = c;
     }

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "depthnav/planes.hpp"
 
@@ -23,19 +24,45 @@ PlanesUpEstimate estimate_up_from_planes(const PlaneSet& set) {
   }
   // Hand-held and robot cameras keep gravity near the image's up direction (within 50 degrees
   // for most; up to 70 for a camera looking steeply down). Walls facing the camera are near 90.
+  // They pitch far more than they roll: up may tilt 70 degrees towards the optical axis, but
+  // only 40 sideways.
   const Vec3d image_up(0, -1, 0);
-  const double cos_prior = std::cos(70 * kDeg);
+  const double cos_prior = std::cos(70 * kDeg), sin_roll = std::sin(40 * kDeg);
+  auto facing_up = [&](const Vec3d& n) {
+    return n.dot(image_up) >= cos_prior && std::abs(n.x()) <= sin_roll;
+  };
   double total = 0, largest_up = 0;
   for (const PlaneRegion& p : planes) {
     total += p.area;
-    if (p.plane.normal.dot(image_up) >= cos_prior) largest_up = std::max(largest_up, p.area);
+    if (facing_up(p.plane.normal)) largest_up = std::max(largest_up, p.area);
   }
-  // The floor: among large planes facing image-up, the lowest below the camera (the camera is
-  // on every plane's normal side, so its height above plane p is p.plane.d).
+  // Support of a candidate up u: the area of the planes parallel to it (floor pieces, table
+  // tops) or perpendicular to it (walls, cabinet fronts), within 10 degrees. A real floor has
+  // plenty; a slanted surface (a chair back, a screen) has little.
+  const double cos10 = std::cos(10 * kDeg), sin10 = std::sin(10 * kDeg);
+  auto support = [&](const Vec3d& u) {
+    double s = 0;
+    for (const PlaneRegion& q : planes) {
+      const double c = std::abs(q.plane.normal.dot(u));
+      if (c >= cos10 || c <= sin10) s += q.area;
+    }
+    return s;
+  };
+  std::vector<double> supports(planes.size(), 0.0);
+  double best_support = 0;
+  for (size_t i = 0; i < planes.size(); ++i) {
+    const PlaneRegion& p = planes[i];
+    if (!facing_up(p.plane.normal) || p.area < 0.2 * largest_up) continue;
+    supports[i] = support(p.plane.normal);
+    best_support = std::max(best_support, supports[i]);
+  }
+  // The floor: among large, well supported planes facing image-up, the lowest below the camera
+  // (the camera is on every plane's normal side, so its height above plane p is p.plane.d).
   int32_t best = -1;
   for (int32_t i = 0; i < static_cast<int32_t>(planes.size()); ++i) {
     const PlaneRegion& p = planes[i];
-    if (p.plane.normal.dot(image_up) < cos_prior || p.area < 0.2 * largest_up) continue;
+    if (!facing_up(p.plane.normal) || p.area < 0.2 * largest_up) continue;
+    if (supports[i] < 0.5 * best_support) continue;
     if (best < 0 || p.plane.d > planes[best].plane.d + 0.02 ||
         (std::abs(p.plane.d - planes[best].plane.d) <= 0.02 && p.area > planes[best].area)) {
       best = i;
@@ -51,7 +78,6 @@ PlanesUpEstimate estimate_up_from_planes(const PlaneSet& set) {
   // planes perpendicular to it (walls) constrain it: minimise sum w (n_wall . u)^2 +
   // sum w |n_h x u|^2, i.e. the smallest eigenvector of sum w n_wall n_wall' + sum w (I - n_h
   // n_h').
-  const double cos10 = std::cos(10 * kDeg), sin10 = std::sin(10 * kDeg);
   Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
   double parallel = 0, perpendicular = 0;
   for (const PlaneRegion& p : planes) {
@@ -77,7 +103,9 @@ PlanesUpEstimate estimate_up_from_planes(const PlaneSet& set) {
   out.confidence = total > 0 ? std::min(1.0, (parallel + perpendicular) / total) : 0.0;
   if (fallback) {
     out.weak = true;
-    out.note = "no plane faces within 70 degrees of the image's up direction; took the largest";
+    out.note =
+        "no plane faces within 70 degrees of the image's up direction (40 sideways); took the "
+        "largest";
   } else if (planes[best].area < 0.05 * total && planes[best].area < 0.25) {
     out.weak = true;
     out.note = "the floor candidate is small";

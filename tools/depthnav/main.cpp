@@ -85,16 +85,19 @@ struct BuildArgs {
 // The agent, as build, live and bench take it.
 void add_agent_options(CLI::App* cmd, double& max_slope, double& radius, double& height,
                        double& step) {
-  cmd->add_option("--agent-height", height,
-                  "regions: no walkable surface under geometry lower than this [m], 0 = off")
+  cmd->add_option(
+         "--agent-height", height,
+         "planes, regions: no walkable surface under geometry lower than this [m], 0 = off")
       ->capture_default_str();
-  cmd->add_option("--agent-radius", radius,
-                  "regions: keep the agent's centre this far from drop-offs and obstacles [m], "
-                  "0 = off")
+  cmd->add_option(
+         "--agent-radius", radius,
+         "planes, regions: keep the agent's centre this far from drop-offs and obstacles [m], "
+         "0 = off")
       ->capture_default_str();
-  cmd->add_option("--step-height", step,
-                  "regions: risers up to this tall stay walkable and connected [m] (Recast's "
-                  "walkableClimb), 0 = off")
+  cmd->add_option(
+         "--step-height", step,
+         "planes, regions: risers up to this tall stay walkable and connected [m] (Recast's "
+         "walkableClimb), 0 = off")
       ->capture_default_str();
   cmd->add_option("--max-slope", max_slope,
                   "walkable slope limit about up (given, from the pose or estimated) [deg]")
@@ -142,10 +145,10 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
                   "the medians of the warm runs")
       ->capture_default_str();
   cmd->add_option("--max-verts-per-poly", c.regions.max_verts_per_poly,
-                  "regions: vertices per polygon at most (0 = unlimited)")
+                  "planes, regions: vertices per polygon at most (0 = unlimited)")
       ->capture_default_str();
   cmd->add_option("--max-simplification-error", c.regions.max_simplification_error,
-                  "regions: boundary simplification error [m]")
+                  "planes, regions: boundary simplification error [m]")
       ->capture_default_str();
   cmd->add_option("--region-angle", c.regions.max_angle,
                   "regions: max angle of a triangle to its region's plane [deg]")
