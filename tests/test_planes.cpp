@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <functional>
 #include <numbers>
 #include <set>
 
 #include "depthnav/error.hpp"
+#include "depthnav/floor.hpp"
 #include "depthnav/navmesh.hpp"
 #include "depthnav/pipeline.hpp"
 #include "depthnav/planes.hpp"
@@ -531,4 +533,75 @@ TEST(PlanesNavmesh, BadInputsAreErrors) {
     edit(bad);
     EXPECT_THROW(validate(bad), Error);
   }
+}
+
+TEST(PlanesUp, SevenScenesWithinFiveDegreesOfGravity) {
+  // The frames' poses and the sequence's gravity direction give the true up in the camera
+  // frame; the build sees the depth PNG only.
+  const std::string dir = test::shared_data("sevenscenes_redkitchen_f000000-000199");
+  if (dir.empty()) GTEST_SKIP() << "shared data not present";
+  Vec3d gravity;
+  std::ifstream(dir + "/gravity-direction.txt") >> gravity.x() >> gravity.y() >> gravity.z();
+  for (const char* frame : {"000000", "000100", "000199"}) {
+    Mat4d pose;
+    std::ifstream in(dir + "/frame-" + frame + ".pose.txt");
+    for (int r = 0; r < 4; ++r) {
+      for (int c = 0; c < 4; ++c) in >> pose(r, c);
+    }
+    ASSERT_FALSE(in.fail()) << frame;
+    const Vec3d truth = -(pose.block<3, 3>(0, 0).transpose() * gravity).normalized();
+    BuildConfig c;
+    c.camera.intrinsics = {640, 480, 585, 585, 320, 240};
+    c.camera.intrinsics_from_user = true;
+    const BuildResult r =
+        build_from_depth(load_depth_png(dir + "/frame-" + frame + ".depth.png", 1000), c);
+    ASSERT_TRUE(r.up.has_value()) << frame;
+    EXPECT_LE(degrees(r.up->cast<double>(), truth), 5.0) << frame;
+  }
+}
+
+TEST(PlanesNavmesh, FloorRecallOnRealFrames) {
+  // An independent floor fit (RANSAC) against the walkable polygons built without a pose, as
+  // depthnav bench measures it (agent radius and height 0, step height 5 cm): the share of its
+  // pixels they cover, and few disjoint walkable meshes.
+  struct Frame {
+    const char* path;
+    double scale;
+    Intrinsics k;
+  };
+  const Intrinsics fr1{640, 480, 517.3, 516.5, 318.6, 255.3};
+  const Intrinsics fr2{640, 480, 520.9, 521.0, 325.1, 249.7};
+  const Intrinsics s7{640, 480, 585, 585, 320, 240};
+  const Frame frames[] = {
+      {"tum_fr1_xyz_pair/depth/1305031102.160407.png", 5000, fr1},
+      {"tum_fr1_xyz_pair/depth/1305031102.262886.png", 5000, fr1},
+      {"tum_fr2_desk_pair_slambook/1_depth.png", 5000, fr2},
+      {"tum_fr2_desk_pair_slambook/2_depth.png", 5000, fr2},
+      {"sevenscenes_redkitchen_f000000-000199/frame-000000.depth.png", 1000, s7},
+      {"sevenscenes_redkitchen_f000000-000199/frame-000100.depth.png", 1000, s7},
+      {"sevenscenes_redkitchen_f000000-000199/frame-000199.depth.png", 1000, s7}};
+  int tested = 0;
+  for (const Frame& f : frames) {
+    const std::string path = test::shared_data(f.path);
+    if (path.empty()) continue;
+    const DepthImage d = load_depth_png(path, f.scale);
+    const FloorFit floor = fit_floor(d, f.k);
+    ASSERT_TRUE(floor.found) << f.path;
+    BuildConfig c;
+    c.camera.intrinsics = f.k;
+    c.camera.intrinsics_from_user = true;
+    c.connect.step_height = 0.05;
+    const BuildResult r = build_from_depth(d, c);
+    const FloorRecall recall = floor_recall(floor, d, f.k, r.navmesh);
+    std::set<int32_t> walkable_meshes;
+    for (const NavPolygon& q : r.navmesh.polygons) {
+      if (q.walkable) walkable_meshes.insert(q.component);
+    }
+    std::printf("[ floor   ] %s: recall %.3f of %lld pixels, %zu walkable meshes\n", f.path,
+                recall.recall, static_cast<long long>(recall.floor_pixels), walkable_meshes.size());
+    EXPECT_GE(recall.recall, 0.85) << f.path;
+    EXPECT_LE(walkable_meshes.size(), 50u) << f.path;
+    ++tested;
+  }
+  if (tested == 0) GTEST_SKIP() << "shared data not present";
 }

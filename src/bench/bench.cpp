@@ -817,7 +817,8 @@ NavMesh recast_navmesh(const RecastResult& r) {
 }
 
 Json floor_report(const BenchConfig& cfg, std::vector<std::string>& skipped, const Log& log) {
-  log("\n### Floor recall on real frames (no pose, estimated up, --agent-radius 0)");
+  log("\n### Floor recall on real frames (no pose, estimated up, --agent-radius 0 "
+      "--agent-height 0, --step-height as above)");
   log("Floor: RANSAC, largest plane facing image-up within 50 degrees (floor.hpp). Recall: share "
       "of its pixels inside walkable polygons within 5 cm.");
   log("| frame | floor px | up error [deg] | planes recall | walkable polys | walkable meshes | "
