@@ -610,6 +610,10 @@ class Builder {
     uint8_t refine = 0;                    // as Chain::refine
   };
   std::vector<Run> runs_;
+  // Scratch of simplify_chain and simplify_run (called for every repair).
+  std::vector<Vec3d> scratch_pts_, scratch_ring_;
+  std::vector<uint8_t> scratch_keep_, scratch_ring_keep_;
+  std::vector<std::pair<int32_t, int32_t>> scratch_at_;
   std::vector<int32_t> seg_run_;         // per segment: its run, -1 for shared chains
   std::vector<uint8_t> seg_start_kept_;  // per segment of a run: its first vertex is kept
 
@@ -657,8 +661,10 @@ class Builder {
       std::fill(k.begin() + c.first, k.begin() + c.first + c.count, 1);
       return;
     }
-    std::vector<Vec3d> pts(c.count);
-    std::vector<uint8_t> keep(c.count, 0);
+    std::vector<Vec3d>& pts = scratch_pts_;
+    std::vector<uint8_t>& keep = scratch_keep_;
+    pts.resize(c.count);
+    keep.assign(c.count, 0);
     keep.front() = keep.back() = 1;
     for (int32_t i = 0; i < c.count; ++i) pts[i] = out_.vertices[vertex_id(ci, i, 0)];
     simplify_points(pts, 0, pts.size() - 1, c.tolerance / static_cast<double>(1 << c.refine), false,
@@ -669,8 +675,10 @@ class Builder {
   void simplify_run(int32_t ri) {
     const Run& run = runs_[ri];
     // The run's points as its plane sees them: (segment, index in its chain walk).
-    std::vector<Vec3d> pts;
-    std::vector<std::pair<int32_t, int32_t>> at;
+    std::vector<Vec3d>& pts = scratch_pts_;
+    std::vector<std::pair<int32_t, int32_t>>& at = scratch_at_;
+    pts.clear();
+    at.clear();
     for (int32_t k = 0; k < run.seg_count; ++k) {
       const int32_t s = run.first_seg + k;
       const Segment& seg = segs_[s];
@@ -689,7 +697,8 @@ class Builder {
       pts.push_back(out_.vertices[vertex_id(last.chain, i, last.reversed ? 1 : 0)]);
       at.emplace_back(-1, -1);
     }
-    std::vector<uint8_t> keep(pts.size(), 0);
+    std::vector<uint8_t>& keep = scratch_keep_;
+    keep.assign(pts.size(), 0);
     const double tol = run.tolerance / static_cast<double>(1 << run.refine);
     const Vec3d& n = plane(run.plane).normal;
     if (run.refine >= kFullRefine) {
@@ -706,9 +715,11 @@ class Builder {
       for (size_t i = 0; i < pts.size(); ++i) {
         if ((pts[i] - pts[a]).squaredNorm() > (pts[b] - pts[a]).squaredNorm()) b = i;
       }
-      std::vector<Vec3d> ring(pts.begin() + static_cast<std::ptrdiff_t>(a), pts.end());
+      std::vector<Vec3d>& ring = scratch_ring_;
+      ring.assign(pts.begin() + static_cast<std::ptrdiff_t>(a), pts.end());
       ring.insert(ring.end(), pts.begin(), pts.begin() + static_cast<std::ptrdiff_t>(a) + 1);
-      std::vector<uint8_t> rk(ring.size(), 0);
+      std::vector<uint8_t>& rk = scratch_ring_keep_;
+      rk.assign(ring.size(), 0);
       const size_t mid = (b + pts.size() - a) % pts.size();
       rk[0] = rk[mid] = rk.back() = 1;
       simplify_points(ring, 0, mid, tol, run.one_sided, n, rk);
@@ -799,24 +810,28 @@ class Builder {
   // Reverses a ring walked as the lattice loops run (clockwise about the camera-facing normal):
   // vertex j becomes n-1-j; the edge from new j to j+1 is the old edge n-2-j.
   static void reverse_ring(Ring& r) {
-    const size_t n = r.ids.size();
-    Ring q;
-    q.ids.resize(n), q.chain.resize(n), q.run.resize(n), q.across.resize(n), q.lattice.resize(n);
-    for (size_t j = 0; j < n; ++j) {
-      q.ids[j] = r.ids[n - 1 - j];
-      q.lattice[j] = r.lattice[n - 1 - j];
-      q.chain[j] = r.chain[(2 * n - 2 - j) % n];
-      q.run[j] = r.run[(2 * n - 2 - j) % n];
-      q.across[j] = r.across[(2 * n - 2 - j) % n];
+    if (r.ids.empty()) return;
+    std::reverse(r.ids.begin(), r.ids.end());
+    std::reverse(r.lattice.begin(), r.lattice.end());
+    for (std::vector<int32_t>* e : {&r.chain, &r.run, &r.across}) {
+      std::reverse(e->begin(), e->end());
+      std::rotate(e->begin(), e->begin() + 1, e->end());
     }
-    r = std::move(q);
+  }
+
+  // Ring i of `rings`, emptied (its storage is reused: the repair loop rebuilds rings often).
+  static Ring& fresh_ring(std::vector<Ring>& rings, size_t i) {
+    if (rings.size() <= i) rings.resize(i + 1);
+    Ring& r = rings[i];
+    r.ids.clear(), r.chain.clear(), r.run.clear(), r.across.clear(), r.lattice.clear();
+    return r;
   }
 
   // Plane p's rings, counter-clockwise about its normal (outer) / clockwise (holes).
   void rings_of(const std::vector<int32_t>& loops_of_p, std::vector<Ring>& rings) {
-    rings.clear();
+    size_t count = 0;
     for (const int32_t l : loops_of_p) {
-      Ring r;
+      Ring& r = fresh_ring(rings, count++);
       for (int32_t s = seg_offsets_[l]; s < seg_offsets_[l + 1]; ++s) {
         const Segment& seg = segs_[s];
         const Chain& c = chains_[seg.chain];
@@ -836,15 +851,15 @@ class Builder {
         }
       }
       reverse_ring(r);
-      rings.push_back(std::move(r));
     }
+    rings.resize(count);
   }
 
   // The fallback: plane p's full lattice loops, on its own plane, partitioned in the image.
   void image_rings_of(int32_t p, const std::vector<int32_t>& loops_of_p, std::vector<Ring>& rings) {
-    rings.clear();
+    size_t count = 0;
     for (const int32_t l : loops_of_p) {
-      Ring r;
+      Ring& r = fresh_ring(rings, count++);
       for (int32_t i = loops_.loop_offsets[l]; i < loops_.loop_offsets[l + 1]; ++i) {
         const int32_t v = loops_.vertices[i];
         r.ids.push_back(add_vertex(on_plane(v, p)));
@@ -854,8 +869,8 @@ class Builder {
         r.lattice.push_back(v);
       }
       reverse_ring(r);
-      rings.push_back(std::move(r));
     }
+    rings.resize(count);
   }
 
   void emit_rings() {
@@ -886,11 +901,11 @@ class Builder {
         const detail::Frame2 frame =
             detail::region_frame(out_.regions[p], up_, out_.regions[p].frame_origin);
         pts.clear();
-        idx.clear();
-        for (const Ring& r : rings) {
-          idx.emplace_back();
-          for (const int32_t id : r.ids) {
-            idx.back().push_back(static_cast<int32_t>(pts.size()));
+        idx.resize(rings.size());
+        for (size_t ri = 0; ri < rings.size(); ++ri) {
+          idx[ri].clear();
+          for (const int32_t id : rings[ri].ids) {
+            idx[ri].push_back(static_cast<int32_t>(pts.size()));
             pts.push_back(frame(out_.vertices[id]));
           }
         }
