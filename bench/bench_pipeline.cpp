@@ -144,8 +144,66 @@ void BM_PngToJson(benchmark::State& state) {
   }
 }
 
+// --method planes with the agent of the issue (radius 0.05, height 1.0, step 0.05), warm: one
+// FrameBuilder reused frame after frame, as live does. Counters: each stage's mean [ms].
+void BM_PlanesAgentWarm(benchmark::State& state) {
+  const Input& in = input(state.range(0));
+  dn::BuildConfig config = in.config;
+  config.method = dn::Method::kPlanes;
+  config.connect.agent_radius = 0.05;
+  config.connect.agent_height = 1.0;
+  config.connect.step_height = 0.05;
+  dn::FrameBuilder builder;
+  builder.build(in.frame.depth, config);  // sizes every buffer
+  dn::StageTimes sum;
+  for (auto _ : state) {
+    const dn::BuildResult& r = builder.build(in.frame.depth, config);
+    sum.cells += r.stats.ms.cells, sum.planes += r.stats.ms.planes;
+    sum.labels += r.stats.ms.labels, sum.polygons += r.stats.ms.polygons;
+    sum.agent += r.stats.ms.agent, sum.partition += r.stats.ms.partition;
+    sum.graph += r.stats.ms.graph;
+    benchmark::DoNotOptimize(r.navmesh.polygons.data());
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["cells_ms"] = sum.cells / n;
+  state.counters["planes_ms"] = sum.planes / n;
+  state.counters["labels_ms"] = sum.labels / n;
+  state.counters["polygons_ms"] = sum.polygons / n;
+  state.counters["agent_ms"] = sum.agent / n;
+  state.counters["partition_ms"] = sum.partition / n;
+  state.counters["graph_ms"] = sum.graph / n;
+}
+
+// The same, one-shot: a fresh builder per frame (what a single `depthnav build` pays).
+void BM_PlanesAgentOneShot(benchmark::State& state) {
+  const Input& in = input(state.range(0));
+  dn::BuildConfig config = in.config;
+  config.method = dn::Method::kPlanes;
+  config.connect.agent_radius = 0.05;
+  config.connect.agent_height = 1.0;
+  config.connect.step_height = 0.05;
+  for (auto _ : state) benchmark::DoNotOptimize(dn::build_from_depth(in.frame.depth, config));
+}
+
+// The whole job with --method planes (the default): decode the PNG, build, serialise the JSON.
+void BM_PngToJsonPlanes(benchmark::State& state) {
+  const Input& in = input(state.range(0));
+  const std::string path = "/tmp/depthnav_bench_planes_" + std::to_string(state.range(0)) + ".png";
+  dn::write_files_atomically({{path, in.png}});
+  dn::BuildConfig config = in.config;
+  config.method = dn::Method::kPlanes;
+  for (auto _ : state) {
+    const dn::DepthImage d = dn::load_depth_png(path, 1000.0);
+    const dn::BuildResult r = dn::build_from_depth(d, config);
+    benchmark::DoNotOptimize(dn::navmesh_json(r, config, {path}));
+  }
+}
+
 }  // namespace
 
+BENCHMARK(BM_PlanesAgentWarm)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanesAgentOneShot)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PngToJsonPlanes)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 // Argument: 0 = noiseless table, 1 = noisy table (Kinect noise + mm quantisation).
 BENCHMARK(BM_Filter)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Mesh)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
