@@ -62,7 +62,7 @@ test: build build-asan
 bench: build
 	./$(BUILD)/bench/bench_pipeline --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 	./$(BUILD)/bench/bench_path
-	./$(BUILD)/depthnav bench --runs 10 --scaling --thesis -o $(BUILD)/bench.json
+	./$(BUILD)/depthnav bench --runs 10 --scaling --live --thesis -o $(BUILD)/bench.json
 
 format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i

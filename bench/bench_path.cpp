@@ -21,9 +21,10 @@ struct Scene {
   std::vector<dn::PathQuery> queries;
 };
 
-// Scenes: 0/1 = noiseless/noisy with the published method, 2/3 = with --method regions.
+// Scenes: 0/1 = noiseless/noisy with the published method, 2/3 = with --method regions, 4/5 =
+// with --method planes (the default).
 const Scene& scene(int64_t which) {
-  static Scene scenes[4];
+  static Scene scenes[6];
   const bool noise = which % 2 == 1;
   Scene& s = scenes[which];
   if (s.queries.empty()) {
@@ -32,7 +33,9 @@ const Scene& scene(int64_t which) {
     const dn::SynthFrame f = dn::render_scene(synth);
     dn::BuildConfig config;
     config.camera.camera_to_world = f.camera_to_world;
-    config.method = which >= 2 ? dn::Method::kRegions : dn::Method::kUnify;
+    config.method = which >= 4   ? dn::Method::kPlanes
+                    : which >= 2 ? dn::Method::kRegions
+                                 : dn::Method::kUnify;
     s.build = dn::build_from_depth(f.depth, config);
     s.index = dn::build_path_index(s.build.navmesh, dn::Vec3f::UnitZ());
     // Random points over the table top (both ends on it: mostly connected queries).
@@ -80,9 +83,9 @@ void BM_EdgeAsNodePath(benchmark::State& state) {
 }  // namespace
 
 // Argument: 0 = noiseless table, 1 = noisy (published method); 2, 3 = the same with
-// --method regions. 10,000 iterations = each pair once.
-BENCHMARK(BM_PolygonPath)->DenseRange(0, 3)->Iterations(10000)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_EdgeAsNodePath)->DenseRange(0, 3)->Iterations(10000)->Unit(benchmark::kMicrosecond);
+// --method regions; 4, 5 with --method planes. 10,000 iterations = each pair once.
+BENCHMARK(BM_PolygonPath)->DenseRange(0, 5)->Iterations(10000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_EdgeAsNodePath)->DenseRange(0, 5)->Iterations(10000)->Unit(benchmark::kMicrosecond);
 
 int main(int argc, char** argv) {
   return run_benchmarks(argc, argv);

@@ -186,7 +186,9 @@ TEST(PlanesCells, DepthEdgesAndMissingPixelsAreNotPlanar) {
     }
   }
   CellGrid g;
-  compute_cells(d, k, PlanesConfig{}, TriangulateConfig{}, g);
+  PlanesConfig pc;
+  pc.cell_size = 10;  // the geometry above is laid out on 10 x 10 cells
+  compute_cells(d, k, pc, TriangulateConfig{}, g);
   for (int i = 0; i < 10; ++i) EXPECT_EQ(g.state[g.index(i, 0)], CellState::kEmpty) << i;
   // The cell across the edge (pixels 310..319) holds both depths.
   for (int j = 2; j < g.rows; ++j) EXPECT_EQ(g.state[g.index(31, j)], CellState::kNonPlanar) << j;
@@ -235,6 +237,7 @@ TEST(PlanesGrow, TheSamePlaneAcrossAGapIsMerged) {
   }
   CellGrid g;
   PlanesConfig pc;
+  pc.cell_size = 10;  // the gap spans cells 30..32
   compute_cells(d, k, pc, TriangulateConfig{}, g);
   PlaneSet set;
   grow_planes(g, pc, set);
