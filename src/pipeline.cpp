@@ -9,15 +9,13 @@
 #include "depthnav/graph.hpp"
 #include "depthnav/navmesh.hpp"
 #include "depthnav/surface.hpp"
+#include "pipeline_detail.hpp"
 
 namespace depthnav {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
+using detail::Clock;
+using detail::ms_since;
 
 bool finite_at_least(double v, double lo) {
   return std::isfinite(v) && v >= lo;
@@ -269,13 +267,7 @@ BuildResult build_from_depth(const DepthImage& depth, const BuildConfig& config)
               depth.depth.size() == static_cast<size_t>(depth.width) * depth.height,
           "depth image is empty");
   BuildResult r;
-  bool finite = true;
-  for (const float z : depth.depth) {
-    finite = finite && std::isfinite(z) && z >= 0;
-    r.stats.valid_pixels += z > 0;
-  }
-  require(finite, "depth image holds a negative or non-finite depth");
-  require(r.stats.valid_pixels > 0, "depth image has no valid pixel (all depths are 0)");
+  r.stats.valid_pixels = detail::count_valid_depths(depth);
   auto t = Clock::now();
   const DepthImage filtered = bilateral_filter(depth, config.filter);
   r.stats.ms.filter = ms_since(t);

@@ -30,17 +30,15 @@
 #include "depthnav/pipeline.hpp"
 #include "depthnav/recast_baseline.hpp"
 #include "depthnav/synth.hpp"
+#include "pipeline_detail.hpp"
 
 namespace depthnav {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using detail::Clock;
+using detail::ms_since;
 using Json = nlohmann::ordered_json;
 using Log = std::function<void(const std::string&)>;
-
-double ms_since(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
 
 // Median, min and max of a sample.
 struct Spread {

@@ -12,19 +12,14 @@
 
 #include "depthnav/error.hpp"
 #include "io/detour_internal.hpp"
+#include "pipeline_detail.hpp"
 
 namespace depthnav {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point& t) {
-  const auto now = Clock::now();
-  const double ms = std::chrono::duration<double, std::milli>(now - t).count();
-  t = now;
-  return ms;
-}
+using detail::Clock;
+using detail::lap_ms;
 
 // Owns Recast's intermediate structures.
 struct Stages {
@@ -101,35 +96,35 @@ RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const Recast
   stage(rcRasterizeTriangles(&ctx, verts.data(), nv, tris.data(), areas.data(), nt, *s.solid,
                              walkable_climb),
         "rcRasterizeTriangles");
-  out.ms.rasterize = ms_since(t);
+  out.ms.rasterize = lap_ms(t);
   rcFilterLowHangingWalkableObstacles(&ctx, walkable_climb, *s.solid);
   rcFilterLedgeSpans(&ctx, walkable_height, walkable_climb, *s.solid);
   rcFilterWalkableLowHeightSpans(&ctx, walkable_height, *s.solid);
-  out.ms.filter = ms_since(t);
+  out.ms.filter = lap_ms(t);
   stage(rcBuildCompactHeightfield(&ctx, walkable_height, walkable_climb, *s.solid, *s.chf),
         "rcBuildCompactHeightfield");
-  out.ms.compact = ms_since(t);
+  out.ms.compact = lap_ms(t);
   stage(rcErodeWalkableArea(&ctx, walkable_radius, *s.chf), "rcErodeWalkableArea");
-  out.ms.erode = ms_since(t);
+  out.ms.erode = lap_ms(t);
   stage(rcBuildDistanceField(&ctx, *s.chf), "rcBuildDistanceField");
-  out.ms.distance = ms_since(t);
+  out.ms.distance = lap_ms(t);
   const int min_region =
       static_cast<int>(std::lround(c.min_region_area / (c.cell_size * c.cell_size)));
   const int merge_region =
       static_cast<int>(std::lround(c.merge_region_area / (c.cell_size * c.cell_size)));
   stage(rcBuildRegions(&ctx, *s.chf, 0, min_region, merge_region), "rcBuildRegions");
-  out.ms.regions = ms_since(t);
+  out.ms.regions = lap_ms(t);
   stage(rcBuildContours(&ctx, *s.chf, static_cast<float>(c.max_simplification_error / cs), 0,
                         *s.cset),
         "rcBuildContours");
-  out.ms.contours = ms_since(t);
+  out.ms.contours = lap_ms(t);
   stage(rcBuildPolyMesh(&ctx, *s.cset, c.max_verts_per_poly, *s.pmesh), "rcBuildPolyMesh");
-  out.ms.poly_mesh = ms_since(t);
+  out.ms.poly_mesh = lap_ms(t);
   stage(rcBuildPolyMeshDetail(&ctx, *s.pmesh, *s.chf,
                               static_cast<float>(c.detail_sample_distance * cs),
                               static_cast<float>(c.detail_sample_max_error * ch), *s.dmesh),
         "rcBuildPolyMeshDetail");
-  out.ms.detail_mesh = ms_since(t);
+  out.ms.detail_mesh = lap_ms(t);
   const rcPolyMesh& pm = *s.pmesh;
   out.polygons = pm.npolys;
   out.vertices = pm.nverts;
@@ -159,7 +154,7 @@ RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const Recast
     unsigned char* data = nullptr;
     int size = 0;
     stage(dtCreateNavMeshData(&p, &data, &size), "dtCreateNavMeshData");
-    out.ms.navmesh_data = ms_since(t);
+    out.ms.navmesh_data = lap_ms(t);
     out.ms.total = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
     dtNavMesh* nav = dtAllocNavMesh();
     if (!nav || dtStatusFailed(nav->init(data, size, DT_TILE_FREE_DATA))) {

@@ -9,18 +9,13 @@
 #include "depthnav/navmesh.hpp"
 #include "depthnav/pipeline.hpp"
 #include "depthnav/planes.hpp"
+#include "pipeline_detail.hpp"
 
 namespace depthnav {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point& t) {
-  const auto now = Clock::now();
-  const double ms = std::chrono::duration<double, std::milli>(now - t).count();
-  t = now;
-  return ms;
-}
+using detail::Clock;
+using detail::lap_ms;
 
 }  // namespace
 
@@ -66,13 +61,7 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
   r.up_source = UpSource::kNone;
   r.up_confidence = 0;
   r.up_note.clear();
-  bool finite = true;
-  for (const float z : depth_in.depth) {
-    finite = finite && std::isfinite(z) && z >= 0;
-    r.stats.valid_pixels += z > 0;
-  }
-  require(finite, "depth image holds a negative or non-finite depth");
-  require(r.stats.valid_pixels > 0, "depth image has no valid pixel (all depths are 0)");
+  r.stats.valid_pixels = detail::count_valid_depths(depth_in);
   const DepthImage* depth = &depth_in;
   const TriangulateConfig& range = config.triangulate;
   if (range.min_depth > 0 || range.max_depth > 0) {
@@ -88,7 +77,7 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
   compute_cells(*depth, k, config.planes, range, cells);
   r.stats.cells = static_cast<int64_t>(cells.state.size());
   r.stats.planar_cells = std::count(cells.state.begin(), cells.state.end(), CellState::kPlanar);
-  r.stats.ms.cells = ms_since(t);
+  r.stats.ms.cells = lap_ms(t);
   // 2. Planes, up, walkability.
   grow_planes(cells, config.planes, planes);
   require(!planes.planes.empty(),
@@ -129,7 +118,7 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
           "--agent-radius/--agent-height/--step-height: need an up vector (give --up or --pose; "
           "none could be estimated from the scene)");
   classify_planes(planes, up_camera, config.connect.max_slope, classes);
-  r.stats.ms.planes = ms_since(t);
+  r.stats.ms.planes = lap_ms(t);
   // 3. Pixel-exact boundaries and their loops.
   refine_labels(*depth, k, cells, planes, classes, config.planes,
                 up_camera ? config.connect.step_height : 0.0, labels);
@@ -139,7 +128,7 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
   r.stats.dropped_islands = labels.dropped_islands + loops.dropped_islands;
   r.stats.dropped_island_pixels = labels.dropped_island_pixels + loops.dropped_island_pixels;
   r.stats.filled_holes = loops.filled_holes;
-  r.stats.ms.labels = ms_since(t);
+  r.stats.ms.labels = lap_ms(t);
   // 4. Planar polygons: creases, shared chains, steps, simplification.
   PolygonStats ps;
   make_planar_polygons(loops, labels, planes, classes, k, up_camera, config, polygons, ps);
@@ -150,7 +139,7 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
   r.stats.unshared_chains = ps.unshared_chains;
   r.stats.image_frame_regions = ps.image_frame_regions;
   r.stats.step_regions = ps.step_planes;
-  r.stats.ms.polygons = ms_since(t);
+  r.stats.ms.polygons = lap_ms(t);
   // 5. The agent.
   if (up_camera && wants_agent) {
     AgentStats as;
@@ -159,7 +148,7 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
     r.stats.low_clearance_area = as.low_clearance_area;
     r.stats.dropped_pieces = as.dropped_pieces;
   }
-  r.stats.ms.agent = ms_since(t);
+  r.stats.ms.agent = lap_ms(t);
   // 6. Convex polygons, links, disjoint meshes.
   PartitionStats pt;
   partition_planar_polygons(polygons, config, r.navmesh, pt);
@@ -182,9 +171,9 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
     const Vec3d world_up = pose ? Vec3d(pose->block<3, 3>(0, 0) * *up_camera) : *up_camera;
     r.up = world_up.normalized().cast<float>();
   }
-  r.stats.ms.partition = ms_since(t);
+  r.stats.ms.partition = lap_ms(t);
   r.graph = build_search_graph(r.navmesh);
-  r.stats.ms.graph = ms_since(t);
+  r.stats.ms.graph = lap_ms(t);
   r.stats.triangles_in = 0;
 }
 
