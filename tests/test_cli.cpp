@@ -158,6 +158,8 @@ TEST_F(Cli, AbsurdParameters) {
   expect_bad(base + "--depth-scale -1000", "--depth-scale");
   expect_bad(base + "--depth-scale inf", "--depth-scale");
   expect_bad(base + "--fx 0", "--fx");
+  expect_bad(base + "--fx nan", "--fx");  // NaN is not "not given"
+  expect_bad(base + "--cy inf", "--cy");
   expect_bad(base + "--up 0,0,0", "--up");
   expect_bad(base + "--up 1,2", "--up");
   expect_bad(base + "--max-depth-jump -0.1", "--max-depth-jump");

@@ -70,15 +70,15 @@ struct BuildArgs {
   std::string input, output, intrinsics, pose, up, obj, adjacency, components = "region";
   std::string detour, ply, graphml, dot, gltf;  // more outputs
   bool gltf_surface = false;
-  std::string camera;  // intrinsics preset
-  int64_t frame = -1;  // dataset folders
-  double timestamp = std::nan("");
+  std::string camera;               // intrinsics preset
+  int64_t frame = -1;               // dataset folders
+  std::optional<double> timestamp;  // given ones are checked, NaN included
   bool depth_scale_given = false;
   double weld = 1e-4;  // meshes
   std::string method;  // empty: planes, or regions for meshes
   int repeat = 1;      // --repeat: builds of the same input with one FrameBuilder
   double depth_scale = 1000.0;
-  double fx = NAN, fy = NAN, cx = NAN, cy = NAN;
+  std::optional<double> fx, fy, cx, cy;
   bool no_filter = false, reproducible = false, quiet = false;
 };
 
@@ -204,8 +204,7 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
 // Turns the parsed flags into the library's config (intrinsics, pose, up, rule).
 void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int image_h) {
   dn::CameraConfig& cam = c.camera;
-  const bool flags =
-      !std::isnan(a.fx) || !std::isnan(a.fy) || !std::isnan(a.cx) || !std::isnan(a.cy);
+  const bool flags = a.fx.has_value() || a.fy.has_value() || a.cx.has_value() || a.cy.has_value();
   if (!a.intrinsics.empty()) {
     cam.intrinsics = dn::load_intrinsics_json(a.intrinsics);
     cam.intrinsics_from_user = true;
@@ -222,10 +221,10 @@ void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int imag
                     " but the default Kinect v1 intrinsics are for 640x480; pass --intrinsics or "
                     "--fx/--fy/--cx/--cy");
   }
-  if (!std::isnan(a.fx)) cam.intrinsics.fx = a.fx;
-  if (!std::isnan(a.fy)) cam.intrinsics.fy = a.fy;
-  if (!std::isnan(a.cx)) cam.intrinsics.cx = a.cx;
-  if (!std::isnan(a.cy)) cam.intrinsics.cy = a.cy;
+  if (a.fx) cam.intrinsics.fx = *a.fx;
+  if (a.fy) cam.intrinsics.fy = *a.fy;
+  if (a.cx) cam.intrinsics.cx = *a.cx;
+  if (a.cy) cam.intrinsics.cy = *a.cy;
   if (cam.intrinsics.width != image_w || cam.intrinsics.height != image_h) {
     throw dn::Error(a.input + ": image is " + std::to_string(image_w) + "x" +
                     std::to_string(image_h) + " but " + a.intrinsics + " is for " +
@@ -418,7 +417,10 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
     // (the command-line options override each).
     dn::FrameSelector which;
     if (a.frame >= 0) which.index = a.frame;
-    if (!std::isnan(a.timestamp)) which.timestamp = a.timestamp;
+    if (a.timestamp) {
+      dn::require(std::isfinite(*a.timestamp), "--timestamp: must be a finite time [s]");
+      which.timestamp = *a.timestamp;
+    }
     dn::require(!(which.index && which.timestamp), "--frame and --timestamp: give one of them");
     dn::DatasetFrame f =
         dn::load_dataset_frame(a.input, which, a.depth_scale_given ? a.depth_scale : 0);
@@ -438,7 +440,7 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
                   note.empty() ? "" : "; ", note.c_str());
     }
   } else {
-    dn::require(a.frame < 0 && std::isnan(a.timestamp),
+    dn::require(a.frame < 0 && !a.timestamp,
                 a.input + ": --frame and --timestamp need a dataset folder");
     std::string ext = fs::path(a.input).extension().string();
     for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
@@ -798,7 +800,7 @@ int main(int argc, char** argv) {
   add_agent_options(bench, bench_config.max_slope, bench_config.agent_radius,
                     bench_config.agent_height, bench_config.agent_climb);
   std::string bench_methods, bench_intrinsics, bench_pose, bench_up;
-  double bench_fx = NAN, bench_fy = NAN, bench_cx = NAN, bench_cy = NAN;
+  std::optional<double> bench_fx, bench_fy, bench_cx, bench_cy;
   bool bench_no_floor = false;
   bench->add_option("--methods", bench_methods,
                     "comma-separated depthnav methods side by side (default planes,regions,unify)");
@@ -902,21 +904,20 @@ int main(int argc, char** argv) {
         if (!bench_intrinsics.empty()) {
           bench_config.input_intrinsics = dn::load_intrinsics_json(bench_intrinsics);
         }
-        if (!std::isnan(bench_fx) || !std::isnan(bench_fy) || !std::isnan(bench_cx) ||
-            !std::isnan(bench_cy)) {
+        if (bench_fx || bench_fy || bench_cx || bench_cy) {
           dn::Intrinsics k = bench_config.input_intrinsics.value_or(dn::Intrinsics{});
-          if (!std::isnan(bench_fx)) k.fx = bench_fx;
-          if (!std::isnan(bench_fy)) k.fy = bench_fy;
-          if (!std::isnan(bench_cx)) k.cx = bench_cx;
-          if (!std::isnan(bench_cy)) k.cy = bench_cy;
+          if (bench_fx) k.fx = *bench_fx;
+          if (bench_fy) k.fy = *bench_fy;
+          if (bench_cx) k.cx = *bench_cx;
+          if (bench_cy) k.cy = *bench_cy;
           bench_config.input_intrinsics = k;
         }
         if (!bench_pose.empty()) bench_config.input_pose = dn::load_pose_json(bench_pose);
         if (!bench_up.empty()) bench_config.input_up = parse_vec3(bench_up, "--up");
       } else {
         dn::require(bench_intrinsics.empty() && bench_pose.empty() && bench_up.empty() &&
-                        std::isnan(bench_fx) && std::isnan(bench_fy) && std::isnan(bench_cx) &&
-                        std::isnan(bench_cy) && bench_config.input_frame < 0,
+                        !bench_fx && !bench_fy && !bench_cx && !bench_cy &&
+                        bench_config.input_frame < 0,
                     "--intrinsics/--fx/--pose/--up/--frame: describe --input FILE");
       }
       std::error_code ec;
