@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
 project(depthnav VERSION 0.1.0 LANGUAGES CXX)
+include(GNUInstallDirs)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -88,7 +89,8 @@ add_library(depthnav
   src/bench/thesis.cpp
   src/bench/floor_fit.cpp
 )
-target_include_directories(depthnav PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+target_include_directories(depthnav PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(depthnav SYSTEM PRIVATE ${RECAST_INCLUDE_DIR})
 target_link_libraries(depthnav PUBLIC Eigen3::Eigen ${RECAST_LIBRARY} ${DETOUR_LIBRARY}
@@ -96,12 +98,17 @@ target_link_libraries(depthnav PUBLIC Eigen3::Eigen ${RECAST_LIBRARY} ${DETOUR_L
                                        PkgConfig::FREENECT PkgConfig::CAIRO PkgConfig::POLYCLIPPING
                                        Threads::Threads
                                        assimp::assimp)
+target_compile_features(depthnav PUBLIC cxx_std_20)
 target_compile_options(depthnav PRIVATE ${DEPTHNAV_WARNINGS})
 
 add_executable(depthnav_cli tools/depthnav/main.cpp)
 set_target_properties(depthnav_cli PROPERTIES OUTPUT_NAME depthnav)
 target_link_libraries(depthnav_cli PRIVATE depthnav CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(depthnav_cli PRIVATE ${DEPTHNAV_WARNINGS})
+
+# Install: library, public headers, CLI, a CMake package (find_package(depthnav CONFIG), target
+# depthnav::depthnav) and a pkg-config file (cmake/install.cmake).
+include(cmake/install.cmake)
 
 if(DEPTHNAV_BUILD_TESTS)
   enable_testing()

@@ -1,6 +1,8 @@
 # depthnav: the two commands of the README.
 #   make demo   install missing Debian packages, build, run the built-in scene end to end
 #   make test   install missing Debian packages, build (release + ASan/UBSan), run every test
+#   make install   build, then install into $(PREFIX) (default /usr/local): CLI, library,
+#                  headers, CMake package, pkg-config file, Python module
 # Other targets: deps, build, build-asan, bench, fuzz, format, clean.
 
 PACKAGES := cmake g++ make pkg-config libeigen3-dev libpng-dev nlohmann-json3-dev libcli11-dev \
@@ -10,12 +12,13 @@ JOBS     ?= $(shell nproc 2>/dev/null || echo 2)
 BUILD    ?= build
 ASAN     ?= build-asan
 DEMO_OUT ?= demo-out
+PREFIX   ?= /usr/local
 
 FUZZ       ?= build-fuzz
 FUZZ_SECONDS ?= 60
 FUZZ_TARGETS := png_depth pcd obj_mesh ply_mesh tum_lists fakenect_dump navmesh_json
 
-.PHONY: demo test deps build build-asan bench fuzz format clean
+.PHONY: demo test install deps build build-asan bench fuzz format clean
 
 deps:
 	@missing=""; for p in $(PACKAGES); do \
@@ -58,6 +61,9 @@ test: build build-asan
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --test-dir $(ASAN) --output-on-failure -j $(JOBS)
+
+install: build
+	cmake --install $(BUILD) --prefix $(PREFIX)
 
 bench: build
 	./$(BUILD)/bench/bench_pipeline --benchmark_repetitions=10 --benchmark_report_aggregates_only=true

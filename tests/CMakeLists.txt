@@ -43,3 +43,13 @@ target_compile_definitions(test_fuzz_regressions PRIVATE DEPTHNAV_SOURCE_DIR="${
 target_compile_options(test_fuzz_regressions PRIVATE ${DEPTHNAV_WARNINGS})
 gtest_discover_tests(test_fuzz_regressions DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600
                      ENVIRONMENT "${DEPTHNAV_TEST_ENV}")
+
+# The installed package, used by a project outside this tree (CMake package and pkg-config).
+# Not in sanitizer builds: the installed library would need the consumer built with them too.
+if(NOT DEPTHNAV_SANITIZE)
+  add_test(NAME install_consumer
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                   -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+                   -DCXX=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/install_and_build.cmake)
+  set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
+endif()
