@@ -37,8 +37,11 @@ build: deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
 	cmake --build $(BUILD) -j $(JOBS)
 
+# The sanitizer build at -O1 with line tables only: half the compile time of -O2 -g, and stack
+# traces still give file and line.
 build-asan: deps
-	cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEPTHNAV_SANITIZE=ON -DDEPTHNAV_BUILD_BENCH=OFF
+	cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+	  -DDEPTHNAV_SANITIZE=ON -DDEPTHNAV_BUILD_BENCH=OFF
 	cmake --build $(ASAN) -j $(JOBS)
 
 # libFuzzer (clang): each parser for FUZZ_SECONDS, starting from tests/fuzz/corpus/<target>;
