@@ -112,3 +112,20 @@ TEST(Bench, BadOptionsAreErrors) {
   EXPECT_EQ(test::run(std::string(DEPTHNAV_CLI) + " bench --runs 0", out), 2) << out;
   EXPECT_EQ(out.rfind("depthnav: error: --runs", 0), 0u) << out;
 }
+
+// The progress line is drawn on stderr only when it is a terminal (`script` gives the command a
+// pseudo-terminal), and never mixes into redirected output.
+TEST(Bench, ProgressLineOnlyOnATerminal) {
+  const std::string cmd = std::string(DEPTHNAV_CLI) +
+                          " bench --runs 1 --queries 5 --inputs flat --methods planes --no-floor "
+                          "--no-memory";
+  std::string piped, terminal;
+  ASSERT_EQ(test::run(cmd, piped), 0) << piped;
+  EXPECT_EQ(piped.find("depthnav bench ["), std::string::npos) << piped;
+  EXPECT_EQ(piped.find('\r'), std::string::npos);
+  ASSERT_EQ(test::run("script -qefc '" + cmd + "' /dev/null", terminal), 0) << terminal;
+  EXPECT_NE(terminal.find("depthnav bench ["), std::string::npos) << terminal;
+  EXPECT_NE(terminal.find("crop: run 1 of 1"), std::string::npos) << terminal;
+  EXPECT_NE(terminal.find("\r\033[K"), std::string::npos);
+  EXPECT_NE(terminal.find("| Recast |"), std::string::npos);  // the tables still come out
+}

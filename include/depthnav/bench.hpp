@@ -48,6 +48,9 @@ struct BenchConfig {
   // (frames per second, mean build time); needs `cli`, the depthnav executable.
   bool live = false;
   std::string cli;
+  // What is being measured now, one short text at a time ("table-noisy: run 3 of 10"), for a
+  // progress line (the CLI draws one on stderr when it is a terminal). Empty: none.
+  std::function<void(const std::string&)> progress;
 };
 
 // Throws Error naming the option when a parameter is out of its limits.

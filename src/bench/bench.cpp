@@ -560,6 +560,10 @@ BuildConfig method_config(const BuildConfig& base, const std::string& name) {
   return c;
 }
 
+void report_progress(const BenchConfig& cfg, const std::string& text) {
+  if (cfg.progress) cfg.progress(text);
+}
+
 // The stages a method reports, by name.
 std::vector<std::pair<const char*, double>> stage_list(const BuildResult& r) {
   const StageTimes& t = r.stats.ms;
@@ -602,6 +606,8 @@ Json compare_input(const Input& in, const BenchConfig& cfg, const Log& log) {
   Vec3f up = Vec3f::UnitZ();
   // Run -1 warms every side up (first-touch page faults, caches) and is not counted.
   for (int run = -1; run < cfg.runs; ++run) {
+    report_progress(cfg, run < 0 ? in.name + ": warm-up"
+                                 : format("%s: run %d of %d", in.name.c_str(), run + 1, cfg.runs));
     for (auto& m : methods) {
       const auto t0 = Clock::now();
       const BuildResult& r = m->builder.build(in.depth, m->config);
@@ -824,6 +830,7 @@ Json floor_report(const BenchConfig& cfg, std::vector<std::string>& skipped, con
   log("|---|---|---|---|---|---|---|---|---|---|---|");
   Json rows = Json::array();
   for (const FloorFrame& f : floor_frames(cfg, skipped, log)) {
+    report_progress(cfg, "floor recall: " + f.name);
     const FloorFit floor = fit_floor(f.depth, f.k);
     Json row;
     row["name"] = f.name;
@@ -924,6 +931,7 @@ Json live_report(const BenchConfig& cfg, const Log& log) {
   log("|---|---|---|---|");
   for (const std::string& m : cfg.methods) {
     if (m == "unify") continue;  // no agent
+    report_progress(cfg, "live under fakenect: " + m);
     const std::string cmd = "fakenect '" + dir.string() + "' '" + cfg.cli + "' live --frames " +
                             std::to_string(n) + " --timeout 5 -q --method " + m +
                             format(
@@ -985,6 +993,7 @@ Json scaling(const BenchConfig& cfg, const Log& log) {
     s.noise = true;
     const double f = 525.0 * w / 640.0;
     s.intrinsics = {w, h, f, f, (w - 1) / 2.0, (h - 1) / 2.0};
+    report_progress(cfg, format("scaling: %dx%d", w, h));
     Input in = synth_input("", s, cfg);
     in.config = method_config(in.config, method);
     const SurfaceMesh surface = frame_surface(in.depth, in.config);
@@ -1101,7 +1110,10 @@ std::string run_bench(const BenchConfig& cfg, const Log& log) {
   j["skipped"] = skipped;
   if (cfg.live) j["live"] = live_report(cfg, log);
   if (cfg.scaling) j["scaling"] = scaling(cfg, log);
-  if (cfg.thesis) j["thesis"] = detail::thesis_tables(cfg.runs, log);
+  if (cfg.thesis) {
+    report_progress(cfg, "the thesis' tables");
+    j["thesis"] = detail::thesis_tables(cfg.runs, log);
+  }
   return j.dump(2) + "\n";
 }
 

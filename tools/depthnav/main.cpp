@@ -66,6 +66,42 @@ void check_writable(const std::string& path, const std::string& option) {
               path + ": directory " + dir.string() + " is not writable");
 }
 
+// A progress line on stderr for long commands, drawn only when stderr is a terminal: one line,
+// redrawn in place ("depthnav bench [12 s]: table-noisy: run 3 of 10"), cleared at the end and
+// around every line of normal output.
+class ProgressLine {
+ public:
+  explicit ProgressLine(std::string command)
+      : command_(std::move(command)), on_(::isatty(STDERR_FILENO) == 1), start_(Clock::now()) {}
+  ~ProgressLine() { clear(); }
+  void show(const std::string& text) {
+    if (!on_) return;
+    text_ = text;
+    std::fprintf(stderr, "\r\033[K%s [%.0f s]: %s", command_.c_str(), ms_since(start_) / 1000,
+                 text_.c_str());
+    std::fflush(stderr);
+    shown_ = true;
+  }
+  // Prints one line of normal output on stdout without mixing it into the progress line.
+  void print(const std::string& line) {
+    clear();
+    std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+    if (!text_.empty()) show(text_);
+  }
+  void clear() {
+    if (!shown_) return;
+    std::fprintf(stderr, "\r\033[K");
+    std::fflush(stderr);
+    shown_ = false;
+  }
+
+ private:
+  std::string command_, text_;
+  bool on_ = false, shown_ = false;
+  Clock::time_point start_;
+};
+
 struct BuildArgs {
   std::string input, output, intrinsics, pose, up, obj, adjacency, components = "region";
   std::string detour, ply, graphml, dot, gltf;  // more outputs
@@ -922,10 +958,11 @@ int main(int argc, char** argv) {
       }
       std::error_code ec;
       bench_config.cli = fs::read_symlink("/proc/self/exe", ec).string();
-      const std::string json = dn::run_bench(bench_config, [](const std::string& line) {
-        std::printf("%s\n", line.c_str());
-        std::fflush(stdout);
-      });
+      ProgressLine progress("depthnav bench");
+      bench_config.progress = [&progress](const std::string& text) { progress.show(text); };
+      const std::string json = dn::run_bench(
+          bench_config, [&progress](const std::string& line) { progress.print(line); });
+      progress.clear();
       if (!bench_output.empty()) {
         dn::write_files_atomically({{bench_output, json}});
         std::printf("wrote %s\n", bench_output.c_str());
