@@ -208,6 +208,16 @@ Method parse_method(const std::string& name) {
   throw Error("--method: expected planes, regions or unify, got '" + name + "'");
 }
 
+const char* component_rule_name(ComponentRule rule) {
+  return rule == ComponentRule::kEdge ? "edge" : "region";
+}
+
+ComponentRule parse_component_rule(const std::string& name) {
+  if (name == "region") return ComponentRule::kRegion;
+  if (name == "edge") return ComponentRule::kEdge;
+  throw Error("--components: expected region or edge, got '" + name + "'");
+}
+
 SurfaceMesh frame_surface(const DepthImage& depth, const BuildConfig& config) {
   const DepthImage filtered = bilateral_filter(depth, config.filter);
   PointGrid grid = backproject(filtered, config.camera.intrinsics, config.camera.camera_to_world);

@@ -127,6 +127,10 @@ struct BuildConfig {
 const char* method_name(Method method);
 Method parse_method(const std::string& name);
 
+// The same for the component rule ("region", "edge"; throws Error naming --components).
+const char* component_rule_name(ComponentRule rule);
+ComponentRule parse_component_rule(const std::string& name);
+
 // Throws Error naming the offending option (e.g. "--phi-test: must be finite and >= 0") when a
 // parameter is out of its limits. Called by every pipeline entry point.
 void validate(const BuildConfig& config);

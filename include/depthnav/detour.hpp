@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "depthnav/config.hpp"
 #include "depthnav/types.hpp"
 
 namespace depthnav {
@@ -22,6 +23,10 @@ struct DetourExportConfig {
   double agent_radius = 0.0;   // [m] walkableRadius
   double agent_climb = 0.0;    // [m] walkableClimb
 };
+
+// The export settings depthnav build --detour uses for a build's agent: walkableHeight its
+// agent_height (1 m when off), walkableRadius its agent_radius, walkableClimb its step_height.
+DetourExportConfig detour_export_config(const ConnectConfig& agent);
 
 // The navmesh as Detour data in the file format RecastDemo saves and loads ("MSET", version 1,
 // one tile): the polygons rotated so that `up` becomes Detour's +Y, vertices quantised to the

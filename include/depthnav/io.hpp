@@ -1,6 +1,8 @@
 // depthnav: reading inputs and writing outputs. Every reader throws Error("<file>: <problem>").
 #pragma once
+#include <cstdint>
 #include <functional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -15,6 +17,11 @@ namespace depthnav {
 // Errors: missing/unreadable file, not a PNG, truncated/corrupt data, 8-bit or colour PNG.
 DepthImage load_depth_png(const std::string& path, double depth_scale);
 
+// Depth in sensor units (row-major, width x height values) to metres as load_depth_png converts
+// them: value / depth_scale, 0 = no reading. Throws Error on a bad scale or size.
+DepthImage depth_from_units(std::span<const uint16_t> values, int width, int height,
+                            double depth_scale);
+
 // Encodes depth [m] as a 16-bit greyscale PNG (value = round(depth * depth_scale), clamped to
 // 65535) and returns the file's bytes.
 std::string encode_depth_png(const DepthImage& depth, double depth_scale);
@@ -25,6 +32,10 @@ Intrinsics load_intrinsics_json(const std::string& path);
 // Pose JSON: camera-to-world, row-major 4x4, either a bare list of 4 rows or
 // {"camera_to_world": [[...], ...]} (other keys are ignored). The rotation must be orthonormal.
 Mat4d load_pose_json(const std::string& path);
+
+// Checks a camera-to-world matrix as load_pose_json does (finite entries, a proper orthonormal
+// rotation within 1e-3, last row [0, 0, 0, 1]); throws Error("<name>: ...") otherwise.
+void check_pose(const Mat4d& camera_to_world, const std::string& name);
 
 // Reads a whole file; throws Error naming it if it cannot be read.
 std::string read_file(const std::string& path);

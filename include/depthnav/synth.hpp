@@ -51,6 +51,10 @@ struct SynthFrame {
   std::vector<int32_t> surface_of_pixel;  // index into surfaces, -1 = none
 };
 
+// Intrinsics of a width x height frame with the Kinect's field of view (fx = fy = 525 px at
+// 640 wide, the principal point in the middle), as depthnav synth renders at any size.
+Intrinsics synth_intrinsics(int width, int height);
+
 // Ray-casts the scene through each pixel centre. Deterministic for a given config.
 SynthFrame render_scene(const SynthConfig& config);
 

@@ -62,17 +62,21 @@ Mat4d load_pose_json(const std::string& path) {
     for (int c = 0; c < 4; ++c) {
       require(row[c].is_number(), path + ": pose entries must be numbers");
       m(r, c) = row[c].get<double>();
-      require(std::isfinite(m(r, c)), path + ": pose entries must be finite");
     }
   }
+  check_pose(m, path);
+  return m;
+}
+
+void check_pose(const Mat4d& m, const std::string& name) {
+  require(m.allFinite(), name + ": pose entries must be finite");
   const Eigen::Matrix3d rot = m.block<3, 3>(0, 0);
   require((rot * rot.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-3 &&
               rot.determinant() > 0,
-          path + ": pose rotation is not a proper orthonormal rotation");
+          name + ": pose rotation is not a proper orthonormal rotation");
   require(std::abs(m(3, 0)) < 1e-9 && std::abs(m(3, 1)) < 1e-9 && std::abs(m(3, 2)) < 1e-9 &&
               std::abs(m(3, 3) - 1) < 1e-9,
-          path + ": pose last row must be [0, 0, 0, 1]");
-  return m;
+          name + ": pose last row must be [0, 0, 0, 1]");
 }
 
 }  // namespace depthnav

@@ -58,6 +58,14 @@ void append(std::string& out, const T& value) {
 
 }  // namespace
 
+DetourExportConfig detour_export_config(const ConnectConfig& agent) {
+  DetourExportConfig d;
+  d.agent_height = agent.agent_height > 0 ? agent.agent_height : 1.0;
+  d.agent_radius = agent.agent_radius;
+  d.agent_climb = agent.step_height;
+  return d;
+}
+
 std::string detour_navmesh_file(const NavMesh& m, const Vec3f& up, const DetourExportConfig& c) {
   require(
       up.allFinite() && up.norm() > 0,

@@ -64,7 +64,7 @@ nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input)
   p["unification_index"] = c.unify.unification_index;
   p["convex_tolerance"] = c.unify.convex_tolerance;
   p["max_plane_error"] = c.unify.max_plane_error;
-  p["components"] = c.connect.rule == ComponentRule::kEdge ? "edge" : "region";
+  p["components"] = component_rule_name(c.connect.rule);
   p["min_component_area"] = c.connect.min_component_area;
   p["max_slope"] = c.connect.max_slope;
   p["agent_height"] = c.connect.agent_height;

@@ -168,12 +168,24 @@ DepthImage load_depth_png(const std::string& path, double depth_scale) {
     throw Error(path + ": expected a 16-bit greyscale depth PNG, got " +
                 std::to_string(info.bit_depth) + "-bit " + color_type_name(info.color_type));
   }
+  return depth_from_units(pixels, static_cast<int>(info.width), static_cast<int>(info.height),
+                          depth_scale);
+}
+
+DepthImage depth_from_units(std::span<const uint16_t> values, int width, int height,
+                            double depth_scale) {
+  require(std::isfinite(depth_scale) && depth_scale > 0,
+          "--depth-scale: must be a positive number of units per metre");
+  require(width >= 0 && height >= 0 &&
+              values.size() == static_cast<size_t>(width) * static_cast<size_t>(height),
+          "depth image: " + std::to_string(values.size()) + " values for " + std::to_string(width) +
+              "x" + std::to_string(height) + " pixels");
   DepthImage depth;
-  depth.width = static_cast<int>(info.width);
-  depth.height = static_cast<int>(info.height);
-  depth.depth.resize(pixels.size());
+  depth.width = width;
+  depth.height = height;
+  depth.depth.resize(values.size());
   const float inv = static_cast<float>(1.0 / depth_scale);
-  for (size_t i = 0; i < pixels.size(); ++i) depth.depth[i] = pixels[i] * inv;
+  for (size_t i = 0; i < values.size(); ++i) depth.depth[i] = values[i] * inv;
   return depth;
 }
 

@@ -177,6 +177,11 @@ const char* scene_name(SceneKind scene) {
   }
 }
 
+Intrinsics synth_intrinsics(int width, int height) {
+  const double scale = width / 640.0;
+  return {width, height, 525.0 * scale, 525.0 * scale, (width - 1) / 2.0, (height - 1) / 2.0};
+}
+
 SynthFrame render_scene(const SynthConfig& config) {
   const Intrinsics& k = config.intrinsics;
   require(k.width >= 2 && k.height >= 2 && k.width <= 16384 && k.height <= 16384,

@@ -233,13 +233,7 @@ void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int imag
   }
   if (!a.pose.empty()) cam.camera_to_world = dn::load_pose_json(a.pose);
   if (!a.up.empty()) c.connect.up = parse_vec3(a.up, "--up");
-  if (a.components == "edge") {
-    c.connect.rule = dn::ComponentRule::kEdge;
-  } else if (a.components == "region") {
-    c.connect.rule = dn::ComponentRule::kRegion;
-  } else {
-    throw dn::Error("--components: expected region or edge, got '" + a.components + "'");
-  }
+  c.connect.rule = dn::parse_component_rule(a.components);
   c.filter.enabled = !a.no_filter;
   if (!a.method.empty()) c.method = dn::parse_method(a.method);
   dn::require(a.repeat >= 1 && a.repeat <= 100000, "--repeat: must be in 1..100000");
@@ -385,11 +379,7 @@ double write_outputs(const dn::BuildResult& r, const dn::BuildConfig& c, const d
   if (!a.detour.empty()) {
     dn::require(r.up.has_value(),
                 "--detour: needs an up vector (give --up or --pose; none could be estimated)");
-    dn::DetourExportConfig d;
-    d.agent_height = c.connect.agent_height > 0 ? c.connect.agent_height : 1.0;
-    d.agent_radius = c.connect.agent_radius;
-    d.agent_climb = c.connect.step_height;
-    detour = dn::detour_navmesh_file(r.navmesh, *r.up, d);
+    detour = dn::detour_navmesh_file(r.navmesh, *r.up, dn::detour_export_config(c.connect));
     add(a.detour, [&](const dn::TextSink& sink) { sink(detour); });
   }
   dn::write_files_atomically(files);
@@ -541,10 +531,7 @@ dn::SynthFrame render(const SynthArgs& a, dn::SynthConfig& s) {
   dn::require(a.width >= 2 && a.height >= 2 && a.width <= 16384 && a.height <= 16384,
               "--width/--height: must be in 2..16384");
   s.scene = dn::parse_scene(a.scene);
-  // Same field of view as the Kinect at any resolution.
-  const double scale = a.width / 640.0;
-  s.intrinsics = {
-      a.width, a.height, 525.0 * scale, 525.0 * scale, (a.width - 1) / 2.0, (a.height - 1) / 2.0};
+  s.intrinsics = dn::synth_intrinsics(a.width, a.height);  // the Kinect's field of view
   return dn::render_scene(s);
 }
 
