@@ -118,3 +118,10 @@ if(DEPTHNAV_FUZZ)
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   endforeach()
 endif()
+
+option(DEPTHNAV_BUILD_PYTHON "Build the Python module (pybind11)" ON)
+if(DEPTHNAV_BUILD_PYTHON)
+  set_target_properties(depthnav PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into a .so
+  enable_testing()
+  add_subdirectory(python)
+endif()

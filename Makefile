@@ -5,7 +5,8 @@
 
 PACKAGES := cmake g++ make pkg-config libeigen3-dev libpng-dev nlohmann-json3-dev libcli11-dev \
             libgtest-dev libbenchmark-dev librecast-dev liblzf-dev libfreenect-dev \
-            libfreenect-bin libassimp-dev libcairo2-dev libpolyclipping-dev
+            libfreenect-bin libassimp-dev libcairo2-dev libpolyclipping-dev \
+            pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
 JOBS     ?= $(shell nproc 2>/dev/null || echo 2)
 BUILD    ?= build
 ASAN     ?= build-asan
@@ -31,11 +32,12 @@ deps:
 	fi
 
 build: deps
-	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(if $(wildcard /usr/bin/python3),-DPython3_EXECUTABLE=/usr/bin/python3)
 	cmake --build $(BUILD) -j $(JOBS)
 
 build-asan: deps
-	cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEPTHNAV_SANITIZE=ON -DDEPTHNAV_BUILD_BENCH=OFF
+	cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEPTHNAV_SANITIZE=ON -DDEPTHNAV_BUILD_BENCH=OFF \
+	  -DDEPTHNAV_BUILD_PYTHON=OFF
 	cmake --build $(ASAN) -j $(JOBS)
 
 # libFuzzer (clang): each parser for FUZZ_SECONDS, starting from tests/fuzz/corpus/<target>;
