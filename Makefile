@@ -7,7 +7,8 @@
 
 PACKAGES := cmake g++ make pkg-config libeigen3-dev libpng-dev nlohmann-json3-dev libcli11-dev \
             libgtest-dev libbenchmark-dev librecast-dev liblzf-dev libfreenect-dev \
-            libfreenect-bin libassimp-dev libcairo2-dev libpolyclipping-dev
+            libfreenect-bin libassimp-dev libcairo2-dev libpolyclipping-dev \
+            pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
 JOBS     ?= $(shell nproc 2>/dev/null || echo 2)
 BUILD    ?= build
 ASAN     ?= build-asan
@@ -34,21 +35,21 @@ deps:
 	fi
 
 build: deps
-	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(if $(wildcard /usr/bin/python3),-DPython3_EXECUTABLE=/usr/bin/python3)
 	cmake --build $(BUILD) -j $(JOBS)
 
 # The sanitizer build at -O1 with line tables only: half the compile time of -O2 -g, and stack
 # traces still give file and line.
 build-asan: deps
 	cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
-	  -DDEPTHNAV_SANITIZE=ON -DDEPTHNAV_BUILD_BENCH=OFF
+	  -DDEPTHNAV_SANITIZE=ON -DDEPTHNAV_BUILD_BENCH=OFF -DDEPTHNAV_BUILD_PYTHON=OFF
 	cmake --build $(ASAN) -j $(JOBS)
 
 # libFuzzer (clang): each parser for FUZZ_SECONDS, starting from tests/fuzz/corpus/<target>;
 # new inputs go to $(FUZZ)/corpus/<target>, crashes to $(FUZZ)/crashes/<target>-*.
 fuzz: deps
 	cmake -S . -B $(FUZZ) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
-	  -DDEPTHNAV_FUZZ=ON -DDEPTHNAV_BUILD_TESTS=OFF -DDEPTHNAV_BUILD_BENCH=OFF
+	  -DDEPTHNAV_FUZZ=ON -DDEPTHNAV_BUILD_TESTS=OFF -DDEPTHNAV_BUILD_BENCH=OFF -DDEPTHNAV_BUILD_PYTHON=OFF
 	cmake --build $(FUZZ) -j $(JOBS)
 	@mkdir -p $(FUZZ)/crashes; for t in $(FUZZ_TARGETS); do \
 	  mkdir -p $(FUZZ)/corpus/$$t; echo "== fuzz_$$t ($(FUZZ_SECONDS) s)"; \
