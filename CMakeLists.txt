@@ -106,6 +106,14 @@ set_target_properties(depthnav_cli PROPERTIES OUTPUT_NAME depthnav)
 target_link_libraries(depthnav_cli PRIVATE depthnav CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(depthnav_cli PRIVATE ${DEPTHNAV_WARNINGS})
 
+# The Python module (python/; installed with the rest).
+option(DEPTHNAV_BUILD_PYTHON "Build the Python module (pybind11)" ON)
+if(DEPTHNAV_BUILD_PYTHON)
+  set_target_properties(depthnav PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into a .so
+  enable_testing()
+  add_subdirectory(python)
+endif()
+
 # Install: library, public headers, CLI, a CMake package (find_package(depthnav CONFIG), target
 # depthnav::depthnav) and a pkg-config file (cmake/install.cmake).
 include(cmake/install.cmake)
@@ -124,11 +132,4 @@ if(DEPTHNAV_FUZZ)
     target_link_libraries(fuzz_${target} PRIVATE depthnav)
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   endforeach()
-endif()
-
-option(DEPTHNAV_BUILD_PYTHON "Build the Python module (pybind11)" ON)
-if(DEPTHNAV_BUILD_PYTHON)
-  set_target_properties(depthnav PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into a .so
-  enable_testing()
-  add_subdirectory(python)
 endif()

@@ -47,9 +47,15 @@ gtest_discover_tests(test_fuzz_regressions DISCOVERY_TIMEOUT 120 PROPERTIES TIME
 # The installed package, used by a project outside this tree (CMake package and pkg-config).
 # Not in sanitizer builds: the installed library would need the consumer built with them too.
 if(NOT DEPTHNAV_SANITIZE)
+  set(DEPTHNAV_TEST_PYTHON "")  # also import the installed Python module, when it is built
+  if(DEPTHNAV_BUILD_PYTHON)
+    set(DEPTHNAV_TEST_PYTHON ${Python3_EXECUTABLE})
+  endif()
   add_test(NAME install_consumer
            COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
                    -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
-                   -DCXX=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/install_and_build.cmake)
+                   -DCXX=${CMAKE_CXX_COMPILER} -DPYTHON=${DEPTHNAV_TEST_PYTHON}
+                   -DPYTHON_DIR=${DEPTHNAV_PYTHON_INSTALL_DIR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/install_and_build.cmake)
   set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
 endif()

@@ -1,5 +1,6 @@
 # ctest install_consumer: installs this build into a scratch prefix, then builds and runs
-# tests/consumer against it twice: with find_package(depthnav CONFIG) and with pkg-config.
+# tests/consumer against it twice: with find_package(depthnav CONFIG) and with pkg-config, and
+# imports the installed Python module (-DPYTHON=interpreter -DPYTHON_DIR=its install dir).
 # cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... -DCXX=... -P install_and_build.cmake
 cmake_minimum_required(VERSION 3.25)
 set(prefix ${WORK_DIR}/prefix)
@@ -37,4 +38,11 @@ run("compile with pkg-config" ${CXX} -O1 ${SOURCE_DIR}/tests/consumer/consumer.c
     ${WORK_DIR}/consumer_pc ${flags})
 run("run the consumer (pkg-config)" ${WORK_DIR}/consumer_pc)
 message(STATUS "${last_output}")
+
+# The Python module, importable from the installed tree alone.
+if(PYTHON)
+  set(ENV{PYTHONPATH} ${prefix}/${PYTHON_DIR})
+  run("import the installed Python module" ${PYTHON} -c
+      "import depthnav, sys; f = depthnav.synth('table'); m = depthnav.build(f['depth'], f['intrinsics']); sys.exit(0 if depthnav.__file__.startswith('${prefix}') and len(m.polygons) > 0 else 1)")
+endif()
 file(REMOVE_RECURSE ${WORK_DIR})
