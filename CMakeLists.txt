@@ -48,6 +48,8 @@ add_library(depthnav
   src/error.cpp
   src/io/atomic_file.cpp
   src/io/png_depth.cpp
+  src/io/pgm_depth.cpp
+  src/io/pose_text.cpp
   src/io/camera_json.cpp
   src/io/navmesh_json.cpp
   src/io/obj_out.cpp
@@ -111,7 +113,8 @@ if(DEPTHNAV_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 if(DEPTHNAV_FUZZ)
-  foreach(target png_depth pcd obj_mesh ply_mesh tum_lists fakenect_dump navmesh_json)
+  foreach(target png_depth pcd obj_mesh ply_mesh tum_lists fakenect_dump navmesh_json
+                 pgm_depth pose_text intrinsics_txt threedmatch_folder)
     add_executable(fuzz_${target} tests/fuzz/fuzz_main.cpp tests/fuzz/fuzz_targets.cpp)
     target_compile_definitions(fuzz_${target} PRIVATE FUZZ_TARGET=${target})
     target_link_libraries(fuzz_${target} PRIVATE depthnav)

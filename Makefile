@@ -13,7 +13,8 @@ DEMO_OUT ?= demo-out
 
 FUZZ       ?= build-fuzz
 FUZZ_SECONDS ?= 60
-FUZZ_TARGETS := png_depth pcd obj_mesh ply_mesh tum_lists fakenect_dump navmesh_json
+FUZZ_TARGETS := png_depth pcd obj_mesh ply_mesh tum_lists fakenect_dump navmesh_json \
+                pgm_depth pose_text intrinsics_txt threedmatch_folder
 
 .PHONY: demo test deps build build-asan bench fuzz format clean
 

@@ -3,6 +3,8 @@
 #include <png.h>
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
@@ -34,6 +36,28 @@ void write_png(const std::string& path, int width, int height, int bit_depth, in
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
   std::fclose(f);
+}
+
+std::string pgm16(int width, int height, const std::vector<uint16_t>& samples, bool little_endian,
+                  const std::string& header) {
+  std::string out =
+      header.empty() ? "P5\n" + std::to_string(width) + " " + std::to_string(height) + "\n65535\n"
+                     : header;
+  for (const uint16_t v : samples) {
+    const char hi = static_cast<char>(v >> 8), lo = static_cast<char>(v & 0xff);
+    out.push_back(little_endian ? lo : hi);
+    out.push_back(little_endian ? hi : lo);
+  }
+  return out;
+}
+
+std::vector<uint16_t> depth_samples(const DepthImage& depth, double depth_scale) {
+  std::vector<uint16_t> out(depth.depth.size());
+  for (size_t i = 0; i < out.size(); ++i) {
+    const double v = std::round(static_cast<double>(depth.depth[i]) * depth_scale);
+    out[i] = static_cast<uint16_t>(std::clamp(v, 0.0, 65535.0));
+  }
+  return out;
 }
 
 std::string shared_data(const std::string& relative) {

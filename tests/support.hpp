@@ -1,5 +1,6 @@
 // Helpers shared by the tests.
 #pragma once
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,14 @@ std::string temp_dir(const std::string& name);
 
 // Writes a PNG of any bit depth / colour type (for malformed-input tests).
 void write_png(const std::string& path, int width, int height, int bit_depth, int color_type);
+
+// The bytes of a binary 16-bit PGM ("P5"): `header` (default "P5\nW H\n65535\n") then the samples,
+// big-endian as Netpbm defines them, or little-endian (NYU Depth v2's files).
+std::string pgm16(int width, int height, const std::vector<uint16_t>& samples,
+                  bool little_endian = false, const std::string& header = "");
+
+// The samples of a depth image at depth_scale units per metre (rounded), for writing PGMs.
+std::vector<uint16_t> depth_samples(const DepthImage& depth, double depth_scale);
 
 // The shared data folder, or "" when it is absent (tests then skip).
 std::string shared_data(const std::string& relative);

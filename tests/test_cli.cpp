@@ -3,9 +3,13 @@
 #include <gtest/gtest.h>
 #include <png.h>
 
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "depthnav/io.hpp"
 #include "support.hpp"
@@ -317,3 +321,243 @@ TEST_F(Cli, BenchRunsOnTheUsersFrame) {
   EXPECT_GE(input["recast"]["polygons"].get<int>(), 1);
   expect_bad("bench --input " + path("missing.png") + " --runs 1", "missing.png");
 }
+
+TEST_F(Cli, PgmDepthBuildsLikeThePng) {
+  make_table("t.png");
+  const DepthImage d = load_depth_png(path("t.png"), 1000.0);
+  std::ofstream(path("t.pgm"), std::ios::binary)
+      << test::pgm16(d.width, d.height, test::depth_samples(d, 1000.0), false,
+                     "P5\n# depthnav test\n640 480\n65535\n");
+  ASSERT_EQ(depthnav("build " + path("t.png") + " --reproducible -q -o " + path("png.json")), 0)
+      << output_;
+  ASSERT_EQ(depthnav("build " + path("t.pgm") + " --reproducible -q -o " + path("pgm.json")), 0)
+      << output_;
+  const nlohmann::json a = nlohmann::json::parse(read_file(path("png.json")));
+  const nlohmann::json b = nlohmann::json::parse(read_file(path("pgm.json")));
+  EXPECT_EQ(a["polygons"], b["polygons"]);
+  EXPECT_EQ(a["vertices"], b["vertices"]);
+  EXPECT_EQ(b["params"]["input_kind"], "depth-pgm");
+  EXPECT_FALSE(b["params"].contains("depth_encoding"));  // plain: as before
+  // SUN3D's rotated bits through the CLI: the same navmesh as the plain frame.
+  std::vector<uint16_t> rotated = test::depth_samples(d, 1000.0);
+  for (uint16_t& v : rotated) v = static_cast<uint16_t>((v << 3) | (v >> 13));
+  std::ofstream(path("sun3d.pgm"), std::ios::binary) << test::pgm16(640, 480, rotated);
+  ASSERT_EQ(depthnav("build " + path("sun3d.pgm") +
+                     " --depth-encoding sun3d --reproducible -q -o " + path("sun3d.json")),
+            0)
+      << output_;
+  const nlohmann::json c = nlohmann::json::parse(read_file(path("sun3d.json")));
+  EXPECT_EQ(c["polygons"], a["polygons"]);
+  EXPECT_EQ(c["params"]["depth_encoding"], "sun3d");
+  // render --depth reads the build's encoding back.
+  ASSERT_EQ(depthnav("render " + path("sun3d.json") + " --depth " + path("sun3d.pgm") + " -o " +
+                     path("view.png")),
+            0)
+      << output_;
+}
+
+TEST_F(Cli, MalformedDepthAndPoseFiles) {
+  make_table("t.png");
+  const std::string base = "build " + path("t.png") + " -o " + path("out.json") + " ";
+  const std::vector<uint16_t> v(640 * 480, 1500);
+  const std::string pgm = test::pgm16(640, 480, v);
+  std::ofstream(path("trunc.pgm"), std::ios::binary) << pgm.substr(0, pgm.size() / 2);
+  expect_bad("build " + path("trunc.pgm") + " -o " + path("out.json"), "trunc.pgm: truncated PGM");
+  std::ofstream(path("gray8.pgm"), std::ios::binary) << "P5 640 480 255\n"
+                                                     << std::string(640 * 480, '\x20');
+  expect_bad("build " + path("gray8.pgm") + " -o " + path("out.json"), "gray8.pgm: 8-bit PGM");
+  std::ofstream(path("maxval.pgm"), std::ios::binary)
+      << test::pgm16(640, 480, v, false, "P5 640 480 0\n");
+  expect_bad("build " + path("maxval.pgm") + " -o " + path("out.json"), "maxval.pgm: PGM maxval 0");
+  std::ofstream(path("ascii.pgm")) << "P2 2 1 65535\n1 2\n";
+  expect_bad("build " + path("ascii.pgm") + " -o " + path("out.json"), "ascii.pgm: ASCII PGM");
+  expect_bad(base + "--depth-encoding kinect", "--depth-encoding");
+  expect_bad(base + "--depth-encoding nyu --depth-scale 1000", "--depth-scale");
+  // Poses: each malformed form names its file.
+  std::ofstream(path("zero.txt")) << "1 2 3 0 0 0 0\n";
+  expect_bad(base + "--pose " + path("zero.txt"), "zero.txt: line 1: the quaternion");
+  std::ofstream(path("scaled.pose.txt")) << "2 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
+  expect_bad(base + "--pose " + path("scaled.pose.txt"), "scaled.pose.txt: pose rotation");
+  std::ofstream(path("word.txt")) << "1 0 0 x\n";
+  expect_bad(base + "--pose " + path("word.txt"), "word.txt: line 1: 'x' is not a number");
+  std::ofstream(path("traj.log")) << "0 0 1\n1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
+  expect_bad(base + "--pose " + path("traj.log") + " --pose-frame 1",
+             "traj.log: --pose-frame 1 is out of range");
+  expect_bad(base + "--pose-frame 1", "--pose-frame: needs --pose");
+  std::ofstream(path("k.txt")) << "525 0 319.5\n0 525 239.5\n0 0 0\n";
+  expect_bad(base + "--intrinsics " + path("k.txt"), "k.txt: not a camera matrix");
+}
+
+TEST_F(Cli, PoseTextFormatsBuildInTheWorldFrame) {
+  make_table("t.png");
+  // The ground truth pose as a 4x4 text matrix, a TUM line and the second block of a .log: the
+  // same navmesh as from the JSON.
+  const nlohmann::json gt = nlohmann::json::parse(read_file(path("t.png.gt.json")));
+  Mat4d m;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m(r, c) = gt["camera_to_world"][r][c].get<double>();
+  std::ostringstream rows;
+  rows.precision(17);
+  for (int r = 0; r < 4; ++r)
+    rows << m(r, 0) << " " << m(r, 1) << " " << m(r, 2) << " " << m(r, 3) << "\n";
+  std::ofstream(path("pose.txt")) << rows.str();
+  std::ofstream(path("traj.log")) << "0 0 2\n1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n1 1 2\n"
+                                  << rows.str();
+  const Eigen::Quaterniond q(Eigen::Matrix3d(m.block<3, 3>(0, 0)));
+  std::ostringstream tum;
+  tum.precision(17);
+  tum << "# timestamp tx ty tz qx qy qz qw\n0.5 " << m(0, 3) << " " << m(1, 3) << " " << m(2, 3)
+      << " " << q.x() << " " << q.y() << " " << q.z() << " " << q.w() << "\n";
+  std::ofstream(path("pose.tum")) << tum.str();
+  const std::string base = "build " + path("t.png") + " --reproducible -q --up 0,0,1 ";
+  ASSERT_EQ(depthnav(base + "--pose " + path("t.png.gt.json") + " -o " + path("json.json")), 0)
+      << output_;
+  const nlohmann::json want = nlohmann::json::parse(read_file(path("json.json")));
+  for (const std::string pose : {"pose.txt", "traj.log --pose-frame 1", "pose.tum"}) {
+    ASSERT_EQ(depthnav(base + "--pose " + path(pose) + " -o " + path("p.json")), 0) << output_;
+    const nlohmann::json got = nlohmann::json::parse(read_file(path("p.json")));
+    EXPECT_EQ(got["frame"], "world") << pose;
+    EXPECT_EQ(got["polygons"].size(), want["polygons"].size()) << pose;
+    EXPECT_NEAR(got["vertices"][0][0].get<double>(), want["vertices"][0][0].get<double>(), 1e-5)
+        << pose;
+  }
+}
+
+// Every numeric option of every subcommand: NaN, an infinity and an out-of-range value are each
+// an error naming the option (exit 2, one "depthnav: error:" line), never a silent default.
+struct NumericOptions {
+  const char* name;
+  const char* command;  // the subcommand and its other arguments (the fixture's files: $D)
+  // Each option with an out-of-range value ("" when every finite value is valid).
+  std::vector<std::pair<const char*, const char*>> options;
+};
+
+class CliNumericOptions : public ::testing::TestWithParam<NumericOptions> {
+ protected:
+  void SetUp() override { dir_ = test::temp_dir(std::string("numeric_") + GetParam().name); }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  // A small frame with its intrinsics and pose, and a navmesh, made only for the commands that
+  // name them: each case fails its check before any real work.
+  void make_inputs(const std::string& command) {
+    std::string out;
+    if (command.find("$D/t.png") == std::string::npos &&
+        command.find("$D/nav.json") == std::string::npos)
+      return;
+    std::ofstream(dir_ + "/k.json")
+        << R"({"width": 160, "height": 120, "fx": 131.25, "fy": 131.25, "cx": 79.5, "cy": 59.5})";
+    ASSERT_EQ(test::run(kCli + " synth table --width 160 --height 120 -o " + dir_ + "/t.png" +
+                            " --ground-truth " + dir_ + "/gt.json",
+                        out),
+              0)
+        << out;
+    if (command.find("$D/nav.json") == std::string::npos) return;
+    ASSERT_EQ(test::run(kCli + " build " + dir_ + "/t.png --intrinsics " + dir_ +
+                            "/k.json --pose " + dir_ + "/gt.json -q -o " + dir_ + "/nav.json",
+                        out),
+              0)
+        << out;
+  }
+  std::string dir_;
+};
+
+TEST_P(CliNumericOptions, NanInfinityAndOutOfRangeAreErrors) {
+  std::string command = GetParam().command;
+  make_inputs(command);
+  for (size_t at; (at = command.find("$D")) != std::string::npos;) command.replace(at, 2, dir_);
+  for (const auto& [option, out_of_range] : GetParam().options) {
+    std::vector<std::string> values = {"nan", "inf"};
+    if (*out_of_range) values.push_back(out_of_range);
+    for (const std::string& value : values) {
+      std::string out;
+      const std::string args = command + " " + option + " " + value;
+      EXPECT_EQ(test::run(kCli + " " + args, out), 2) << args << "\n" << out;
+      EXPECT_EQ(out.rfind("depthnav: error: ", 0), 0u) << args << "\n" << out;
+      EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << args << "\n" << out;
+      EXPECT_NE(out.find(option), std::string::npos) << args << "\n" << out;
+    }
+  }
+}
+
+constexpr const char* kBuild = "build $D/t.png -o $D/out.json --intrinsics $D/k.json";
+
+INSTANTIATE_TEST_SUITE_P(
+    AllSubcommands, CliNumericOptions,
+    ::testing::Values(
+        NumericOptions{"build_input",
+                       kBuild,
+                       {{"--fx", "0"},
+                        {"--fy", "-1"},
+                        {"--cx", ""},
+                        {"--cy", ""},
+                        {"--depth-scale", "0"},
+                        {"--weld", "-1"},
+                        {"--repeat", "0"},
+                        {"--frame", "-1"},
+                        {"--timestamp", ""},
+                        {"--cell-size-px", "2"},
+                        {"--plane-noise", "0"},
+                        {"--min-region-cells", "0"},
+                        {"--disparity-step", "-1"},
+                        {"--max-verts-per-poly", "2"},
+                        {"--max-simplification-error", "-1"},
+                        {"--region-angle", "-1"}}},
+        NumericOptions{"build_posed",
+                       "build $D/t.png -o $D/out.json --intrinsics $D/k.json --pose $D/gt.json",
+                       {{"--pose-frame", "-1"}}},
+        NumericOptions{"build_method",
+                       kBuild,
+                       {{"--phi-test", "-5"},
+                        {"--phi-obstacle", "500"},
+                        {"--unify-index", "0"},
+                        {"--convex-tolerance", "-1"},
+                        {"--max-plane-error", "-1"},
+                        {"--min-component-area", "-1"},
+                        {"--agent-height", "-1"},
+                        {"--agent-radius", "-1"},
+                        {"--step-height", "-1"},
+                        {"--max-slope", "91"},
+                        {"--filter-radius", "-1"},
+                        {"--filter-sigma-space", "0"},
+                        {"--filter-sigma-depth", "0"},
+                        {"--max-depth-jump", "-0.1"},
+                        {"--min-depth", "-1"},
+                        {"--max-depth", "-1"}}},
+        NumericOptions{"synth",
+                       "synth table -o $D/s.png",
+                       {{"--camera-height", "100"},
+                        {"--pitch", "120"},
+                        {"--roll", "500"},
+                        {"--yaw", "1000"},
+                        {"--interval", "0"},
+                        {"--frames", "0"},
+                        {"--depth-scale", "0"},
+                        {"--width", "1"},
+                        {"--height", "1"},
+                        {"--seed", "-1"}}},
+        NumericOptions{"path", "path $D/nav.json --from 0,0,0 --to 1,1,1", {{"--snap", "-1"}}},
+        NumericOptions{"render",
+                       "render $D/nav.json --top $D/top.png",
+                       {{"--top-width", "10"}, {"--snap", "-1"}}},
+        NumericOptions{
+            "live", "live", {{"--timeout", "0"}, {"--frames", "-1"}, {"--device", "-1"}}},
+        NumericOptions{"bench",
+                       "bench --input $D/t.png --intrinsics $D/k.json --runs 1 --queries 5 "
+                       "--no-memory --no-floor --methods planes -o $D/bench.json",
+                       {{"--runs", "0"},
+                        {"--queries", "-1"},
+                        {"--seed", "-1"},
+                        {"--cell-size", "0"},
+                        {"--depth-scale", "-1"},
+                        {"--frame", "-1"},
+                        {"--fx", "0"},
+                        {"--cy", ""},
+                        {"--max-slope", "100"},
+                        {"--agent-radius", "-1"},
+                        {"--agent-height", "-1"},
+                        {"--step-height", "-1"}}}),
+    [](const ::testing::TestParamInfo<NumericOptions>& info) {
+      return std::string(info.param.name);
+    });

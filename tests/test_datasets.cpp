@@ -1,9 +1,11 @@
-// Recorded sequences: TUM RGB-D folders (with interpolated ground truth), 7-Scenes folders and
-// libfreenect record dumps, made by the tests from synthetic frames (checked against the truth)
-// and read from ../shared/data when present.
+// Recorded sequences: TUM RGB-D folders (with interpolated ground truth), 7-Scenes and 3DMatch /
+// SUN3D folders and libfreenect record dumps, made by the tests from synthetic frames (checked
+// against the truth) and read from ../shared/data when present.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -213,6 +215,8 @@ TEST(Datasets, SharedRecordings) {
   EXPECT_EQ(t.depth_scale, 5000.0);
   FrameSelector which;
   which.index = 150;
+  // tsdf-fusion's copy of 7-Scenes has 3DMatch's layout (camera-intrinsics.txt).
+  EXPECT_EQ(detect_dataset(seven), DatasetKind::k3DMatch);
   const DatasetFrame s = load_dataset_frame(seven, which);
   EXPECT_EQ(s.frame_count, 200);
   ASSERT_TRUE(s.camera_to_world && s.up && s.intrinsics);
@@ -227,4 +231,126 @@ TEST(Datasets, SharedRecordings) {
   for (const NavPolygon& q : r.navmesh.polygons) walkable += q.walkable ? q.area : 0;
   EXPECT_GT(walkable, 0.3);  // the kitchen's floor and table, with the gravity file's up
   EXPECT_THROW(camera_preset("fr9"), Error);
+}
+
+namespace {
+
+// 4 rows of 4 numbers, as 3DMatch and 7-Scenes write their frame-N.pose.txt.
+std::string matrix_text(const Mat4d& m) {
+  std::string out;
+  char buf[64];
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      std::snprintf(buf, sizeof buf, "%.17g%s", m(r, c), c == 3 ? "\n" : " ");
+      out += buf;
+    }
+  }
+  return out;
+}
+
+// A 3DMatch / SUN3D sequence of two synthetic 320x240 table frames (yaw 0 and 10 degrees):
+// frame-NNNNNN.depth.png (mm, or SUN3D's rotated bits), .pose.txt, camera-intrinsics.txt and
+// gravity-direction.txt (the synthetic world is Z up).
+std::vector<SynthFrame> make_3dmatch(const fs::path& dir, bool sun3d) {
+  fs::create_directories(dir);
+  std::vector<SynthFrame> frames;
+  for (int i = 0; i < 2; ++i) {
+    SynthConfig s;
+    s.yaw_deg = 10.0 * i;
+    s.intrinsics = {320, 240, 262.5, 262.5, 159.5, 119.5};
+    frames.push_back(render_scene(s));
+    DepthImage stored = frames.back().depth;
+    for (float& z : stored.depth) {
+      const auto mm = static_cast<uint16_t>(std::lround(z * 1000.0f));
+      const uint16_t v = sun3d ? static_cast<uint16_t>((mm << 3) | (mm >> 13)) : mm;
+      z = static_cast<float>(v) / 1000.0f;  // encode_depth_png writes round(z * 1000) = v
+    }
+    char name[64];
+    std::snprintf(name, sizeof name, "frame-%06d", i);
+    write_text(dir / (std::string(name) + ".depth.png"), encode_depth_png(stored, 1000.0));
+    write_text(dir / (std::string(name) + ".pose.txt"), matrix_text(frames.back().camera_to_world));
+  }
+  write_text(dir / "camera-intrinsics.txt", "262.5 0 159.5\n0 262.5 119.5\n0 0 1\n");
+  write_text(dir / "gravity-direction.txt", "0 0 -1\n");
+  return frames;
+}
+
+}  // namespace
+
+TEST(Datasets, ThreeDMatchFolderWithItsIntrinsics) {
+  for (const bool sun3d : {false, true}) {
+    SCOPED_TRACE(sun3d ? "sun3d" : "plain");
+    const fs::path dir = test::temp_dir(sun3d ? "sun3d_folder" : "3dmatch_folder");
+    const std::vector<SynthFrame> frames = make_3dmatch(dir, sun3d);
+    EXPECT_EQ(detect_dataset(dir.string()), DatasetKind::k3DMatch);
+    EXPECT_STREQ(dataset_kind_name(DatasetKind::k3DMatch), "3dmatch");
+    const DepthEncoding encoding = sun3d ? DepthEncoding::kSun3d : DepthEncoding::kPlain;
+    FrameSelector which;
+    which.index = 1;
+    const DatasetFrame f = load_dataset_frame(dir.string(), which, 0, encoding);
+    EXPECT_EQ(f.kind, DatasetKind::k3DMatch);
+    EXPECT_EQ(f.frame_count, 2);
+    EXPECT_EQ(f.index, 1);
+    EXPECT_EQ(f.encoding, encoding);
+    ASSERT_TRUE(f.intrinsics && f.camera_to_world && f.up);
+    EXPECT_EQ(f.intrinsics->width, 320);
+    EXPECT_EQ(f.intrinsics->fx, 262.5);
+    EXPECT_EQ(f.intrinsics->cy, 119.5);
+    EXPECT_TRUE(f.camera_to_world->isApprox(frames[1].camera_to_world, 1e-12));
+    EXPECT_TRUE(f.up->isApprox(Vec3d::UnitZ()));
+    for (size_t i = 0; i < f.depth.depth.size(); i += 101) {
+      EXPECT_NEAR(f.depth.depth[i], frames[1].depth.depth[i], 0.0006) << i;
+    }
+    // The CLI builds it with the folder's intrinsics (the image is not the Kinect's 640x480),
+    // pose and up, and records the encoding.
+    std::string out;
+    const std::string cli = std::string(DEPTHNAV_CLI) + " build " + dir.string() +
+                            " --frame 1 -o " + (dir / "nav.json").string() +
+                            (sun3d ? " --depth-encoding sun3d" : "");
+    ASSERT_EQ(test::run(cli, out), 0) << out;
+    EXPECT_NE(out.find("3dmatch frame 1 of 2"), std::string::npos) << out;
+    const std::string json = read_file((dir / "nav.json").string());
+    EXPECT_NE(json.find("\"input_kind\":\"3dmatch\""), std::string::npos);
+    EXPECT_NE(json.find("\"fx\":262.5"), std::string::npos);
+    EXPECT_EQ(json.find("\"depth_encoding\":\"sun3d\"") != std::string::npos, sun3d);
+    BuildConfig c;
+    c.camera.intrinsics = *f.intrinsics;
+    c.camera.intrinsics_from_user = true;
+    c.camera.camera_to_world = f.camera_to_world;
+    c.connect.up = f.up;
+    EXPECT_GT(table_top_walkable_area(build_from_depth(f.depth, c)), 0.4);
+  }
+}
+
+TEST(Datasets, ThreeDMatchFolderErrors) {
+  const fs::path dir = test::temp_dir("3dmatch_bad");
+  make_3dmatch(dir, false);
+  std::string out;
+  const auto expect_cli_error = [&](const std::string& args, const std::string& mention) {
+    EXPECT_EQ(test::run(std::string(DEPTHNAV_CLI) + " build " + dir.string() + " -o " +
+                            (dir / "x.json").string() + " " + args,
+                        out),
+              2)
+        << out;
+    EXPECT_EQ(out.rfind("depthnav: error: ", 0), 0u) << out;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+    EXPECT_NE(out.find(mention), std::string::npos) << out;
+    EXPECT_FALSE(fs::exists(dir / "x.json"));
+  };
+  expect_cli_error("--frame 2", "--frame: 2 is out of range");
+  expect_cli_error("--timestamp 1", "--timestamp");
+  expect_cli_error("--depth-encoding blob", "--depth-encoding");
+  write_text(dir / "frame-000001.pose.txt", "1 0 0 0\n0 1 0 0\n0 0 1 0\n");
+  expect_cli_error("--frame 1", "frame-000001.pose.txt: a 4x4 pose matrix needs 4 rows");
+  write_text(dir / "frame-000001.pose.txt", "2 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
+  expect_cli_error("--frame 1", "frame-000001.pose.txt: pose rotation is not");
+  write_text(dir / "camera-intrinsics.txt", "262.5 0 159.5\n0 262.5 119.5\n");
+  expect_cli_error("", "camera-intrinsics.txt: a 3x3 camera matrix needs 3 rows");
+  write_text(dir / "camera-intrinsics.txt", "262.5 0 159.5\n0 262.5 119.5\n0 0 1\n");
+  write_text(dir / "frame-000000.depth.png", "P5 1 1 255\nx");
+  expect_cli_error("", "frame-000000.depth.png: 8-bit PGM");
+  // The fakenect dump's disparity has its own conversion: an encoding is an error there.
+  const fs::path dump = test::temp_dir("fakenect_encoding");
+  write_fakenect_dump(dump.string(), {render_scene(SynthConfig{}).depth}, Vec3d::UnitZ(), 0.1);
+  EXPECT_THROW(load_dataset_frame(dump.string(), {}, 0, DepthEncoding::kSun3d), Error);
 }

@@ -15,8 +15,11 @@ TEST(FuzzRegressions, EveryCorpusInputEndsCleanly) {
   size_t inputs = 0;
   for (const auto& t : depthnav::fuzz::targets()) {
     const fs::path dir = corpus / t.name;
+    EXPECT_TRUE(fs::is_directory(dir)) << "no seed corpus for fuzz target " << t.name;
     if (!fs::is_directory(dir)) continue;
+    size_t seeds = 0;
     for (const auto& e : fs::directory_iterator(dir)) {
+      ++seeds;
       std::ifstream in(e.path(), std::ios::binary);
       std::stringstream s;
       s << in.rdbuf();
@@ -25,6 +28,7 @@ TEST(FuzzRegressions, EveryCorpusInputEndsCleanly) {
       EXPECT_NO_THROW(t.run(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()));
       ++inputs;
     }
+    EXPECT_GT(seeds, 0u) << "empty seed corpus for fuzz target " << t.name;
   }
   EXPECT_GT(inputs, 6u);  // at least a seed per target
 }

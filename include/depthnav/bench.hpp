@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "depthnav/io.hpp"
 #include "depthnav/types.hpp"
 
 namespace depthnav {
@@ -36,7 +37,8 @@ struct BenchConfig {
   // camera (default: the Kinect v1 intrinsics, or the dataset's), pose and up; replaces `inputs`.
   std::string input;
   int64_t input_frame = -1;
-  double input_depth_scale = 0;  // PNG units per metre; 0 = 1000 (or the dataset's)
+  double input_depth_scale = 0;  // PNG units per metre; 0 = 1000 (or the dataset's) [Limit: >= 0]
+  DepthEncoding input_depth_encoding = DepthEncoding::kPlain;  // of the --input frame
   std::optional<Intrinsics> input_intrinsics;
   std::optional<Mat4d> input_pose;
   std::optional<Vec3d> input_up;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "depthnav/io.hpp"
 #include "depthnav/types.hpp"
 
 namespace depthnav {
@@ -14,6 +15,8 @@ enum class DatasetKind {
   kTum,          // depth.txt (+ groundtruth.txt), depth/*.png at 5000 units per metre
   kSevenScenes,  // frame-NNNNNN.depth.png (mm) + frame-NNNNNN.pose.txt (camera-to-world 4x4)
   kFakenect,     // INDEX.txt + d-*.pgm (raw 11-bit disparity, little-endian) + a-*.dump
+  k3DMatch,      // 3DMatch / SUN3D sequence: the 7-Scenes frame files + camera-intrinsics.txt
+                 // (3x3 K); depth in mm, plain (3DMatch's release) or sun3d (SUN3D raw)
 };
 const char* dataset_kind_name(DatasetKind kind);
 
@@ -26,35 +29,44 @@ struct FrameSelector {
 
 struct DatasetFrame {
   DatasetKind kind = DatasetKind::kTum;
-  DepthImage depth;                      // [m], 0 = no reading
-  std::string depth_file;                // the file it came from
-  double timestamp = 0;                  // [s] (TUM, fakenect); the frame index for 7-Scenes
-  int64_t index = 0;                     // which frame of the sequence
-  int64_t frame_count = 0;               // frames in the sequence
-  double depth_scale = 0;                // units per metre of the PNG, 0 for raw disparity
-  std::optional<Mat4d> camera_to_world;  // TUM ground truth (interpolated), 7-Scenes pose
+  DepthImage depth;         // [m], 0 = no reading
+  std::string depth_file;   // the file it came from
+  double timestamp = 0;     // [s] (TUM, fakenect); the frame index for 7-Scenes
+  int64_t index = 0;        // which frame of the sequence
+  int64_t frame_count = 0;  // frames in the sequence
+  double depth_scale = 0;   // units per metre of the PNG, 0 for raw disparity
+  DepthEncoding encoding = DepthEncoding::kPlain;  // how its samples became metres
+  std::optional<Mat4d> camera_to_world;            // TUM ground truth (interpolated), 7-Scenes pose
   std::optional<Vec3d> up;  // world up when the dataset says (7-Scenes gravity file; fakenect
                             // accelerometer, in the camera frame)
-  std::optional<Intrinsics> intrinsics;  // the dataset's own (7-Scenes; kinect-depth for fakenect)
+  std::optional<Intrinsics> intrinsics;  // the dataset's own (7-Scenes, 3DMatch's
+                                         // camera-intrinsics.txt; kinect-depth for fakenect)
   std::string note;                      // what was assumed, one line (empty if nothing)
 };
 
-// Recognises the folder's layout; throws Error naming the folder if it is none of them.
+// Recognises the folder's layout: depth.txt (TUM), INDEX.txt (fakenect), frame-000000.depth.png
+// with camera-intrinsics.txt (3DMatch) or without (7-Scenes); throws Error naming the folder if
+// it is none of them.
 DatasetKind detect_dataset(const std::string& dir);
 
 // Loads one depth frame with its pose and up vector where the dataset has them. TUM poses are
 // interpolated to the depth timestamp (linear translation, slerp rotation; ground truth lines are
 // "timestamp tx ty tz qx qy qz qw"); a frame outside the ground truth gets no pose (see note).
-// `depth_scale` > 0 overrides the dataset's PNG scale. Raw Kinect disparity d becomes depth
+// `depth_scale` > 0 overrides the dataset's PNG scale; `encoding` decodes the depth images of
+// TUM, 7-Scenes and 3DMatch folders (PNG or PGM; e.g. sun3d for SUN3D's raw frames; fakenect
+// dumps take plain only). 7-Scenes and 3DMatch poses are 4x4 text matrices (load_pose), checked
+// rigid. Raw Kinect disparity d becomes depth
 // 1 / (d * -0.0030711016 + 3.3309495161) m (Burrus' fit; 2047 and values beyond the fit's range
 // are no reading). Throws Error naming the file on every malformed, missing or truncated input.
 DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& which,
-                                double depth_scale = 0);
+                                double depth_scale = 0,
+                                DepthEncoding encoding = DepthEncoding::kPlain);
 
 // Depth camera intrinsics presets (640x480): fr1, fr2, fr3 (TUM's published calibrations),
 // kinect (the ROS default 525, 525, 319.5, 239.5, for depth registered to colour), kinect-depth
 // (585, 585, 319.5, 239.5: a typical Kinect v1 depth camera, for raw depth: fakenect dumps and
-// depthnav live) and 7scenes (585, 585, 320, 240).
+// depthnav live), 7scenes (585, 585, 320, 240) and nyu (NYU Depth v2's depth camera: 582.62448,
+// 582.69103, 313.04476, 238.44390).
 Intrinsics camera_preset(const std::string& name);
 
 // Raw 11-bit Kinect disparity to metres (0 for no reading).

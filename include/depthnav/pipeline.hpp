@@ -137,11 +137,14 @@ struct InputInfo {
   InputInfo(std::string path_, std::string kind_ = "depth-png", double depth_scale_ = 1000.0)
       : path(std::move(path_)), kind(std::move(kind_)), depth_scale(depth_scale_) {}
   std::string path;
-  std::string kind = "depth-png";  // or tum, 7scenes, fakenect (a dataset folder)
+  std::string kind = "depth-png";  // or depth-pgm, tum, 7scenes, 3dmatch, fakenect (a folder)
   double depth_scale = 1000.0;     // 0 for raw Kinect disparity
-  std::string frame_file;          // datasets: the depth file of the frame
-  int64_t frame = -1;              // datasets: its index
-  double timestamp = 0;            // datasets: its timestamp [s]
+  // How the depth samples became metres; params.depth_encoding records it unless plain (so that
+  // plain builds write what they always wrote).
+  DepthEncoding depth_encoding = DepthEncoding::kPlain;
+  std::string frame_file;  // datasets: the depth file of the frame
+  int64_t frame = -1;      // datasets: its index
+  double timestamp = 0;    // datasets: its timestamp [s]
 };
 
 // Serialises a build as navmesh JSON (formats.md, "depthnav-navmesh" version 1), streaming it to
@@ -191,7 +194,8 @@ struct LoadedNavMesh {
   // The camera of the build, from params when recorded there (depthnav build records them).
   std::optional<Intrinsics> intrinsics;
   std::optional<Mat4d> camera_to_world;
-  double depth_scale = 0;  // of its depth PNG, 0 if none
+  double depth_scale = 0;                                // of its depth PNG, 0 if none
+  DepthEncoding depth_encoding = DepthEncoding::kPlain;  // params.depth_encoding (absent: plain)
 };
 // Throws Error("<path>: ...") for an unreadable file, invalid JSON or a file that fails
 // validate_navmesh_json.

@@ -160,7 +160,8 @@ Input user_input(const BenchConfig& b) {
   if (std::filesystem::is_directory(b.input)) {
     FrameSelector which;
     if (b.input_frame >= 0) which.index = b.input_frame;
-    DatasetFrame f = load_dataset_frame(b.input, which, b.input_depth_scale);
+    DatasetFrame f =
+        load_dataset_frame(b.input, which, b.input_depth_scale, b.input_depth_encoding);
     in.depth = std::move(f.depth);
     in.name = b.input + " frame " + std::to_string(f.index);
     if (f.camera_to_world) cam.camera_to_world = f.camera_to_world;
@@ -168,7 +169,8 @@ Input user_input(const BenchConfig& b) {
     if (f.intrinsics) cam.intrinsics = *f.intrinsics, cam.intrinsics_from_user = true;
   } else {
     require(b.input_frame < 0, b.input + ": --frame needs a dataset folder");
-    in.depth = load_depth_png(b.input, b.input_depth_scale > 0 ? b.input_depth_scale : 1000.0);
+    in.depth = load_depth_image(b.input, b.input_depth_scale > 0 ? b.input_depth_scale : 1000.0,
+                                b.input_depth_encoding);
   }
   if (b.input_intrinsics) cam.intrinsics = *b.input_intrinsics, cam.intrinsics_from_user = true;
   if (!cam.intrinsics_from_user) {
@@ -1051,6 +1053,16 @@ std::string machine_line() {
 void validate(const BenchConfig& c) {
   require(c.runs >= 1 && c.runs <= 1000, "--runs: must be in 1..1000");
   require(c.queries >= 0 && c.queries <= 1000000, "--queries: must be in 0..1000000");
+  require(std::isfinite(c.input_depth_scale) && c.input_depth_scale >= 0,
+          "--depth-scale: must be a positive number of units per metre");
+  require(c.input_frame >= -1, "--frame: must be >= 0");
+  if (c.input_intrinsics) {  // before any output: the --input frame's camera
+    const Intrinsics& k = *c.input_intrinsics;
+    require(std::isfinite(k.fx) && k.fx > 0, "--fx: must be finite and > 0");
+    require(std::isfinite(k.fy) && k.fy > 0, "--fy: must be finite and > 0");
+    require(std::isfinite(k.cx), "--cx: must be finite");
+    require(std::isfinite(k.cy), "--cy: must be finite");
+  }
   require(std::isfinite(c.cell_size) && c.cell_size >= 0.002 && c.cell_size <= 1,
           "--cell-size: must be in 0.002..1 m");
   require(std::isfinite(c.agent_radius) && c.agent_radius >= 0 && c.agent_radius < 10,

@@ -5,6 +5,7 @@
 
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
+#include "io/read_internal.hpp"
 
 namespace depthnav {
 namespace {
@@ -65,6 +66,12 @@ Mat4d load_pose_json(const std::string& path) {
       require(std::isfinite(m(r, c)), path + ": pose entries must be finite");
     }
   }
+  detail::require_rigid_pose(m, path);
+  return m;
+}
+
+void detail::require_rigid_pose(const Mat4d& m, const std::string& path) {
+  require(m.allFinite(), path + ": pose entries must be finite");
   const Eigen::Matrix3d rot = m.block<3, 3>(0, 0);
   require((rot * rot.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-3 &&
               rot.determinant() > 0,
@@ -72,7 +79,6 @@ Mat4d load_pose_json(const std::string& path) {
   require(std::abs(m(3, 0)) < 1e-9 && std::abs(m(3, 1)) < 1e-9 && std::abs(m(3, 2)) < 1e-9 &&
               std::abs(m(3, 3) - 1) < 1e-9,
           path + ": pose last row must be [0, 0, 0, 1]");
-  return m;
 }
 
 }  // namespace depthnav

@@ -1,4 +1,4 @@
-// Recorded sequences: TUM RGB-D, 7-Scenes, libfreenect record dumps.
+// Recorded sequences: TUM RGB-D, 7-Scenes, 3DMatch / SUN3D, libfreenect record dumps.
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -149,6 +149,8 @@ const char* dataset_kind_name(DatasetKind kind) {
       return "tum";
     case DatasetKind::kSevenScenes:
       return "7scenes";
+    case DatasetKind::k3DMatch:
+      return "3dmatch";
     default:
       return "fakenect";
   }
@@ -214,8 +216,9 @@ Intrinsics camera_preset(const std::string& name) {
   if (name == "kinect") return {640, 480, 525.0, 525.0, 319.5, 239.5};
   if (name == "7scenes") return {640, 480, 585.0, 585.0, 320.0, 240.0};
   if (name == "kinect-depth") return {640, 480, 585.0, 585.0, 319.5, 239.5};
+  if (name == "nyu") return {640, 480, 582.62448, 582.69103, 313.04476, 238.44390};
   throw Error("--camera: unknown preset '" + name +
-              "' (choose fr1, fr2, fr3, kinect, kinect-depth, 7scenes)");
+              "' (choose fr1, fr2, fr3, kinect, kinect-depth, 7scenes, nyu)");
 }
 
 DatasetKind detect_dataset(const std::string& dir) {
@@ -223,18 +226,25 @@ DatasetKind detect_dataset(const std::string& dir) {
   require(fs::is_directory(d), dir + ": not a folder");
   if (fs::exists(d / "depth.txt")) return DatasetKind::kTum;
   if (fs::exists(d / "INDEX.txt")) return DatasetKind::kFakenect;
-  if (fs::exists(d / "frame-000000.depth.png")) return DatasetKind::kSevenScenes;
+  if (fs::exists(d / "frame-000000.depth.png")) {
+    return fs::exists(d / "camera-intrinsics.txt") ? DatasetKind::k3DMatch
+                                                   : DatasetKind::kSevenScenes;
+  }
   throw Error(dir +
               ": not a dataset folder (expected a TUM depth.txt, a fakenect INDEX.txt or "
-              "7-Scenes frame-000000.depth.png)");
+              "7-Scenes / 3DMatch frame-000000.depth.png)");
 }
 
 DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& which,
-                                double depth_scale) {
+                                double depth_scale, DepthEncoding encoding) {
   require(std::isfinite(depth_scale) && depth_scale >= 0, "--depth-scale: must be finite and > 0");
   const fs::path d(dir);
   DatasetFrame out;
   out.kind = detect_dataset(dir);
+  out.encoding = encoding;
+  require(out.kind != DatasetKind::kFakenect || encoding == DepthEncoding::kPlain,
+          std::string("--depth-encoding: ") + depth_encoding_name(encoding) + ": " + dir +
+              " is a fakenect dump (raw Kinect disparity, converted with its own fit)");
   if (out.kind == DatasetKind::kTum) {
     const std::vector<ListEntry> list = read_tum_list(d / "depth.txt");
     std::vector<double> times;
@@ -245,14 +255,15 @@ DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& whi
     out.timestamp = list[i].t;
     out.depth_file = (d / list[i].rest).string();
     out.depth_scale = depth_scale > 0 ? depth_scale : 5000.0;
-    out.depth = load_depth_png(out.depth_file, out.depth_scale);
+    out.depth = load_depth_image(out.depth_file, out.depth_scale, encoding);
+    if (encoding == DepthEncoding::kNyu) out.depth_scale = 0;
     if (fs::exists(d / "groundtruth.txt")) {
       out.camera_to_world = tum_pose_at(d / "groundtruth.txt", out.timestamp);
       if (!out.camera_to_world) {
         out.note = "groundtruth.txt does not cover this frame's timestamp: camera frame";
       }
     }
-  } else if (out.kind == DatasetKind::kSevenScenes) {
+  } else if (out.kind == DatasetKind::kSevenScenes || out.kind == DatasetKind::k3DMatch) {
     int64_t count = 0;
     char name[64];
     for (;; ++count) {
@@ -261,7 +272,9 @@ DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& whi
     }
     std::vector<double> frames(count);
     for (int64_t k = 0; k < count; ++k) frames[k] = static_cast<double>(k);
-    require(!which.timestamp, "--timestamp: 7-Scenes frames have no timestamps; use --frame");
+    require(!which.timestamp,
+            "--timestamp: 7-Scenes and 3DMatch frames have no timestamps; use "
+            "--frame");
     const size_t i = pick(which, frames, dir);
     out.index = static_cast<int64_t>(i);
     out.frame_count = count;
@@ -269,28 +282,22 @@ DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& whi
     std::snprintf(name, sizeof name, "frame-%06lld", static_cast<long long>(i));
     out.depth_file = (d / (std::string(name) + ".depth.png")).string();
     out.depth_scale = depth_scale > 0 ? depth_scale : 1000.0;
-    out.depth = load_depth_png(out.depth_file, out.depth_scale);
-    // 7-Scenes stores 65535 for "no reading" in some copies.
-    for (float& z : out.depth.depth) {
-      if (z >= 65.0f * 1000.0f / static_cast<float>(out.depth_scale)) z = 0;
+    out.depth = load_depth_image(out.depth_file, out.depth_scale, encoding);
+    if (encoding == DepthEncoding::kNyu) {
+      out.depth_scale = 0;
+    } else {
+      // 7-Scenes stores 65535 for "no reading" in some copies (and 3DMatch's copies of it).
+      for (float& z : out.depth.depth) {
+        if (z >= 65.0f * 1000.0f / static_cast<float>(out.depth_scale)) z = 0;
+      }
     }
     const fs::path pose = d / (std::string(name) + ".pose.txt");
-    if (fs::exists(pose)) {
-      std::ifstream in(pose);
-      Mat4d m;
-      for (int k = 0; k < 16; ++k) in >> m(k / 4, k % 4);
-      require(!in.fail() && m.allFinite(), pose.string() + ": not 4 rows of 4 numbers");
-      out.camera_to_world = m;
-    }
-    out.intrinsics = camera_preset("7scenes");
+    if (fs::exists(pose)) out.camera_to_world = load_pose(pose.string());
+    // 3DMatch: the folder's K, for the frame's size.
     const fs::path k = d / "camera-intrinsics.txt";
-    if (fs::exists(k)) {
-      std::ifstream in(k);
-      double K[9];
-      for (double& x : K) in >> x;
-      require(!in.fail() && K[0] > 0 && K[4] > 0, k.string() + ": not a 3x3 camera matrix");
-      *out.intrinsics = {out.depth.width, out.depth.height, K[0], K[4], K[2], K[5]};
-    }
+    out.intrinsics = fs::exists(k)
+                         ? load_intrinsics_txt(k.string(), out.depth.width, out.depth.height)
+                         : camera_preset("7scenes");
     const fs::path g = d / "gravity-direction.txt";
     if (fs::exists(g)) {
       std::ifstream in(g);

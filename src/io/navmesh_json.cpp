@@ -20,6 +20,9 @@ nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input)
   p["input"] = input.path;
   p["input_kind"] = input.kind;
   p["depth_scale"] = input.depth_scale;
+  if (input.depth_encoding != DepthEncoding::kPlain) {
+    p["depth_encoding"] = depth_encoding_name(input.depth_encoding);
+  }
   if (input.frame >= 0) {
     p["frame"] = input.frame;
     p["frame_file"] = input.frame_file;
@@ -487,6 +490,13 @@ LoadedNavMesh load_navmesh_json(const std::string& path, double tolerance) {
     }
     if (params.contains("depth_scale") && params["depth_scale"].is_number())
       out.depth_scale = params["depth_scale"].get<double>();
+    if (params.contains("depth_encoding") && params["depth_encoding"].is_string()) {
+      try {
+        out.depth_encoding = parse_depth_encoding(params["depth_encoding"].get<std::string>());
+      } catch (const Error&) {
+        throw Error(path + ": params.depth_encoding is not plain, sun3d or nyu");
+      }
+    }
   } catch (const nlohmann::json::exception&) {
     throw Error(path + ": params.intrinsics or params.camera_to_world is malformed");
   }

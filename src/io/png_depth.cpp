@@ -8,6 +8,7 @@
 
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
+#include "io/read_internal.hpp"
 
 namespace depthnav {
 namespace {
@@ -144,10 +145,7 @@ bool encode(const std::vector<uint16_t>& pixels, int width, int height, WriteBuf
 
 }  // namespace
 
-DepthImage load_depth_png(const std::string& path, double depth_scale) {
-  require(std::isfinite(depth_scale) && depth_scale > 0,
-          "--depth-scale: must be a positive number of units per metre");
-  const std::string bytes = read_file(path);
+DepthSamples detail::png_samples_from_bytes(const std::string& bytes, const std::string& path) {
   static const unsigned char kSignature[8] = {137, 80, 78, 71, 13, 10, 26, 10};
   require(bytes.size() >= 8 && std::memcmp(bytes.data(), kSignature, 8) == 0,
           path + ": not a PNG file");
@@ -168,13 +166,17 @@ DepthImage load_depth_png(const std::string& path, double depth_scale) {
     throw Error(path + ": expected a 16-bit greyscale depth PNG, got " +
                 std::to_string(info.bit_depth) + "-bit " + color_type_name(info.color_type));
   }
-  DepthImage depth;
-  depth.width = static_cast<int>(info.width);
-  depth.height = static_cast<int>(info.height);
-  depth.depth.resize(pixels.size());
-  const float inv = static_cast<float>(1.0 / depth_scale);
-  for (size_t i = 0; i < pixels.size(); ++i) depth.depth[i] = pixels[i] * inv;
-  return depth;
+  return {static_cast<int>(info.width), static_cast<int>(info.height), std::move(pixels)};
+}
+
+DepthSamples read_depth_png_samples(const std::string& path) {
+  return detail::png_samples_from_bytes(read_file(path), path);
+}
+
+DepthImage load_depth_png(const std::string& path, double depth_scale) {
+  require(std::isfinite(depth_scale) && depth_scale > 0,
+          "--depth-scale: must be a positive number of units per metre");
+  return decode_depth(read_depth_png_samples(path), DepthEncoding::kPlain, depth_scale);
 }
 
 std::string encode_depth_png(const DepthImage& depth, double depth_scale) {

@@ -104,12 +104,55 @@ void navmesh_json(const uint8_t* data, size_t size) {
   expect_error_or_success([&] { (void)load_navmesh_json(p.string()); });
 }
 
+// A PGM (or anything) through the dispatching reader: big-endian plain, little-endian NYU.
+void pgm_depth(const uint8_t* data, size_t size) {
+  const fs::path p = put("in.pgm", data, size);
+  expect_error_or_success([&] { (void)load_depth_image(p.string(), 1000.0); });
+  expect_error_or_success([&] { (void)load_depth_image(p.string(), 0.0, DepthEncoding::kNyu); });
+  expect_error_or_success(
+      [&] { (void)load_depth_image(p.string(), 1000.0, DepthEncoding::kSun3d); });
+}
+
+// Pose text as a .txt (TUM line, 4x4 matrix, or .log by content) and as a .log, frames 0 and 2.
+void pose_text(const uint8_t* data, size_t size) {
+  const fs::path txt = put("pose.txt", data, size);
+  const fs::path log = put("pose.log", data, size);
+  for (int64_t frame : {0, 2}) {
+    expect_error_or_success([&] { (void)load_pose(txt.string(), frame); });
+    expect_error_or_success([&] { (void)load_pose(log.string(), frame); });
+  }
+}
+
+void intrinsics_txt(const uint8_t* data, size_t size) {
+  const fs::path p = put("camera-intrinsics.txt", data, size);
+  expect_error_or_success([&] { (void)load_intrinsics(p.string(), 640, 480); });
+}
+
+// A 3DMatch folder with a valid 4x4 frame-000000.depth.png: the bytes up to the first NUL are
+// camera-intrinsics.txt, the rest frame-000000.pose.txt; read plain and sun3d.
+void threedmatch_folder(const uint8_t* data, size_t size) {
+  const fs::path dir = scratch() / "3dmatch";
+  fs::create_directories(dir);
+  static const std::string png = encode_depth_png({4, 4, std::vector<float>(16, 1.0f)}, 1000.0);
+  std::ofstream(dir / "frame-000000.depth.png", std::ios::binary) << png;
+  put_split(data, size, dir / "camera-intrinsics.txt", dir / "frame-000000.pose.txt");
+  expect_error_or_success([&] { (void)load_dataset_frame(dir.string(), {}); });
+  expect_error_or_success(
+      [&] { (void)load_dataset_frame(dir.string(), {}, 0, DepthEncoding::kSun3d); });
+}
+
 const std::vector<Named>& targets() {
-  static const std::vector<Named> all = {
-      {"png_depth", png_depth},      {"pcd", pcd},
-      {"obj_mesh", obj_mesh},        {"ply_mesh", ply_mesh},
-      {"tum_lists", tum_lists},      {"fakenect_dump", fakenect_dump},
-      {"navmesh_json", navmesh_json}};
+  static const std::vector<Named> all = {{"png_depth", png_depth},
+                                         {"pcd", pcd},
+                                         {"obj_mesh", obj_mesh},
+                                         {"ply_mesh", ply_mesh},
+                                         {"tum_lists", tum_lists},
+                                         {"fakenect_dump", fakenect_dump},
+                                         {"navmesh_json", navmesh_json},
+                                         {"pgm_depth", pgm_depth},
+                                         {"pose_text", pose_text},
+                                         {"intrinsics_txt", intrinsics_txt},
+                                         {"threedmatch_folder", threedmatch_folder}};
   return all;
 }
 

@@ -20,6 +20,10 @@ void ply_mesh(const uint8_t* data, size_t size);
 void tum_lists(const uint8_t* data, size_t size);
 void fakenect_dump(const uint8_t* data, size_t size);
 void navmesh_json(const uint8_t* data, size_t size);
+void pgm_depth(const uint8_t* data, size_t size);
+void pose_text(const uint8_t* data, size_t size);
+void intrinsics_txt(const uint8_t* data, size_t size);
+void threedmatch_folder(const uint8_t* data, size_t size);
 
 struct Named {
   const char* name;

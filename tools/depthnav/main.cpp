@@ -54,6 +54,13 @@ dn::Vec3d parse_vec3(const std::string& text, const std::string& option) {
   return {values[0], values[1], values[2]};
 }
 
+// For unsigned options: CLI11 would take "-1" as 2^64 - 1.
+const CLI::Validator non_negative_integer(
+    [](const std::string& v) {
+      return v.find('-') == std::string::npos ? std::string() : std::string("must be >= 0");
+    },
+    "");
+
 // Fails early (before any work) when an output cannot be created.
 void check_writable(const std::string& path, const std::string& option) {
   if (path.empty()) return;
@@ -71,8 +78,10 @@ struct BuildArgs {
   std::string detour, ply, graphml, dot, gltf;  // more outputs
   bool gltf_surface = false;
   std::string camera;               // intrinsics preset
-  int64_t frame = -1;               // dataset folders
+  std::optional<int64_t> frame;     // dataset folders
   std::optional<double> timestamp;  // given ones are checked, NaN included
+  std::string depth_encoding = "plain";
+  std::optional<int64_t> pose_frame;  // which pose of a TUM or .log trajectory
   bool depth_scale_given = false;
   double weld = 1e-4;  // meshes
   std::string method;  // empty: planes, or regions for meshes
@@ -105,10 +114,12 @@ void add_agent_options(CLI::App* cmd, double& max_slope, double& radius, double&
 }
 
 void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
-  cmd->add_option("--intrinsics", a.intrinsics, "intrinsics JSON file (formats.md)");
+  cmd->add_option("--intrinsics", a.intrinsics,
+                  "intrinsics JSON file (formats.md) or a 3x3 camera matrix text "
+                  "(camera-intrinsics.txt)");
   cmd->add_option("--camera", a.camera,
                   "intrinsics preset: fr1, fr2, fr3 (TUM), kinect (525, 525, 319.5, 239.5), "
-                  "7scenes");
+                  "kinect-depth, 7scenes, nyu (NYU Depth v2's depth camera)");
   cmd->add_option("--frame", a.frame, "dataset folder: which depth frame (0-based)");
   cmd->add_option("--weld", a.weld, "meshes: merge vertices closer than this [m]")
       ->capture_default_str();
@@ -122,7 +133,15 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
                   "PNG units per metre (1000 = mm, default; 5000 = TUM; a dataset folder sets "
                   "its own)")
       ->each([&a](const std::string&) { a.depth_scale_given = true; });
-  cmd->add_option("--pose", a.pose, "camera-to-world 4x4 JSON; output in the world frame");
+  cmd->add_option("--depth-encoding", a.depth_encoding,
+                  "depth samples: plain (value / depth scale, default), sun3d (SUN3D's circular "
+                  "3-bit shift, then mm) or nyu (NYU Depth v2 raw disparity, little-endian PGM)")
+      ->capture_default_str();
+  cmd->add_option("--pose", a.pose,
+                  "camera-to-world pose: JSON, a TUM line, a 4x4 text matrix or a Redwood .log; "
+                  "output in the world frame");
+  cmd->add_option("--pose-frame", a.pose_frame,
+                  "--pose TUM or .log trajectory: which pose (0-based, default 0)");
   cmd->add_option("--up", a.up,
                   "world up vector X,Y,Z (default: world +Z with --pose, else estimated)");
   cmd->add_option("--method", a.method,
@@ -206,7 +225,7 @@ void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int imag
   dn::CameraConfig& cam = c.camera;
   const bool flags = a.fx.has_value() || a.fy.has_value() || a.cx.has_value() || a.cy.has_value();
   if (!a.intrinsics.empty()) {
-    cam.intrinsics = dn::load_intrinsics_json(a.intrinsics);
+    cam.intrinsics = dn::load_intrinsics(a.intrinsics, image_w, image_h);
     cam.intrinsics_from_user = true;
   } else if (flags) {
     cam.intrinsics.width = image_w;
@@ -231,7 +250,7 @@ void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int imag
                     std::to_string(cam.intrinsics.width) + "x" +
                     std::to_string(cam.intrinsics.height));
   }
-  if (!a.pose.empty()) cam.camera_to_world = dn::load_pose_json(a.pose);
+  if (!a.pose.empty()) cam.camera_to_world = dn::load_pose(a.pose, a.pose_frame.value_or(0));
   if (!a.up.empty()) c.connect.up = parse_vec3(a.up, "--up");
   if (a.components == "edge") {
     c.connect.rule = dn::ComponentRule::kEdge;
@@ -242,7 +261,23 @@ void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int imag
   }
   c.filter.enabled = !a.no_filter;
   if (!a.method.empty()) c.method = dn::parse_method(a.method);
+}
+
+// The numeric build options that the library does not check itself, before any work.
+void check_build_args(const BuildArgs& a) {
   dn::require(a.repeat >= 1 && a.repeat <= 100000, "--repeat: must be in 1..100000");
+  dn::require(std::isfinite(a.weld) && a.weld >= 0 && a.weld < 1,
+              "--weld: must be finite and in 0..1 m");
+  dn::require(!a.depth_scale_given || (std::isfinite(a.depth_scale) && a.depth_scale > 0),
+              "--depth-scale: must be a positive number of units per metre");
+  dn::require(!a.frame || *a.frame >= 0, "--frame: must be >= 0");
+  dn::require(!a.timestamp || std::isfinite(*a.timestamp),
+              "--timestamp: must be a finite time [s]");
+  dn::require(!a.pose_frame || *a.pose_frame >= 0, "--pose-frame: must be >= 0");
+  dn::require(!a.pose_frame || !a.pose.empty(), "--pose-frame: needs --pose FILE");
+  const dn::DepthEncoding e = dn::parse_depth_encoding(a.depth_encoding);
+  dn::require(e != dn::DepthEncoding::kNyu || !a.depth_scale_given,
+              "--depth-scale: not used with --depth-encoding nyu (raw disparity to metres)");
 }
 
 // What a build left out, and why, on stderr (nothing is dropped silently).
@@ -406,6 +441,8 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
   check_writable(a.dot, "--dot");
   check_writable(a.gltf, "--gltf");
   dn::require(!a.gltf_surface || !a.gltf.empty(), "--gltf-surface: needs --gltf FILE.glb");
+  check_build_args(a);
+  const dn::DepthEncoding encoding = dn::parse_depth_encoding(a.depth_encoding);
   auto t = Clock::now();
   dn::DepthImage depth;
   dn::InputInfo in{a.input, "depth-png", a.depth_scale};
@@ -416,16 +453,17 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
     // A recorded sequence: one frame, with its pose, up and intrinsics where the dataset has them
     // (the command-line options override each).
     dn::FrameSelector which;
-    if (a.frame >= 0) which.index = a.frame;
+    if (a.frame) which.index = *a.frame;
     if (a.timestamp) {
       dn::require(std::isfinite(*a.timestamp), "--timestamp: must be a finite time [s]");
       which.timestamp = *a.timestamp;
     }
     dn::require(!(which.index && which.timestamp), "--frame and --timestamp: give one of them");
     dn::DatasetFrame f =
-        dn::load_dataset_frame(a.input, which, a.depth_scale_given ? a.depth_scale : 0);
+        dn::load_dataset_frame(a.input, which, a.depth_scale_given ? a.depth_scale : 0, encoding);
     depth = std::move(f.depth);
     in = dn::InputInfo(a.input, dn::dataset_kind_name(f.kind), f.depth_scale);
+    in.depth_encoding = f.encoding;
     in.frame_file = f.depth_file;
     in.frame = f.index;
     in.timestamp = f.timestamp;
@@ -440,18 +478,22 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
                   note.empty() ? "" : "; ", note.c_str());
     }
   } else {
-    dn::require(a.frame < 0 && !a.timestamp,
+    dn::require(!a.frame && !a.timestamp,
                 a.input + ": --frame and --timestamp need a dataset folder");
     std::string ext = fs::path(a.input).extension().string();
     for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
     if (ext == ".obj" || ext == ".ply" || ext == ".stl" || ext == ".off" || ext == ".gltf" ||
         ext == ".glb" || ext == ".dae" || ext == ".fbx" || ext == ".3ds") {
+      dn::require(encoding == dn::DepthEncoding::kPlain,
+                  "--depth-encoding: " + a.input + " is a mesh, not a depth image");
       surface = dn::load_triangle_mesh(a.input, a.weld);
       in = dn::InputInfo(a.input, "mesh", 0.0);
       c.camera.intrinsics_from_user = true;  // not used
       // Meshes are in world coordinates; OBJ and most game and CAD tools are Y-up.
       if (a.up.empty()) c.connect.up = dn::Vec3d::UnitY();
     } else if (ext == ".pcd") {
+      dn::require(encoding == dn::DepthEncoding::kPlain,
+                  "--depth-encoding: " + a.input + " is a point cloud, not a depth image");
       cloud = dn::load_organized_pcd(a.input);
       in = dn::InputInfo(a.input, "pcd", 0.0);
       // A cloud carries its own geometry: the intrinsics only describe its grid.
@@ -459,7 +501,11 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
       c.camera.intrinsics.height = cloud->height;
       c.camera.intrinsics_from_user = true;
     } else {
-      depth = dn::load_depth_png(a.input, a.depth_scale);
+      std::string format;
+      depth = dn::load_depth_image(a.input, a.depth_scale, encoding, &format);
+      in = dn::InputInfo(a.input, "depth-" + format,
+                         encoding == dn::DepthEncoding::kNyu ? 0.0 : a.depth_scale);
+      in.depth_encoding = encoding;
     }
   }
   const double load_ms = ms_since(t);
@@ -530,12 +576,33 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
 
 struct SynthArgs {
   std::string scene, output, ground_truth;
+  std::optional<double> camera_height, pitch;  // [m], [deg]; not given: the scene's
   double depth_scale = 1000.0;
   int width = 640, height = 480;
   std::string fakenect;  // also write a fakenect dump of `frames` distinct frames
   int frames = 40;
   double interval = 1.0 / 30.0;  // [s] between the dump's frames
 };
+
+// Every numeric synth option, before any work.
+void check_synth_args(const SynthArgs& a, const dn::SynthConfig& s) {
+  dn::require(a.width >= 2 && a.height >= 2 && a.width <= 16384 && a.height <= 16384,
+              "--width/--height: must be in 2..16384");
+  dn::require(!a.camera_height || (std::isfinite(*a.camera_height) && *a.camera_height > 0.05 &&
+                                   *a.camera_height < 20),
+              "--camera-height: must be in (0.05, 20) m");
+  dn::require(!a.pitch || (std::isfinite(*a.pitch) && *a.pitch > 0 && *a.pitch <= 90),
+              "--pitch: must be in (0, 90] degrees");
+  dn::require(std::isfinite(s.roll_deg) && std::abs(s.roll_deg) <= 180,
+              "--roll: must be in -180..180 degrees");
+  dn::require(std::isfinite(s.yaw_deg) && std::abs(s.yaw_deg) <= 360,
+              "--yaw: must be in -360..360 degrees");
+  dn::require(std::isfinite(a.depth_scale) && a.depth_scale > 0 && a.depth_scale <= 1e6,
+              "--depth-scale: must be in (0, 1e6] units per metre");
+  dn::require(a.frames >= 1 && a.frames <= 100000, "--frames: must be in 1..100000");
+  dn::require(std::isfinite(a.interval) && a.interval > 0 && a.interval <= 10,
+              "--interval: must be in (0, 10] s");
+}
 
 dn::SynthFrame render(const SynthArgs& a, dn::SynthConfig& s) {
   dn::require(a.width >= 2 && a.height >= 2 && a.width <= 16384 && a.height <= 16384,
@@ -559,6 +626,7 @@ void print_vec(const dn::Vec3f& v) {
 }
 
 int run_path(const PathArgs& a) {
+  dn::require(std::isfinite(a.snap) && a.snap >= 0, "--snap: must be finite and >= 0");
   const dn::LoadedNavMesh loaded = dn::load_navmesh_json(a.navmesh);
   const dn::PathIndex index = dn::build_path_index(loaded.navmesh, loaded.up);
   dn::PathQuery query;
@@ -606,6 +674,8 @@ struct RenderArgs {
 
 // depthnav render: the camera view (over the depth image) and the top-down view, with a path.
 int run_render(const RenderArgs& a) {
+  dn::require(a.top_width >= 64 && a.top_width <= 8192, "--top-width: must be in 64..8192 px");
+  dn::require(std::isfinite(a.snap) && a.snap >= 0, "--snap: must be finite and >= 0");
   dn::require(!a.camera_png.empty() || !a.top_png.empty(), "render: give -o and/or --top");
   check_writable(a.camera_png, "-o");
   check_writable(a.top_png, "--top");
@@ -620,8 +690,10 @@ int run_render(const RenderArgs& a) {
   dn::DepthImage depth;
   if (!a.depth.empty()) {
     const double scale = loaded.depth_scale;
-    dn::require(scale > 0, "--depth: the navmesh was not built from a depth PNG (no depth scale)");
-    depth = dn::load_depth_png(a.depth, scale);
+    const bool raw = loaded.depth_encoding == dn::DepthEncoding::kNyu;
+    dn::require(scale > 0 || raw,
+                "--depth: the navmesh was not built from a depth image (no depth scale)");
+    depth = dn::load_depth_image(a.depth, raw ? 0.0 : scale, loaded.depth_encoding);
     in.depth = &depth;
   }
   if (!a.from.empty() || !a.to.empty()) {
@@ -754,15 +826,17 @@ int main(int argc, char** argv) {
       ->add_option("--interval", synth_args.interval,
                    "seconds between the dump's frames (fakenect replays at this pace)")
       ->capture_default_str();
-  synth->add_option("--seed", synth_config.seed, "noise seed")->capture_default_str();
+  synth->add_option("--seed", synth_config.seed, "noise seed")
+      ->check(non_negative_integer)
+      ->capture_default_str();
   synth->add_option("--ground-truth", synth_args.ground_truth, "ground-truth JSON to write");
   synth->add_option("--depth-scale", synth_args.depth_scale, "PNG units per metre")
       ->capture_default_str();
   synth->add_option("--width", synth_args.width, "image width [px]")->capture_default_str();
   synth->add_option("--height", synth_args.height, "image height [px]")->capture_default_str();
-  synth->add_option("--camera-height", synth_config.camera_height,
+  synth->add_option("--camera-height", synth_args.camera_height,
                     "camera height above the floor [m] (scene default)");
-  synth->add_option("--pitch", synth_config.pitch_deg, "camera pitch down [deg] (scene default)");
+  synth->add_option("--pitch", synth_args.pitch, "camera pitch down [deg] (scene default)");
   synth->add_option("--roll", synth_config.roll_deg, "camera roll [deg]")->capture_default_str();
   synth->add_option("--yaw", synth_config.yaw_deg, "camera yaw [deg]")->capture_default_str();
 
@@ -790,7 +864,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bench->add_option("--queries", bench_config.queries, "random start/goal pairs per input")
       ->capture_default_str();
-  bench->add_option("--seed", bench_config.seed, "seed of the query pairs")->capture_default_str();
+  bench->add_option("--seed", bench_config.seed, "seed of the query pairs")
+      ->check(non_negative_integer)
+      ->capture_default_str();
   bench->add_option("--inputs", bench_inputs,
                     "comma-separated: table, table-noisy, flat, steps, real (default: all)");
   bench->add_option("--data", bench_config.data_dir, "shared data folder for the real frames")
@@ -799,22 +875,29 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   add_agent_options(bench, bench_config.max_slope, bench_config.agent_radius,
                     bench_config.agent_height, bench_config.agent_climb);
-  std::string bench_methods, bench_intrinsics, bench_pose, bench_up;
+  std::string bench_methods, bench_intrinsics, bench_pose, bench_up, bench_encoding = "plain";
   std::optional<double> bench_fx, bench_fy, bench_cx, bench_cy;
+  std::optional<int64_t> bench_frame, bench_pose_frame;
   bool bench_no_floor = false;
   bench->add_option("--methods", bench_methods,
                     "comma-separated depthnav methods side by side (default planes,regions,unify)");
   bench->add_option("--input", bench_config.input,
                     "your own frame (depth PNG or dataset folder) instead of --inputs");
-  bench->add_option("--frame", bench_config.input_frame, "--input folder: which frame");
+  bench->add_option("--frame", bench_frame, "--input folder: which frame");
   bench->add_option("--depth-scale", bench_config.input_depth_scale,
                     "--input PNG units per metre (default 1000)");
+  bench
+      ->add_option("--depth-encoding", bench_encoding,
+                   "--input depth samples: plain, sun3d or nyu (see build)")
+      ->capture_default_str();
   bench->add_option("--intrinsics", bench_intrinsics, "--input intrinsics JSON");
   bench->add_option("--fx", bench_fx, "--input focal length x [px]");
   bench->add_option("--fy", bench_fy, "--input focal length y [px]");
   bench->add_option("--cx", bench_cx, "--input principal point x [px]");
   bench->add_option("--cy", bench_cy, "--input principal point y [px]");
-  bench->add_option("--pose", bench_pose, "--input camera-to-world 4x4 JSON");
+  bench->add_option("--pose", bench_pose,
+                    "--input camera-to-world pose (JSON, TUM line, 4x4 text, Redwood .log)");
+  bench->add_option("--pose-frame", bench_pose_frame, "--pose trajectory: which pose");
   bench->add_option("--up", bench_up, "--input world up X,Y,Z");
   bench->add_flag("--no-floor", bench_no_floor, "skip the floor recall on the real frames");
   bench->add_flag("--live", bench_config.live,
@@ -855,7 +938,9 @@ int main(int argc, char** argv) {
       "render", "pictures of a navmesh: as the camera saw it (over the depth) and top-down");
   render_cmd->add_option("navmesh", render_args.navmesh, "navmesh JSON (from depthnav build)")
       ->required();
-  render_cmd->add_option("--depth", render_args.depth, "depth PNG to draw under the camera view");
+  render_cmd->add_option("--depth", render_args.depth,
+                         "depth PNG or PGM to draw under the camera view (read with the build's "
+                         "depth scale and encoding)");
   render_cmd->add_option("-o,--output", render_args.camera_png, "camera view PNG to write");
   render_cmd->add_option("--top", render_args.top_png, "top-down view PNG to write");
   render_cmd->add_option("--top-width", render_args.top_width, "top-down view width [px]")
@@ -899,6 +984,12 @@ int main(int argc, char** argv) {
         std::stringstream list(bench_methods);
         for (std::string item; std::getline(list, item, ',');) bench_config.methods.push_back(item);
       }
+      dn::require(!bench_frame || *bench_frame >= 0, "--frame: must be >= 0");
+      dn::require(!bench_pose_frame || *bench_pose_frame >= 0, "--pose-frame: must be >= 0");
+      dn::require(!bench_pose_frame || !bench_pose.empty(), "--pose-frame: needs --pose FILE");
+      bench_config.input_frame = bench_frame.value_or(-1);
+      bench_config.input_depth_encoding = dn::parse_depth_encoding(bench_encoding);
+      dn::validate(bench_config);
       if (!bench_config.input.empty()) {
         dn::require(fs::exists(bench_config.input), bench_config.input + ": no such file");
         if (!bench_intrinsics.empty()) {
@@ -912,14 +1003,19 @@ int main(int argc, char** argv) {
           if (bench_cy) k.cy = *bench_cy;
           bench_config.input_intrinsics = k;
         }
-        if (!bench_pose.empty()) bench_config.input_pose = dn::load_pose_json(bench_pose);
+        if (!bench_pose.empty()) {
+          bench_config.input_pose = dn::load_pose(bench_pose, bench_pose_frame.value_or(0));
+        }
         if (!bench_up.empty()) bench_config.input_up = parse_vec3(bench_up, "--up");
       } else {
         dn::require(bench_intrinsics.empty() && bench_pose.empty() && bench_up.empty() &&
                         !bench_fx && !bench_fy && !bench_cx && !bench_cy &&
-                        bench_config.input_frame < 0,
-                    "--intrinsics/--fx/--pose/--up/--frame: describe --input FILE");
+                        bench_config.input_frame < 0 && bench_config.input_depth_scale == 0 &&
+                        bench_config.input_depth_encoding == dn::DepthEncoding::kPlain,
+                    "--intrinsics/--fx/--pose/--up/--frame/--depth-scale/--depth-encoding: "
+                    "describe --input FILE");
       }
+      dn::validate(bench_config);
       std::error_code ec;
       bench_config.cli = fs::read_symlink("/proc/self/exe", ec).string();
       const std::string json = dn::run_bench(bench_config, [](const std::string& line) {
@@ -933,6 +1029,9 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*synth) {
+      check_synth_args(synth_args, synth_config);
+      if (synth_args.camera_height) synth_config.camera_height = *synth_args.camera_height;
+      if (synth_args.pitch) synth_config.pitch_deg = *synth_args.pitch;
       check_writable(synth_args.output, "-o");
       check_writable(synth_args.ground_truth, "--ground-truth");
       const dn::SynthFrame frame = render(synth_args, synth_config);
@@ -944,11 +1043,6 @@ int main(int argc, char** argv) {
       }
       dn::write_files_atomically(files);
       if (!synth_args.fakenect.empty()) {
-        dn::require(synth_args.frames >= 1 && synth_args.frames <= 100000,
-                    "--frames: must be in 1..100000");
-        dn::require(std::isfinite(synth_args.interval) && synth_args.interval > 0 &&
-                        synth_args.interval <= 10,
-                    "--interval: must be in (0, 10] s");
         dn::require(synth_args.width == 640 && synth_args.height == 480,
                     "--fakenect: fakenect replays 640x480 frames only");
         std::vector<dn::DepthImage> frames;
