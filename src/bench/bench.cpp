@@ -1056,6 +1056,8 @@ void validate(const BenchConfig& c) {
   require(std::isfinite(c.input_depth_scale) && c.input_depth_scale >= 0,
           "--depth-scale: must be a positive number of units per metre");
   require(c.input_frame >= -1, "--frame: must be >= 0");
+  require(c.input_depth_encoding != DepthEncoding::kNyu || c.input_depth_scale == 0,
+          "--depth-scale: not used with --depth-encoding nyu (raw disparity to metres)");
   if (c.input_intrinsics) {  // before any output: the --input frame's camera
     const Intrinsics& k = *c.input_intrinsics;
     require(std::isfinite(k.fx) && k.fx > 0, "--fx: must be finite and > 0");

@@ -1,6 +1,7 @@
 // 16-bit binary PGM depth (Netpbm P5), the depth encodings (plain, SUN3D, NYU Depth v2) and the
 // one entry point that reads a PNG or a PGM by its first bytes.
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <string_view>
 
@@ -28,9 +29,13 @@ class PgmHeader {
     }
     require(pos_ > start, path_ + ": PGM header: " + what + " is not a number");
     require(pos_ < bytes_.size(), path_ + ": truncated PGM header (after the " + what + ")");
-    const char next = bytes_[pos_];
-    require(is_space(next) || next == '#',
-            path_ + ": PGM header: " + what + " is followed by '" + std::string(1, next) + "'");
+    const auto next = static_cast<unsigned char>(bytes_[pos_]);
+    if (!is_space(static_cast<char>(next)) && next != '#') {
+      char shown[16];
+      std::snprintf(shown, sizeof shown, next >= 0x20 && next < 0x7f ? "'%c'" : "byte 0x%02x",
+                    next);
+      throw Error(path_ + ": PGM header: " + what + " is followed by " + shown);
+    }
     return v;
   }
 

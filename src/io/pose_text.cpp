@@ -52,7 +52,11 @@ std::vector<NumberLine> number_lines(const std::string& text, const std::string&
       double v = 0;
       const auto r = std::from_chars(digits.data(), digits.data() + digits.size(), v);
       if (r.ec != std::errc() || r.ptr != digits.data() + digits.size()) {
-        const std::string shown(token.substr(0, 40));
+        std::string shown(token.substr(0, 40));
+        for (char& c : shown) {  // the message stays one printable line
+          if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f)
+            c = '?';
+        }
         throw Error(path + ": line " + std::to_string(line_no) + ": '" + shown +
                     "' is not a number");
       }
