@@ -5,6 +5,7 @@
 
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
+#include "io/read_internal.hpp"
 
 namespace depthnav {
 namespace {
