@@ -371,11 +371,11 @@ void set_camera(dn::BuildConfig& c, const FrameOptions& f, py::handle intrinsics
       cam.intrinsics =
           intrinsics_from_dict(py::reinterpret_borrow<py::dict>(intrinsics), width, height);
     } else if (py::isinstance<py::str>(intrinsics) || py::hasattr(intrinsics, "__fspath__")) {
-      cam.intrinsics = dn::load_intrinsics_json(fspath(intrinsics, "intrinsics"));
+      cam.intrinsics = dn::load_intrinsics(fspath(intrinsics, "intrinsics"), width, height);
     } else {
       throw py::type_error(
           "intrinsics: expected a dict (fx, fy, cx, cy[, width, height]), an Intrinsics, the "
-          "path of an intrinsics JSON or None, got " +
+          "path of an intrinsics JSON or 3x3 text or None, got " +
           type_name(intrinsics));
     }
     cam.intrinsics_from_user = true;
@@ -394,7 +394,7 @@ void set_camera(dn::BuildConfig& c, const FrameOptions& f, py::handle intrinsics
   if (pose.is_none()) {
     cam.camera_to_world.reset();
   } else if (py::isinstance<py::str>(pose) || py::hasattr(pose, "__fspath__")) {
-    cam.camera_to_world = dn::load_pose_json(fspath(pose, "pose"));
+    cam.camera_to_world = dn::load_pose(fspath(pose, "pose"));
   } else {
     const auto m = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(pose);
     if (!m) {
@@ -1071,7 +1071,7 @@ PYBIND11_MODULE(depthnav, m) {
   m.def("camera_preset", &dn::camera_preset, "name"_a,
         "camera_preset(name) -> Intrinsics\n\nThe CLI's --camera presets (640x480): fr1, fr2, "
         "fr3 (TUM), kinect (525, 525, 319.5, 239.5), kinect-depth (585, 585, 319.5, 239.5), "
-        "7scenes (585, 585, 320, 240).");
+        "7scenes (585, 585, 320, 240), nyu (NYU Depth v2's depth camera).");
 
   m.def(
       "load_depth_png",
@@ -1089,6 +1089,32 @@ PYBIND11_MODULE(depthnav, m) {
       "Reads a 16-bit greyscale depth PNG as the CLI does: metres = value / depth_scale, 0 = "
       "no reading (TUM RGB-D: depth_scale=5000).");
 
+  m.def(
+      "load_depth",
+      [](py::handle path, double depth_scale, const std::string& encoding) {
+        const std::string file = fspath(path, "path");
+        const dn::DepthEncoding enc = dn::parse_depth_encoding(encoding);
+        dn::DepthImage d;
+        {
+          py::gil_scoped_release release;
+          d = dn::load_depth_image(file, depth_scale, enc);
+        }
+        return array_of<float>({d.height, d.width}, d.depth.data());
+      },
+      "path"_a, "depth_scale"_a = 1000.0, "encoding"_a = "plain",
+      "load_depth(path, depth_scale=1000.0, encoding='plain') -> float32 array (height, width)\n\n"
+      "Reads a 16-bit depth PNG or PGM (P5) as `depthnav build` does, with --depth-encoding's "
+      "encodings: plain (value / depth_scale), sun3d (SUN3D's 3-bit rotated millimetres) or nyu "
+      "(NYU Depth v2 raw disparity, little-endian PGM). 0 = no reading.");
+  m.def(
+      "load_pose",
+      [](py::handle path, int64_t frame) {
+        return matrix_array(dn::load_pose(fspath(path, "path"), frame));
+      },
+      "path"_a, "frame"_a = 0,
+      "load_pose(path, frame=0) -> float64 (4, 4)\n\nReads a camera-to-world pose file as "
+      "`depthnav build --pose` does: JSON, TUM lines (line `frame`), a 4x4 text matrix or a "
+      "Redwood .log trajectory (block `frame`).");
   m.def(
       "load_intrinsics_json",
       [](py::handle path) { return dn::load_intrinsics_json(fspath(path, "path")); }, "path"_a,

@@ -144,6 +144,37 @@ def test_intrinsics_forms(frame, tmp_path):
     assert not np.array_equal(a.vertices, b.vertices)
 
 
+def test_input_files_as_the_cli_reads_them(frame, tmp_path):
+    """load_depth reads PNG and PGM (and the encodings); pose and intrinsics files in their text
+    forms give the same navmesh as their JSON forms."""
+    d = frame["depth"]
+    assert np.array_equal(depthnav.load_depth(frame["png"]), d)
+    units = np.round(d.astype(np.float64) * 1000).astype(np.uint16)
+    pgm = tmp_path / "table.pgm"
+    pgm.write_bytes(b"P5\n# depth in mm\n640 480\n65535\n" + units.astype(">u2").tobytes())
+    assert np.array_equal(depthnav.load_depth(pgm), d)
+    sun3d = tmp_path / "sun3d.pgm"
+    rotated = ((units.astype(np.uint32) << 3) | (units.astype(np.uint32) >> 13)) & 0xFFFF
+    sun3d.write_bytes(b"P5 640 480 65535\n" + rotated.astype(">u2").tobytes())
+    assert np.array_equal(depthnav.load_depth(sun3d, encoding="sun3d"), d)
+    with pytest.raises(ValueError, match="--depth-encoding"):
+        depthnav.load_depth(pgm, encoding="bogus")
+    with pytest.raises(ValueError, match="cut.pgm: truncated"):
+        (tmp_path / "cut.pgm").write_bytes(pgm.read_bytes()[:1000])
+        depthnav.load_depth(tmp_path / "cut.pgm")
+    pose = frame["pose"]
+    matrix = tmp_path / "frame.pose.txt"
+    matrix.write_text("\n".join(" ".join(repr(float(v)) for v in row) for row in pose) + "\n")
+    assert np.allclose(depthnav.load_pose(matrix), pose)
+    a = depthnav.build(d, None, frame["pose"], **AGENT_PY)
+    b = depthnav.build(d, None, str(matrix), **AGENT_PY)
+    assert np.array_equal(a.vertices, b.vertices)
+    k = depthnav.camera_preset("kinect")
+    ktxt = tmp_path / "camera-intrinsics.txt"
+    ktxt.write_text(f"{k.fx} 0 {k.cx}\n0 {k.fy} {k.cy}\n0 0 1\n")
+    assert np.array_equal(depthnav.build(d, ktxt).vertices, depthnav.build(d, k).vertices)
+
+
 # ---- FrameBuilder ---------------------------------------------------------------------------
 
 def test_frame_builder_over_frames(tmp_path):
