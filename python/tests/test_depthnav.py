@@ -175,6 +175,13 @@ def test_input_files_as_the_cli_reads_them(frame, tmp_path):
     assert np.array_equal(depthnav.build(d, ktxt).vertices, depthnav.build(d, k).vertices)
 
 
+def test_synth_rejects_nan_and_out_of_range():
+    for kw in (dict(camera_height=float("nan")), dict(pitch=float("nan")), dict(roll=float("inf")),
+               dict(camera_height=100.0), dict(pitch=95.0), dict(width=1)):
+        with pytest.raises(ValueError):
+            depthnav.synth("table", **kw)
+
+
 # ---- FrameBuilder ---------------------------------------------------------------------------
 
 def test_frame_builder_over_frames(tmp_path):

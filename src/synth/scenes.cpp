@@ -187,6 +187,9 @@ SynthFrame render_scene(const SynthConfig& config) {
   require(k.width >= 2 && k.height >= 2 && k.width <= 16384 && k.height <= 16384,
           "synth: image size must be in 2..16384");
   require(k.fx > 0 && k.fy > 0, "synth: fx and fy must be > 0");
+  // Negative means the scene's default; NaN is an error, not a default.
+  require(!std::isnan(config.camera_height), "synth: camera height must be a number");
+  require(!std::isnan(config.pitch_deg), "synth: pitch must be a number");
   const Scene scene = make_scene(config.scene);
   const double height = config.camera_height >= 0 ? config.camera_height : scene.height;
   const double pitch = (config.pitch_deg >= 0 ? config.pitch_deg : scene.pitch) * kDeg;
