@@ -489,54 +489,12 @@ py::dict stats_dict(const Navmesh& n) {
     return j.contains("stats") ? py::dict(j["stats"]) : py::dict();
   }
   const dn::BuildStats& s = n.result.stats;
-  const dn::NavMesh& m = n.result.navmesh;
   py::dict d;
-  const std::pair<const char*, int64_t> counts[] = {
-      {"triangles_in", s.triangles_in},
-      {"polygons_out", s.polygons_out},
-      {"convex_rejections", s.convex_rejections},
-      {"plane_rejections", s.plane_rejections},
-      {"merges", s.merges},
-      {"regions", s.regions},
-      {"low_clearance_triangles", s.low_clearance_triangles},
-      {"eroded_triangles", s.eroded_triangles},
-      {"step_regions", s.step_regions},
-      {"folded_polygons", s.folded_polygons},
-      {"failed_regions", s.failed_regions},
-      {"valid_pixels", s.valid_pixels},
-      {"dropped_components", m.dropped_components},
-      {"dropped_polygons", m.dropped_polygons},
-      {"graph_nodes", static_cast<int64_t>(n.result.graph.nodes.size())},
-      {"cells", s.cells},
-      {"planar_cells", s.planar_cells},
-      {"merged_planes", s.merged_planes},
-      {"refined_pixels", s.refined_pixels},
-      {"pinch_pixels", s.pinch_pixels},
-      {"dropped_islands", s.dropped_islands},
-      {"dropped_island_pixels", s.dropped_island_pixels},
-      {"filled_holes", s.filled_holes},
-      {"crease_chains", s.crease_chains},
-      {"shared_chains", s.shared_chains},
-      {"private_chains", s.private_chains},
-      {"restored_chains", s.restored_chains},
-      {"unshared_chains", s.unshared_chains},
-      {"image_frame_regions", s.image_frame_regions},
-      {"dropped_pieces", s.dropped_pieces},
-      {"slivers", s.slivers},
-      {"repaired_polygons", s.repaired_polygons},
-      {"failed_polygons", s.failed_polygons},
-      {"repeat", s.repeat}};
-  for (const auto& [name, value] : counts) d[name] = value;
+  for (const auto& [name, value] : dn::stats_counts(n.result)) d[name] = value;
   d["eroded_area"] = s.eroded_area;
   d["low_clearance_area"] = s.low_clearance_area;
   py::dict ms;
-  const std::pair<const char*, double> stages[] = {
-      {"load", s.ms.load},     {"filter", s.ms.filter},       {"mesh", s.ms.mesh},
-      {"unify", s.ms.unify},   {"connect", s.ms.connect},     {"cells", s.ms.cells},
-      {"planes", s.ms.planes}, {"labels", s.ms.labels},       {"polygons", s.ms.polygons},
-      {"agent", s.ms.agent},   {"partition", s.ms.partition}, {"graph", s.ms.graph},
-      {"build", s.ms.total()}};
-  for (const auto& [name, value] : stages) ms[name] = value;
+  for (const auto& [name, value] : dn::stage_times_list(s.ms)) ms[name] = value;
   d["stage_ms"] = ms;
   return d;
 }

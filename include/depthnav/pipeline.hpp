@@ -2,6 +2,7 @@
 #pragma once
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "depthnav/config.hpp"
@@ -146,6 +147,11 @@ struct InputInfo {
   int64_t frame = -1;      // datasets: its index
   double timestamp = 0;    // datasets: its timestamp [s]
 };
+
+// The integer counts of a build as the JSON's "stats" block names and orders them (formats.md),
+// and each stage's time [ms] as "stats.stage_ms" does ("build" last: StageTimes::total()).
+std::vector<std::pair<const char*, int64_t>> stats_counts(const BuildResult& result);
+std::vector<std::pair<const char*, double>> stage_times_list(const StageTimes& times);
 
 // Serialises a build as navmesh JSON (formats.md, "depthnav-navmesh" version 1), streaming it to
 // `sink`. Numbers are written in shortest round-trip form, so equal builds give byte-identical

@@ -78,6 +78,53 @@ nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input)
 
 }  // namespace
 
+std::vector<std::pair<const char*, int64_t>> stats_counts(const BuildResult& r) {
+  const BuildStats& s = r.stats;
+  const NavMesh& m = r.navmesh;
+  return {{"triangles_in", s.triangles_in},
+          {"polygons_out", s.polygons_out},
+          {"convex_rejections", s.convex_rejections},
+          {"plane_rejections", s.plane_rejections},
+          {"merges", s.merges},
+          {"regions", s.regions},
+          {"low_clearance_triangles", s.low_clearance_triangles},
+          {"eroded_triangles", s.eroded_triangles},
+          {"step_regions", s.step_regions},
+          {"folded_polygons", s.folded_polygons},
+          {"failed_regions", s.failed_regions},
+          {"valid_pixels", s.valid_pixels},
+          {"dropped_components", m.dropped_components},
+          {"dropped_polygons", m.dropped_polygons},
+          {"graph_nodes", static_cast<int64_t>(r.graph.nodes.size())},
+          {"cells", s.cells},
+          {"planar_cells", s.planar_cells},
+          {"merged_planes", s.merged_planes},
+          {"refined_pixels", s.refined_pixels},
+          {"pinch_pixels", s.pinch_pixels},
+          {"dropped_islands", s.dropped_islands},
+          {"dropped_island_pixels", s.dropped_island_pixels},
+          {"filled_holes", s.filled_holes},
+          {"crease_chains", s.crease_chains},
+          {"shared_chains", s.shared_chains},
+          {"private_chains", s.private_chains},
+          {"restored_chains", s.restored_chains},
+          {"unshared_chains", s.unshared_chains},
+          {"image_frame_regions", s.image_frame_regions},
+          {"dropped_pieces", s.dropped_pieces},
+          {"slivers", s.slivers},
+          {"repaired_polygons", s.repaired_polygons},
+          {"failed_polygons", s.failed_polygons},
+          {"repeat", s.repeat}};
+}
+
+std::vector<std::pair<const char*, double>> stage_times_list(const StageTimes& t) {
+  return {{"load", t.load},     {"filter", t.filter},       {"mesh", t.mesh},
+          {"unify", t.unify},   {"connect", t.connect},     {"cells", t.cells},
+          {"planes", t.planes}, {"labels", t.labels},       {"polygons", t.polygons},
+          {"agent", t.agent},   {"partition", t.partition}, {"graph", t.graph},
+          {"build", t.total()}};
+}
+
 void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildConfig& config,
                         const InputInfo& input, bool record_timings) {
   const NavMesh& m = r.navmesh;
@@ -141,41 +188,7 @@ void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildC
   }
   w.raw(r.graph.nodes.empty() ? "]},\n" : "\n  ]},\n");
   const BuildStats& s = r.stats;
-  const std::pair<const char*, int64_t> counts[] = {
-      {"triangles_in", s.triangles_in},
-      {"polygons_out", s.polygons_out},
-      {"convex_rejections", s.convex_rejections},
-      {"plane_rejections", s.plane_rejections},
-      {"merges", s.merges},
-      {"regions", s.regions},
-      {"low_clearance_triangles", s.low_clearance_triangles},
-      {"eroded_triangles", s.eroded_triangles},
-      {"step_regions", s.step_regions},
-      {"folded_polygons", s.folded_polygons},
-      {"failed_regions", s.failed_regions},
-      {"valid_pixels", s.valid_pixels},
-      {"dropped_components", m.dropped_components},
-      {"dropped_polygons", m.dropped_polygons},
-      {"graph_nodes", static_cast<int64_t>(r.graph.nodes.size())},
-      {"cells", s.cells},
-      {"planar_cells", s.planar_cells},
-      {"merged_planes", s.merged_planes},
-      {"refined_pixels", s.refined_pixels},
-      {"pinch_pixels", s.pinch_pixels},
-      {"dropped_islands", s.dropped_islands},
-      {"dropped_island_pixels", s.dropped_island_pixels},
-      {"filled_holes", s.filled_holes},
-      {"crease_chains", s.crease_chains},
-      {"shared_chains", s.shared_chains},
-      {"private_chains", s.private_chains},
-      {"restored_chains", s.restored_chains},
-      {"unshared_chains", s.unshared_chains},
-      {"image_frame_regions", s.image_frame_regions},
-      {"dropped_pieces", s.dropped_pieces},
-      {"slivers", s.slivers},
-      {"repaired_polygons", s.repaired_polygons},
-      {"failed_polygons", s.failed_polygons},
-      {"repeat", s.repeat}};
+  const auto counts = stats_counts(r);
   w.raw("  \"stats\": {");
   for (const auto& [name, value] : counts) {
     w.raw('"');
@@ -191,12 +204,7 @@ void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildC
   w.raw(", ");
   w.raw(record_timings ? "\"timings_recorded\": true" : "\"timings_recorded\": false");
   w.raw(",\n    \"stage_ms\": {");
-  const std::pair<const char*, double> stages[] = {
-      {"load", s.ms.load},     {"filter", s.ms.filter},       {"mesh", s.ms.mesh},
-      {"unify", s.ms.unify},   {"connect", s.ms.connect},     {"cells", s.ms.cells},
-      {"planes", s.ms.planes}, {"labels", s.ms.labels},       {"polygons", s.ms.polygons},
-      {"agent", s.ms.agent},   {"partition", s.ms.partition}, {"graph", s.ms.graph},
-      {"build", s.ms.total()}};
+  const auto stages = stage_times_list(s.ms);
   bool first = true;
   for (const auto& [name, ms] : stages) {
     if (!first) w.raw(", ");
