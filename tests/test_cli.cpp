@@ -177,6 +177,25 @@ TEST_F(Cli, AbsurdParameters) {
   expect_bad(base + "--method unify --agent-radius 0.05", "needs --method planes or regions");
 }
 
+// --fx/--fy/--cx/--cy override single values of the base intrinsics (file, preset or dataset);
+// they used to drop a --camera preset for the Kinect defaults.
+TEST_F(Cli, IntrinsicsFlagsOverrideThePreset) {
+  make_table("t.png");
+  ASSERT_EQ(depthnav("build " + path("t.png") + " --camera fr1 --fx 500 -q -o " + path("out.json")),
+            0)
+      << output_;
+  std::ifstream in(path("out.json"));
+  const nlohmann::json k = nlohmann::json::parse(in)["params"]["intrinsics"];
+  EXPECT_EQ(k["fx"].get<double>(), 500.0);
+  EXPECT_EQ(k["fy"].get<double>(), 516.5);  // fr1's
+  EXPECT_EQ(k["cx"].get<double>(), 318.6);
+  EXPECT_EQ(k["cy"].get<double>(), 255.3);
+  fs::remove(path("out.json"));
+  make_table("small.png", "--width 320 --height 240");
+  expect_bad("build " + path("small.png") + " --camera fr1 -o " + path("out.json"),
+             "but --camera fr1 is for 640x480");
+}
+
 TEST_F(Cli, AgentOptionsAreRecorded) {
   make_table("t.png");
   ASSERT_EQ(

@@ -260,15 +260,20 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
 void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int image_h) {
   dn::CameraConfig& cam = c.camera;
   const bool flags = a.fx.has_value() || a.fy.has_value() || a.cx.has_value() || a.cy.has_value();
+  // The base (a file, a preset, the dataset's own, or the Kinect defaults at the image's size
+  // when only --fx/--fy/--cx/--cy are given), then each of those flags on top of it.
+  std::string source = "the dataset's intrinsics";
   if (!a.intrinsics.empty()) {
     cam.intrinsics = dn::load_intrinsics(a.intrinsics, image_w, image_h);
     cam.intrinsics_from_user = true;
-  } else if (flags) {
-    cam.intrinsics.width = image_w;
-    cam.intrinsics.height = image_h;
-    cam.intrinsics_from_user = true;
+    source = a.intrinsics;
   } else if (!a.camera.empty()) {
     cam.intrinsics = dn::camera_preset(a.camera);
+    cam.intrinsics_from_user = true;
+    source = "--camera " + a.camera;
+  } else if (flags && !cam.intrinsics_from_user) {
+    cam.intrinsics.width = image_w;
+    cam.intrinsics.height = image_h;
     cam.intrinsics_from_user = true;
   } else if (!cam.intrinsics_from_user) {  // (a dataset may have set its own)
     dn::require(image_w == 640 && image_h == 480,
@@ -282,7 +287,7 @@ void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int imag
   if (a.cy) cam.intrinsics.cy = *a.cy;
   if (cam.intrinsics.width != image_w || cam.intrinsics.height != image_h) {
     throw dn::Error(a.input + ": image is " + std::to_string(image_w) + "x" +
-                    std::to_string(image_h) + " but " + a.intrinsics + " is for " +
+                    std::to_string(image_h) + " but " + source + " is for " +
                     std::to_string(cam.intrinsics.width) + "x" +
                     std::to_string(cam.intrinsics.height));
   }
