@@ -753,14 +753,14 @@ std::vector<FloorFrame> floor_frames(const BenchConfig& b, std::vector<std::stri
     return out;
   }
   auto add_png = [&](const std::string& name, const std::string& rel, double scale,
-                     const Intrinsics& k) {
+                     const Intrinsics& k, DepthEncoding encoding = DepthEncoding::kPlain) {
     const fs::path p = fs::path(b.data_dir) / rel;
     if (!fs::exists(p)) {
       skipped.push_back(name + ": " + p.string() + " not found");
       log("skipped " + skipped.back());
       return;
     }
-    out.push_back({name, load_depth_png(p.string(), scale), k});
+    out.push_back({name, load_depth_image(p.string(), scale, encoding), k});
   };
   const Intrinsics fr1{640, 480, 517.3, 516.5, 318.6, 255.3};
   const Intrinsics fr2{640, 480, 520.9, 521.0, 325.1, 249.7};
@@ -776,6 +776,8 @@ std::vector<FloorFrame> floor_frames(const BenchConfig& b, std::vector<std::stri
             std::string("sevenscenes_redkitchen_f000000-000199/frame-") + f + ".depth.png", 1000,
             s7);
   }
+  add_png("NYU Depth v2 raw", "nyu_depth_v2_raw_sample_open3d/NYU_depth.pgm", 1000,
+          camera_preset("nyu"), DepthEncoding::kNyu);
   const fs::path dump = fs::path(b.data_dir) / "fakenect_dump_20111009_desk_15frames";
   if (fs::is_directory(dump)) {
     FrameSelector which;
