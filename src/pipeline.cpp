@@ -159,7 +159,6 @@ void validate(const BuildConfig& c) {
           "--min-region-cells: must be in 1..1000000");
   require(std::isfinite(pl.disparity_step) && pl.disparity_step >= 0 && pl.disparity_step <= 0.1,
           "--disparity-step: must be finite and in 0..0.1");
-  require(pl.threads >= 1 && pl.threads <= 64, "--threads: must be in 1..64");
   require(finite_at_least(c.connect.min_component_area, 0),
           "--min-component-area: must be finite and >= 0");
   require(finite_at_least(c.connect.max_slope, 0) && c.connect.max_slope <= 90,

@@ -341,6 +341,26 @@ TEST_F(Cli, BenchRunsOnTheUsersFrame) {
   expect_bad("bench --input " + path("missing.png") + " --runs 1", "missing.png");
 }
 
+// The --input frame's camera as build takes it: flags alone at the frame's size, a 3x3 text.
+TEST_F(Cli, BenchInputIntrinsicsAtTheFramesSize) {
+  make_table("small.png", "--width 320 --height 240");
+  const std::string bench = " --runs 1 --queries 5 --no-memory --no-floor --methods planes -o ";
+  ASSERT_EQ(depthnav("bench --input " + path("small.png") +
+                     " --fx 262.5 --fy 262.5 --cx 159.5 --cy 119.5" + bench + path("a.json")),
+            0)
+      << output_;
+  std::ofstream(path("camera-intrinsics.txt")) << "262.5 0 159.5\n0 262.5 119.5\n0 0 1\n";
+  ASSERT_EQ(depthnav("bench --input " + path("small.png") + " --intrinsics " +
+                     path("camera-intrinsics.txt") + bench + path("b.json")),
+            0)
+      << output_;
+  const nlohmann::json a = nlohmann::json::parse(read_file(path("a.json")));
+  const nlohmann::json b = nlohmann::json::parse(read_file(path("b.json")));
+  EXPECT_EQ(a["inputs"][0]["pixels"], 320 * 240);
+  EXPECT_EQ(a["inputs"][0]["depthnav"]["polygons"], b["inputs"][0]["depthnav"]["polygons"]);
+  expect_bad("bench --input " + path("small.png") + " --runs 1 --no-floor", "320x240");
+}
+
 TEST_F(Cli, PgmDepthBuildsLikeThePng) {
   make_table("t.png");
   const DepthImage d = load_depth_png(path("t.png"), 1000.0);

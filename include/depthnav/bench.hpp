@@ -39,7 +39,12 @@ struct BenchConfig {
   int64_t input_frame = -1;
   double input_depth_scale = 0;  // PNG units per metre; 0 = 1000 (or the dataset's) [Limit: >= 0]
   DepthEncoding input_depth_encoding = DepthEncoding::kPlain;  // of the --input frame
+  // Its intrinsics: an Intrinsics, or a file (JSON or 3x3 text, load_intrinsics, with the
+  // frame's size), in place of the dataset's or the Kinect defaults; then input_fx ... input_cy
+  // override single values (alone: the Kinect defaults at the frame's size).
   std::optional<Intrinsics> input_intrinsics;
+  std::string input_intrinsics_file;
+  std::optional<double> input_fx, input_fy, input_cx, input_cy;  // [px]
   std::optional<Mat4d> input_pose;
   std::optional<Vec3d> input_up;
   // Floor recall on every real frame of data_dir (no ground truth needed): the floor fitted by

@@ -97,7 +97,6 @@ struct PlanesConfig {
   // Kinect v1 depth steps: an 11-bit disparity unit is about disparity_step * z^2 metres deep;
   // quantisation adds step^2 / 12 to the noise variance. 0 = a sensor without steps.
   double disparity_step = 0.0031;  // [1/m] [Limit: 0..0.1]
-  int threads = 1;                 // worker threads for the per-pixel stages [Limit: 1..64]
 };
 
 enum class Method { kUnify, kRegions, kPlanes };

@@ -172,7 +172,21 @@ Input user_input(const BenchConfig& b) {
     in.depth = load_depth_image(b.input, b.input_depth_scale > 0 ? b.input_depth_scale : 1000.0,
                                 b.input_depth_encoding);
   }
-  if (b.input_intrinsics) cam.intrinsics = *b.input_intrinsics, cam.intrinsics_from_user = true;
+  const bool flags = b.input_fx || b.input_fy || b.input_cx || b.input_cy;
+  if (b.input_intrinsics) {
+    cam.intrinsics = *b.input_intrinsics;
+  } else if (!b.input_intrinsics_file.empty()) {
+    cam.intrinsics = load_intrinsics(b.input_intrinsics_file, in.depth.width, in.depth.height);
+  } else if (flags && !cam.intrinsics_from_user) {
+    cam.intrinsics.width = in.depth.width;
+    cam.intrinsics.height = in.depth.height;
+  }
+  cam.intrinsics_from_user =
+      cam.intrinsics_from_user || b.input_intrinsics || !b.input_intrinsics_file.empty() || flags;
+  if (b.input_fx) cam.intrinsics.fx = *b.input_fx;
+  if (b.input_fy) cam.intrinsics.fy = *b.input_fy;
+  if (b.input_cx) cam.intrinsics.cx = *b.input_cx;
+  if (b.input_cy) cam.intrinsics.cy = *b.input_cy;
   if (!cam.intrinsics_from_user) {
     require(in.depth.width == 640 && in.depth.height == 480,
             b.input + ": image is " + std::to_string(in.depth.width) + "x" +
@@ -1069,13 +1083,14 @@ void validate(const BenchConfig& c) {
   require(c.input_frame >= -1, "--frame: must be >= 0");
   require(c.input_depth_encoding != DepthEncoding::kNyu || c.input_depth_scale == 0,
           "--depth-scale: not used with --depth-encoding nyu (raw disparity to metres)");
-  if (c.input_intrinsics) {  // before any output: the --input frame's camera
-    const Intrinsics& k = *c.input_intrinsics;
-    require(std::isfinite(k.fx) && k.fx > 0, "--fx: must be finite and > 0");
-    require(std::isfinite(k.fy) && k.fy > 0, "--fy: must be finite and > 0");
-    require(std::isfinite(k.cx), "--cx: must be finite");
-    require(std::isfinite(k.cy), "--cy: must be finite");
-  }
+  // Before any output: the --input frame's camera.
+  const Intrinsics k = c.input_intrinsics.value_or(Intrinsics{});
+  require(std::isfinite(c.input_fx.value_or(k.fx)) && c.input_fx.value_or(k.fx) > 0,
+          "--fx: must be finite and > 0");
+  require(std::isfinite(c.input_fy.value_or(k.fy)) && c.input_fy.value_or(k.fy) > 0,
+          "--fy: must be finite and > 0");
+  require(std::isfinite(c.input_cx.value_or(k.cx)), "--cx: must be finite");
+  require(std::isfinite(c.input_cy.value_or(k.cy)), "--cy: must be finite");
   require(std::isfinite(c.cell_size) && c.cell_size >= 0.002 && c.cell_size <= 1,
           "--cell-size: must be in 0.002..1 m");
   require(std::isfinite(c.agent_radius) && c.agent_radius >= 0 && c.agent_radius < 10,
@@ -1093,6 +1108,9 @@ void validate(const BenchConfig& c) {
 
 std::string run_bench(const BenchConfig& cfg, const Log& log) {
   validate(cfg);
+  // A user's frame that cannot be read or does not match its camera fails before any output
+  // (one decode more: the comparison and the floor recall load it again).
+  if (!cfg.input.empty()) (void)user_input(cfg);
   // Freed memory stays in the heap, so repeated builds measure the algorithms, not the page
   // faults of fresh allocations (about 10 us per 4 KiB page on this VM; see the README). A live
   // sensor loop rebuilding every frame runs in this steady state.

@@ -918,7 +918,8 @@ int main(int argc, char** argv) {
       ->add_option("--depth-encoding", bench_encoding,
                    "--input depth samples: plain, sun3d or nyu (see build)")
       ->capture_default_str();
-  bench->add_option("--intrinsics", bench_intrinsics, "--input intrinsics JSON");
+  bench->add_option("--intrinsics", bench_intrinsics,
+                    "--input intrinsics JSON or 3x3 text (camera-intrinsics.txt)");
   bench->add_option("--fx", bench_fx, "--input focal length x [px]");
   bench->add_option("--fy", bench_fy, "--input focal length y [px]");
   bench->add_option("--cx", bench_cx, "--input principal point x [px]");
@@ -1017,20 +1018,14 @@ int main(int argc, char** argv) {
       dn::require(!bench_pose_frame || !bench_pose.empty(), "--pose-frame: needs --pose FILE");
       bench_config.input_frame = bench_frame.value_or(-1);
       bench_config.input_depth_encoding = dn::parse_depth_encoding(bench_encoding);
+      bench_config.input_fx = bench_fx;
+      bench_config.input_fy = bench_fy;
+      bench_config.input_cx = bench_cx;
+      bench_config.input_cy = bench_cy;
       dn::validate(bench_config);
       if (!bench_config.input.empty()) {
         dn::require(fs::exists(bench_config.input), bench_config.input + ": no such file");
-        if (!bench_intrinsics.empty()) {
-          bench_config.input_intrinsics = dn::load_intrinsics_json(bench_intrinsics);
-        }
-        if (bench_fx || bench_fy || bench_cx || bench_cy) {
-          dn::Intrinsics k = bench_config.input_intrinsics.value_or(dn::Intrinsics{});
-          if (bench_fx) k.fx = *bench_fx;
-          if (bench_fy) k.fy = *bench_fy;
-          if (bench_cx) k.cx = *bench_cx;
-          if (bench_cy) k.cy = *bench_cy;
-          bench_config.input_intrinsics = k;
-        }
+        bench_config.input_intrinsics_file = bench_intrinsics;
         if (!bench_pose.empty()) {
           bench_config.input_pose = dn::load_pose(bench_pose, bench_pose_frame.value_or(0));
         }
