@@ -102,18 +102,24 @@ void BM_RegionsAgent(benchmark::State& state) {
   state.counters["eroded"] = static_cast<double>(rs.eroded_triangles);
 }
 
-// The whole job with --method regions: decode the PNG, build, serialise the JSON.
-void BM_PngToJsonRegions(benchmark::State& state) {
+// The whole job of `depthnav build` with `method`: decode the PNG, build, serialise the JSON.
+void png_to_json(benchmark::State& state, dn::Method method) {
   const Input& in = input(state.range(0));
-  const std::string path = "/tmp/depthnav_bench_regions_" + std::to_string(state.range(0)) + ".png";
+  const std::string path = std::string("/tmp/depthnav_bench_") + dn::method_name(method) + "_" +
+                           std::to_string(state.range(0)) + ".png";
   dn::write_files_atomically({{path, in.png}});
   dn::BuildConfig config = in.config;
-  config.method = dn::Method::kRegions;
+  config.method = method;
   for (auto _ : state) {
     const dn::DepthImage d = dn::load_depth_png(path, 1000.0);
     const dn::BuildResult r = dn::build_from_depth(d, config);
     benchmark::DoNotOptimize(dn::navmesh_json(r, config, {path}));
   }
+}
+
+// The whole job with --method regions: decode the PNG, build, serialise the JSON.
+void BM_PngToJsonRegions(benchmark::State& state) {
+  png_to_json(state, dn::Method::kRegions);
 }
 
 void BM_ConnectAndGraph(benchmark::State& state) {
@@ -132,16 +138,9 @@ void BM_WriteJson(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(dn::navmesh_json(r, in.config, {"bench.png"}));
 }
 
-// The whole job of `depthnav build`: decode the PNG, build, serialise the JSON.
+// The whole job of `depthnav build` with the published method: decode, build, serialise.
 void BM_PngToJson(benchmark::State& state) {
-  const Input& in = input(state.range(0));
-  const std::string path = "/tmp/depthnav_bench_" + std::to_string(state.range(0)) + ".png";
-  dn::write_files_atomically({{path, in.png}});
-  for (auto _ : state) {
-    const dn::DepthImage d = dn::load_depth_png(path, 1000.0);
-    const dn::BuildResult r = dn::build_from_depth(d, in.config);
-    benchmark::DoNotOptimize(dn::navmesh_json(r, in.config, {path}));
-  }
+  png_to_json(state, dn::Method::kUnify);
 }
 
 // --method planes with the agent of the issue (radius 0.05, height 1.0, step 0.05), warm: one
@@ -187,16 +186,7 @@ void BM_PlanesAgentOneShot(benchmark::State& state) {
 
 // The whole job with --method planes (the default): decode the PNG, build, serialise the JSON.
 void BM_PngToJsonPlanes(benchmark::State& state) {
-  const Input& in = input(state.range(0));
-  const std::string path = "/tmp/depthnav_bench_planes_" + std::to_string(state.range(0)) + ".png";
-  dn::write_files_atomically({{path, in.png}});
-  dn::BuildConfig config = in.config;
-  config.method = dn::Method::kPlanes;
-  for (auto _ : state) {
-    const dn::DepthImage d = dn::load_depth_png(path, 1000.0);
-    const dn::BuildResult r = dn::build_from_depth(d, config);
-    benchmark::DoNotOptimize(dn::navmesh_json(r, config, {path}));
-  }
+  png_to_json(state, dn::Method::kPlanes);
 }
 
 }  // namespace

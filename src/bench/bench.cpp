@@ -204,11 +204,12 @@ Input user_input(const BenchConfig& b) {
   return in;
 }
 
-std::vector<Input> make_inputs(const BenchConfig& b, std::vector<std::string>& skipped,
-                               const Log& log) {
+// `user`: the --input frame, read once by run_bench (nullptr: the built-in and shared inputs).
+std::vector<Input> make_inputs(const BenchConfig& b, const Input* user,
+                               std::vector<std::string>& skipped, const Log& log) {
   std::vector<Input> out;
-  if (!b.input.empty()) {
-    out.push_back(user_input(b));
+  if (user) {
+    out.push_back(*user);
     return out;
   }
   for (const std::string& name : b.inputs) {
@@ -757,13 +758,12 @@ struct FloorFrame {
 };
 
 // Every real depth frame of data_dir that is present (skipped ones are listed).
-std::vector<FloorFrame> floor_frames(const BenchConfig& b, std::vector<std::string>& skipped,
-                                     const Log& log) {
+std::vector<FloorFrame> floor_frames(const BenchConfig& b, const Input* user,
+                                     std::vector<std::string>& skipped, const Log& log) {
   namespace fs = std::filesystem;
   std::vector<FloorFrame> out;
-  if (!b.input.empty()) {  // the user's frame only
-    Input in = user_input(b);
-    out.push_back({in.name, std::move(in.depth), in.config.camera.intrinsics});
+  if (user) {  // the user's frame only
+    out.push_back({user->name, user->depth, user->config.camera.intrinsics});
     return out;
   }
   auto add_png = [&](const std::string& name, const std::string& rel, double scale,
@@ -838,7 +838,8 @@ NavMesh recast_navmesh(const RecastResult& r) {
   return m;
 }
 
-Json floor_report(const BenchConfig& cfg, std::vector<std::string>& skipped, const Log& log) {
+Json floor_report(const BenchConfig& cfg, const Input* user, std::vector<std::string>& skipped,
+                  const Log& log) {
   log("\n### Floor recall on real frames (no pose, estimated up, --agent-radius 0 "
       "--agent-height 0, --step-height as above)");
   log("Floor: RANSAC, largest plane facing image-up within 50 degrees (floor.hpp). Recall: share "
@@ -847,7 +848,7 @@ Json floor_report(const BenchConfig& cfg, std::vector<std::string>& skipped, con
       "regions recall | walkable polys | walkable meshes | Recast recall | walkable polys |");
   log("|---|---|---|---|---|---|---|---|---|---|---|");
   Json rows = Json::array();
-  for (const FloorFrame& f : floor_frames(cfg, skipped, log)) {
+  for (const FloorFrame& f : floor_frames(cfg, user, skipped, log)) {
     report_progress(cfg, "floor recall: " + f.name);
     const FloorFit floor = fit_floor(f.depth, f.k);
     Json row;
@@ -1108,9 +1109,11 @@ void validate(const BenchConfig& c) {
 
 std::string run_bench(const BenchConfig& cfg, const Log& log) {
   validate(cfg);
-  // A user's frame that cannot be read or does not match its camera fails before any output
-  // (one decode more: the comparison and the floor recall load it again).
-  if (!cfg.input.empty()) (void)user_input(cfg);
+  // A user's frame is read once, and one that cannot be read or does not match its camera fails
+  // before any output.
+  std::optional<Input> user;
+  if (!cfg.input.empty()) user = user_input(cfg);
+  const Input* user_frame = user ? &*user : nullptr;
   // Freed memory stays in the heap, so repeated builds measure the algorithms, not the page
   // faults of fresh allocations (about 10 us per 4 KiB page on this VM; see the README). A live
   // sensor loop rebuilding every frame runs in this steady state.
@@ -1135,12 +1138,12 @@ std::string run_bench(const BenchConfig& cfg, const Log& log) {
   std::vector<std::string> skipped;
   if (cfg.compare) {
     Json inputs = Json::array();
-    for (const Input& in : make_inputs(cfg, skipped, log))
+    for (const Input& in : make_inputs(cfg, user_frame, skipped, log))
       inputs.push_back(compare_input(in, cfg, log));
     j["inputs"] = inputs;
   }
   j["skipped"] = skipped;
-  if (cfg.floor) j["floor_recall"] = floor_report(cfg, skipped, log);
+  if (cfg.floor) j["floor_recall"] = floor_report(cfg, user_frame, skipped, log);
   j["skipped"] = skipped;
   if (cfg.live) j["live"] = live_report(cfg, log);
   if (cfg.scaling) j["scaling"] = scaling(cfg, log);

@@ -63,6 +63,33 @@ void emit(const PlanarPolygons& pp, const std::vector<Piece>& pieces,
   }
 }
 
+// Nesting of a region's rings: counter-clockwise rings (area > 0) are outers, and each
+// clockwise ring is a hole of the smallest outer that contains its first point.
+struct RingNesting {
+  std::vector<int32_t> outers;
+  std::vector<std::vector<int32_t>> holes_of;  // per ring: its holes (outers only)
+};
+RingNesting nest_rings(const std::vector<IPoint>& pts,
+                       const std::vector<std::vector<int32_t>>& rings) {
+  RingNesting n;
+  std::vector<int64_t> area2(rings.size());
+  for (size_t r = 0; r < rings.size(); ++r) {
+    area2[r] = detail::ring_area2(pts, rings[r]);
+    if (area2[r] > 0) n.outers.push_back(static_cast<int32_t>(r));
+  }
+  n.holes_of.resize(rings.size());
+  for (size_t r = 0; r < rings.size(); ++r) {
+    if (area2[r] >= 0) continue;
+    int32_t best = -1;
+    for (const int32_t o : n.outers) {
+      if (best >= 0 && area2[o] >= area2[best]) continue;
+      if (detail::point_in_ring(pts, rings[o], pts[rings[r][0]])) best = o;
+    }
+    if (best >= 0) n.holes_of[best].push_back(static_cast<int32_t>(r));
+  }
+  return n;
+}
+
 // Rings that touch themselves or each other (but are otherwise a valid polygon with holes),
 // shrunk by 2 grid units with Clipper so that what touches parts; each resulting point takes the
 // vertex id of the input point within 4 units of it, or a new vertex on the region's plane. The
@@ -116,26 +143,11 @@ void repair(const std::vector<IPoint>& pts, const std::vector<int32_t>& ids,
       out_ids.push_back(id);
     }
   }
-  std::vector<int32_t> outers;
-  std::vector<int64_t> area2(rings.size());
-  for (size_t r = 0; r < rings.size(); ++r) {
-    area2[r] = detail::ring_area2(out_pts, rings[r]);
-    if (area2[r] > 0) outers.push_back(static_cast<int32_t>(r));
-  }
-  std::vector<std::vector<int32_t>> holes_of(rings.size());
-  for (size_t r = 0; r < rings.size(); ++r) {
-    if (area2[r] >= 0) continue;
-    int32_t best = -1;
-    for (const int32_t o : outers) {
-      if (best >= 0 && area2[o] >= area2[best]) continue;
-      if (detail::point_in_ring(out_pts, rings[o], out_pts[rings[r][0]])) best = o;
-    }
-    if (best >= 0) holes_of[best].push_back(static_cast<int32_t>(r));
-  }
-  for (const int32_t o : outers) {
+  const RingNesting nesting = nest_rings(out_pts, rings);
+  for (const int32_t o : nesting.outers) {
     out_groups.emplace_back();
     out_groups.back().push_back(rings[o]);
-    for (const int32_t h : holes_of[o]) out_groups.back().push_back(rings[h]);
+    for (const int32_t h : nesting.holes_of[o]) out_groups.back().push_back(rings[h]);
   }
 }
 
@@ -178,38 +190,22 @@ void partition_planar_polygons(PlanarPolygons& pp, const BuildConfig& config, Na
         }
       }
     }
-    // Nesting: each hole in the smallest outer ring that contains it.
-    std::vector<int64_t> area2(local.size());
-    std::vector<int32_t> outers;
-    for (size_t i = 0; i < local.size(); ++i) {
-      area2[i] = detail::ring_area2(pts, local[i]);
-      if (area2[i] > 0) outers.push_back(static_cast<int32_t>(i));
-    }
-    std::vector<std::vector<int32_t>> holes_of(local.size());
-    for (size_t i = 0; i < local.size(); ++i) {
-      if (area2[i] >= 0) continue;
-      int32_t best = -1;
-      for (const int32_t o : outers) {
-        if (best >= 0 && area2[o] >= area2[best]) continue;
-        if (detail::point_in_ring(pts, local[o], pts[local[i][0]])) best = o;
-      }
-      if (best >= 0) holes_of[best].push_back(static_cast<int32_t>(i));
-    }
+    const RingNesting nesting = nest_rings(pts, local);
     const Vec3f normal = region.plane.normal.cast<float>();
-    auto accept = [&](std::span<const int32_t> loop) {
-      loop3.clear();
-      for (const int32_t i : loop) loop3.push_back(pp.vertices[ids[i]].cast<float>());
-      return is_convex(loop3, normal, tol);
+    // A partition's polygon is accepted when convex in 3D, its points mapped to vertices by `map`.
+    auto convex_in_3d = [&](const std::vector<int32_t>& map) {
+      return [&](std::span<const int32_t> loop) {
+        loop3.clear();
+        for (const int32_t i : loop) loop3.push_back(pp.vertices[map[i]].cast<float>());
+        return is_convex(loop3, normal, tol);
+      };
     };
-    auto accept_repaired = [&](std::span<const int32_t> loop) {
-      loop3.clear();
-      for (const int32_t i : loop) loop3.push_back(pp.vertices[repaired_ids[i]].cast<float>());
-      return is_convex(loop3, normal, tol);
-    };
-    for (const int32_t o : outers) {
+    const auto accept = convex_in_3d(ids);
+    const auto accept_repaired = convex_in_3d(repaired_ids);
+    for (const int32_t o : nesting.outers) {
       group.clear();
       group.push_back(local[o]);
-      for (const int32_t h : holes_of[o]) group.push_back(local[h]);
+      for (const int32_t h : nesting.holes_of[o]) group.push_back(local[h]);
       result.clear();
       defects.clear();
       if (!detail::find_ring_defects(pts, group, defects, 1)) {
