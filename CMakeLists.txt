@@ -79,6 +79,9 @@ add_library(depthnav
   src/planes/loops.cpp
   src/planes/polygons.cpp
   src/planes/partition_navmesh.cpp
+  src/fusion/plane_map.cpp
+  src/fusion/map_navmesh.cpp
+  src/fusion/sequence.cpp
   src/planes/frame_builder.cpp
   src/agent/agent.cpp
   src/graph/search_graph.cpp

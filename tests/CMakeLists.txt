@@ -17,7 +17,7 @@ target_compile_definitions(depthnav_test_support PUBLIC
   DEPTHNAV_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   DEPTHNAV_CLI="$<TARGET_FILE:depthnav_cli>")
 
-foreach(name geometry thesis_fixture surface io e2e_synth real_data path walkable regions cli bench export datasets pcd live meshes render floor partition planes)
+foreach(name geometry thesis_fixture surface io e2e_synth real_data path walkable regions cli bench export datasets pcd live meshes render floor partition planes fusion)
   add_executable(test_${name} test_${name}.cpp)
   target_link_libraries(test_${name} PRIVATE depthnav_test_support GTest::gtest_main)
   target_compile_options(test_${name} PRIVATE ${DEPTHNAV_WARNINGS})
@@ -59,3 +59,4 @@ if(NOT DEPTHNAV_SANITIZE)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/install_and_build.cmake)
   set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
 endif()
+target_include_directories(test_fusion PRIVATE ${PROJECT_SOURCE_DIR}/src)

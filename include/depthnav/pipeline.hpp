@@ -161,6 +161,19 @@ void write_navmesh_json(const TextSink& sink, const BuildResult& result, const B
 std::string navmesh_json(const BuildResult& result, const BuildConfig& config,
                          const InputInfo& input, bool record_timings = true);
 
+// What a writer may add to the navmesh JSON beyond a build's fields (formats.md lets files add
+// fields): per polygon an "id" and a "plane" (the fused map's stable ids), and one more
+// top-level block `block_name` holding the JSON text `block_json`.
+struct NavMeshJsonExtras {
+  const std::vector<int64_t>* polygon_ids = nullptr;     // per polygon, or null
+  const std::vector<int64_t>* polygon_planes = nullptr;  // per polygon, or null
+  std::string block_name;                                // empty: none
+  std::string block_json;
+};
+void write_navmesh_json(const TextSink& sink, const BuildResult& result, const BuildConfig& config,
+                        const InputInfo& input, bool record_timings,
+                        const NavMeshJsonExtras& extras);
+
 // Polygons as OBJ faces, one group ("g mesh_<c>") per disjoint mesh.
 void write_navmesh_obj(const TextSink& sink, const NavMesh& navmesh);
 std::string navmesh_obj(const NavMesh& navmesh);

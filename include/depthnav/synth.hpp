@@ -1,6 +1,7 @@
 // depthnav: synthetic Kinect-like depth frames of parametric scenes, with ground truth.
 #pragma once
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,9 +13,10 @@ enum class SceneKind {
   kTable,  // floor; 1.07 x 0.69 m table top 0.61 m high (4 cm slab); 0.30 x 0.30 x 0.15 m box on it
   kFlat,   // a plane filling the frame 1 m from the camera (the thesis' obstacle-free scene)
   kSteps,  // a floor, a 0.10 m platform and a 0.30 m platform beside it (step-height tests)
+  kRoom,   // a closed 4 x 4 m room (2 m walls), a 0.45 m cabinet in a corner, a 0.3 m "box"
 };
 
-// Parses "table" / "flat" / "steps"; throws Error naming the scene otherwise.
+// Parses "table" / "flat" / "steps" / "room"; throws Error naming the scene otherwise.
 SceneKind parse_scene(const std::string& name);
 const char* scene_name(SceneKind scene);
 
@@ -31,6 +33,9 @@ struct SynthConfig {
   double pitch_deg = -1;      // [deg] down from horizontal, < 0 = scene default
   double roll_deg = 0;        // [deg] about the viewing direction
   double yaw_deg = 0;         // [deg] about world up
+  // A camera pose of its own (camera-to-world, rigid): replaces height, pitch, roll and yaw.
+  std::optional<Mat4d> camera_to_world;
+  std::vector<std::string> hidden;  // objects of the scene left out (e.g. "box")
 };
 
 // A planar surface of the scene, in world coordinates.
@@ -61,5 +66,27 @@ SynthFrame render_scene(const SynthConfig& config);
 // The ground truth as JSON: scene, camera_to_world (also usable as a --pose file), intrinsics and
 // every surface (corners, normal, horizontal, visible_pixels).
 std::string ground_truth_json(const SynthFrame& frame, const SynthConfig& config);
+
+// A camera path through a scene (synth --sequence): `frames` poses on a circle of `radius` round
+// the scene's centre at `height`, looking across it `pitch_deg` down, `turns` times round; from
+// frame remove_at on (< 0: never) the object `removed` is gone. Each frame's noise seed is the
+// frame's seed + its index.
+struct SequenceConfig {
+  SynthConfig frame;        // scene, intrinsics, noise (its pose fields are not used)
+  int frames = 120;         // [Limit: >= 1]
+  double radius = 1.2;      // [m]
+  double height = 1.6;      // [m]
+  double pitch_deg = 40;    // [deg]
+  double turns = 1.0;       // round the circle
+  int remove_at = -1;       // first frame without `removed`
+  std::string removed = "box";
+};
+Mat4d sequence_pose(const SequenceConfig& config, int index);
+SynthFrame render_sequence_frame(const SequenceConfig& config, int index);
+
+// The truth of what is walkable in the scene (without the hidden objects), seen from above: the
+// centre of every `cell` x `cell` square inside the room (x, y in [-2, 2], walls left out) at the
+// height of its top surface (the floor, or an object's top).
+std::vector<Vec3d> walkable_truth(const SynthConfig& config, double cell);
 
 }  // namespace depthnav

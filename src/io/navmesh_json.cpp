@@ -127,7 +127,17 @@ std::vector<std::pair<const char*, double>> stage_times_list(const StageTimes& t
 
 void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildConfig& config,
                         const InputInfo& input, bool record_timings) {
+  write_navmesh_json(sink, r, config, input, record_timings, NavMeshJsonExtras{});
+}
+
+void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildConfig& config,
+                        const InputInfo& input, bool record_timings,
+                        const NavMeshJsonExtras& extras) {
   const NavMesh& m = r.navmesh;
+  require(!extras.polygon_ids || extras.polygon_ids->size() == m.polygons.size(),
+          "navmesh JSON: one id per polygon");
+  require(!extras.polygon_planes || extras.polygon_planes->size() == m.polygons.size(),
+          "navmesh JSON: one plane per polygon");
   detail::TextWriter w(sink);
   w.raw("{\n");
   w.raw("  \"format\": \"depthnav-navmesh\",\n  \"version\": 1,\n  \"units\": \"m\",\n");
@@ -154,7 +164,18 @@ void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildC
   for (size_t i = 0; i < m.polygons.size(); ++i) {
     const NavPolygon& p = m.polygons[i];
     w.raw(i ? ",\n    " : "\n    ");
-    w.raw("{\"vertices\": ");
+    w.raw("{");
+    if (extras.polygon_ids) {
+      w.raw("\"id\": ");
+      w.number((*extras.polygon_ids)[i]);
+      w.raw(", ");
+    }
+    if (extras.polygon_planes) {
+      w.raw("\"plane\": ");
+      w.number((*extras.polygon_planes)[i]);
+      w.raw(", ");
+    }
+    w.raw("\"vertices\": ");
     w.int_list(m.vertices_of(static_cast<int32_t>(i)));
     w.raw(", \"normal\": ");
     w.vec3(p.normal);
@@ -214,7 +235,14 @@ void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildC
     w.raw("\": ");
     w.number(record_timings ? std::round(ms * 1000.0) / 1000.0 : 0.0);
   }
-  w.raw("}}\n}\n");
+  w.raw("}}");
+  if (!extras.block_name.empty()) {
+    w.raw(",\n  \"");
+    w.raw(extras.block_name);
+    w.raw("\": ");
+    w.raw(extras.block_json);
+  }
+  w.raw("\n}\n");
   w.flush();
 }
 

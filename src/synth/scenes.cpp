@@ -9,6 +9,7 @@
 
 #include "depthnav/dataset.hpp"
 #include "depthnav/error.hpp"
+#include "depthnav/io.hpp"
 #include "depthnav/surface.hpp"
 #include "depthnav/synth.hpp"
 
@@ -50,10 +51,34 @@ Scene make_scene(SceneKind kind) {
     s.target = {-0.1, -0.2, 0.0};
     s.height = 1.3;
     s.pitch = 45.0;
+  } else if (kind == SceneKind::kRoom) {
+    // A closed 4 x 4 m room (2 m walls, taller than the camera: their tops are never seen), a
+    // 0.45 m high cabinet in a corner (its top walkable; no floor hides behind it) and a 0.3 m
+    // box on the floor that sequences remove.
+    s.boxes.push_back({"wall_west", {-2.1, -2.1, 0.0}, {-2.0, 2.1, 2.0}});
+    s.boxes.push_back({"wall_east", {2.0, -2.1, 0.0}, {2.1, 2.1, 2.0}});
+    s.boxes.push_back({"wall_south", {-2.0, -2.1, 0.0}, {2.0, -2.0, 2.0}});
+    s.boxes.push_back({"wall_north", {-2.0, 2.0, 0.0}, {2.0, 2.1, 2.0}});
+    s.boxes.push_back({"cabinet", {-2.0, -2.0, 0.0}, {-1.2, -1.4, 0.45}});
+    s.boxes.push_back({"box", {0.3, 0.3, 0.0}, {0.7, 0.7, 0.3}});
+    s.target = {0.0, 0.0, 0.0};
+    s.height = 1.6;
+    s.pitch = 40.0;
   } else {
     s.target = {0.0, 0.0, 0.0};
     s.height = 1.0;
     s.pitch = 90.0;
+  }
+  return s;
+}
+
+Scene make_scene(const SynthConfig& config) {
+  Scene s = make_scene(config.scene);
+  for (const std::string& name : config.hidden) {
+    const auto it = std::find_if(s.boxes.begin(), s.boxes.end(),
+                                 [&](const Box& b) { return b.name == name; });
+    require(it != s.boxes.end(), "synth: the scene has no object '" + name + "' to hide");
+    s.boxes.erase(it);
   }
   return s;
 }
@@ -163,7 +188,8 @@ SceneKind parse_scene(const std::string& name) {
   if (name == "table") return SceneKind::kTable;
   if (name == "flat") return SceneKind::kFlat;
   if (name == "steps") return SceneKind::kSteps;
-  throw Error("unknown scene '" + name + "' (choose table, flat or steps)");
+  if (name == "room") return SceneKind::kRoom;
+  throw Error("unknown scene '" + name + "' (choose table, flat, steps or room)");
 }
 
 const char* scene_name(SceneKind scene) {
@@ -172,6 +198,8 @@ const char* scene_name(SceneKind scene) {
       return "table";
     case SceneKind::kSteps:
       return "steps";
+    case SceneKind::kRoom:
+      return "room";
     default:
       return "flat";
   }
@@ -190,7 +218,7 @@ SynthFrame render_scene(const SynthConfig& config) {
   // Negative means the scene's default; NaN is an error, not a default.
   require(!std::isnan(config.camera_height), "synth: camera height must be a number");
   require(!std::isnan(config.pitch_deg), "synth: pitch must be a number");
-  const Scene scene = make_scene(config.scene);
+  const Scene scene = make_scene(config);
   const double height = config.camera_height >= 0 ? config.camera_height : scene.height;
   const double pitch = (config.pitch_deg >= 0 ? config.pitch_deg : scene.pitch) * kDeg;
   const double yaw = config.yaw_deg * kDeg, roll = config.roll_deg * kDeg;
@@ -221,6 +249,10 @@ SynthFrame render_scene(const SynthConfig& config) {
   frame.camera_to_world.block<3, 1>(0, 1) = down;
   frame.camera_to_world.block<3, 1>(0, 2) = forward;
   frame.camera_to_world.block<3, 1>(0, 3) = centre;
+  if (config.camera_to_world) {
+    check_pose(*config.camera_to_world, "synth: camera pose");
+    frame.camera_to_world = *config.camera_to_world;
+  }
   frame.surfaces = scene_surfaces(scene);
   frame.depth.width = k.width;
   frame.depth.height = k.height;
@@ -228,6 +260,7 @@ SynthFrame render_scene(const SynthConfig& config) {
   frame.depth.depth.assign(n, 0.0f);
   frame.surface_of_pixel.assign(n, -1);
   const Eigen::Matrix3d rot = frame.camera_to_world.block<3, 3>(0, 0);
+  const Vec3d eye = frame.camera_to_world.block<3, 1>(0, 3);
   const int floor_surfaces = scene.has_floor ? 1 : 0;
   Gaussian gauss(config.seed);
   for (int v = 0; v < k.height; ++v) {
@@ -236,12 +269,12 @@ SynthFrame render_scene(const SynthConfig& config) {
       double best = std::numeric_limits<double>::infinity();
       int surface = -1;
       if (scene.has_floor && dir.z() < 0) {
-        const double t = -centre.z() / dir.z();
+        const double t = -eye.z() / dir.z();
         if (t > 0) best = t, surface = 0;
       }
       for (size_t b = 0; b < scene.boxes.size(); ++b) {
         int face = -1;
-        const double t = hit_box(scene.boxes[b], centre, dir, face);
+        const double t = hit_box(scene.boxes[b], eye, dir, face);
         if (t < best) best = t, surface = floor_surfaces + 6 * static_cast<int>(b) + face;
       }
       double z = best;  // camera-frame depth, since dir has camera z = 1
@@ -322,6 +355,59 @@ std::string ground_truth_json(const SynthFrame& frame, const SynthConfig& config
   }
   j["surfaces"] = surfaces;
   return j.dump(2) + "\n";
+}
+
+Mat4d sequence_pose(const SequenceConfig& config, int index) {
+  require(config.frames >= 1, "synth --sequence: --frames must be >= 1");
+  require(std::isfinite(config.radius) && config.radius >= 0 && std::isfinite(config.height) &&
+              config.height > 0.05 && std::isfinite(config.turns) && std::isfinite(config.pitch_deg) &&
+              config.pitch_deg > 0 && config.pitch_deg <= 90,
+          "synth --sequence: radius, height, turns and pitch must be finite (pitch in (0, 90])");
+  // On a circle round the room's centre, looking across it (away from the centre's near side).
+  const double a = 2.0 * std::numbers::pi * config.turns * index / config.frames;
+  const Vec3d eye(config.radius * std::cos(a), config.radius * std::sin(a), config.height);
+  const double pitch = config.pitch_deg * kDeg;
+  const Vec3d heading(-std::cos(a), -std::sin(a), 0.0);
+  const Vec3d forward = std::cos(pitch) * heading - std::sin(pitch) * Vec3d::UnitZ();
+  const Vec3d right = forward.cross(Vec3d::UnitZ()).normalized();
+  const Vec3d down = forward.cross(right);
+  Mat4d pose = Mat4d::Identity();
+  pose.block<3, 1>(0, 0) = right;
+  pose.block<3, 1>(0, 1) = down;
+  pose.block<3, 1>(0, 2) = forward;
+  pose.block<3, 1>(0, 3) = eye;
+  return pose;
+}
+
+SynthFrame render_sequence_frame(const SequenceConfig& config, int index) {
+  require(index >= 0 && index < config.frames, "synth --sequence: frame index out of range");
+  SynthConfig c = config.frame;
+  c.camera_to_world = sequence_pose(config, index);
+  c.seed = config.frame.seed + static_cast<uint64_t>(index);
+  if (config.remove_at >= 0 && index >= config.remove_at) c.hidden.push_back(config.removed);
+  return render_scene(c);
+}
+
+std::vector<Vec3d> walkable_truth(const SynthConfig& config, double cell) {
+  require(std::isfinite(cell) && cell > 0, "synth: truth cell must be > 0");
+  const Scene scene = make_scene(config);
+  require(scene.has_floor, "synth: the scene has no floor");
+  // The room's extent: inside its walls (the room scene), else 2 m round the origin.
+  double x0 = -2, x1 = 2, y0 = -2, y1 = 2;
+  std::vector<Vec3d> out;
+  for (double y = y0 + cell / 2; y < y1; y += cell) {
+    for (double x = x0 + cell / 2; x < x1; x += cell) {
+      double top = 0;
+      bool wall = false;
+      for (const Box& b : scene.boxes) {
+        if (x < b.lo.x() || x > b.hi.x() || y < b.lo.y() || y > b.hi.y()) continue;
+        if (b.name.rfind("wall", 0) == 0) wall = true;
+        top = std::max(top, b.hi.z());
+      }
+      if (!wall) out.emplace_back(x, y, top);
+    }
+  }
+  return out;
 }
 
 }  // namespace depthnav

@@ -16,6 +16,7 @@
 #include "depthnav/dataset.hpp"
 #include "depthnav/detour.hpp"
 #include "depthnav/error.hpp"
+#include "depthnav/fusion.hpp"
 #include "depthnav/io.hpp"
 #include "depthnav/live.hpp"
 #include "depthnav/path.hpp"
@@ -747,6 +748,208 @@ int run_render(const RenderArgs& a) {
   return 0;
 }
 
+struct FuseArgs {
+  std::string frames;  // A:B (inclusive), A: or :B
+  int64_t every = 1;
+  int64_t update_every = 1;
+  bool track = false;
+  std::string trajectory;  // write the poses used (TUM lines)
+  bool verbose = false;
+};
+
+// "A:B", "A:", ":B" or "A" (one frame) -> first, last (-1 = the sequence's last).
+void parse_frame_range(const std::string& text, int64_t& first, int64_t& last) {
+  first = 0, last = -1;
+  if (text.empty()) return;
+  auto number = [&](const std::string& part) -> int64_t {
+    size_t used = 0;
+    long long v = -1;
+    try {
+      v = std::stoll(part, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    dn::require(used > 0 && used == part.size() && v >= 0,
+                "--frames: expected A:B with frame numbers >= 0, got '" + text + "'");
+    return v;
+  };
+  const size_t colon = text.find(':');
+  if (colon == std::string::npos) {
+    first = last = number(text);
+    return;
+  }
+  const std::string a = text.substr(0, colon), b = text.substr(colon + 1);
+  if (!a.empty()) first = number(a);
+  if (!b.empty()) last = number(b);
+  dn::require(last < 0 || last >= first, "--frames: " + text + ": the last frame is before the first");
+}
+
+// depthnav fuse: every frame of a dataset folder into one world-frame navmesh.
+int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn::FusionConfig& fc) {
+  check_writable(a.output, "-o");
+  check_writable(a.obj, "--obj");
+  check_writable(a.adjacency, "--adjacency");
+  check_writable(a.detour, "--detour");
+  check_writable(a.ply, "--ply");
+  check_writable(a.graphml, "--graphml");
+  check_writable(a.dot, "--dot");
+  check_writable(a.gltf, "--gltf");
+  check_writable(f.trajectory, "--trajectory");
+  check_build_args(a);
+  dn::require(fs::is_directory(a.input),
+              a.input + ": not a folder (fuse takes a TUM, 7-Scenes or 3DMatch folder or a "
+                        "fakenect dump)");
+  dn::require(!a.frame && !a.timestamp, "--frame/--timestamp: fuse takes --frames A:B");
+  dn::require(a.pose.empty(), "--pose: fuse takes each frame's pose from the dataset (or --track)");
+  dn::require(a.repeat == 1, "--repeat: not used by fuse");
+  dn::require(!a.gltf_surface, "--gltf-surface: fuse has no single input surface");
+  dn::require(f.every >= 1, "--every: must be >= 1");
+  dn::require(f.update_every >= 0, "--update-every: must be >= 0");
+  dn::FuseSequenceConfig sc;
+  sc.input = a.input;
+  parse_frame_range(f.frames, sc.first, sc.last);
+  sc.every = f.every;
+  sc.update_every = f.update_every;
+  sc.encoding = dn::parse_depth_encoding(a.depth_encoding);
+  sc.depth_scale = a.depth_scale_given ? a.depth_scale : 0;
+  sc.track = f.track;
+  // The camera: the user's (file, preset or flags at the first frame's size) over the dataset's.
+  const bool camera_given = !a.intrinsics.empty() || !a.camera.empty() || a.fx || a.fy || a.cx || a.cy;
+  {
+    dn::FrameSelector which;
+    which.index = sc.first;
+    dn::DatasetFrame probe;
+    try {
+      probe = dn::load_dataset_frame(a.input, which, sc.depth_scale, sc.encoding);
+    } catch (const dn::Error& e) {
+      throw dn::Error(std::string(e.what()) + " (the first frame of --frames)");
+    }
+    if (probe.intrinsics && !camera_given) {
+      c.camera.intrinsics = *probe.intrinsics;
+      c.camera.intrinsics_from_user = true;
+    }
+    BuildArgs camera_args = a;
+    camera_args.pose.clear();
+    finish_config(camera_args, c, probe.depth.width, probe.depth.height);
+    if (!a.up.empty()) sc.up = c.connect.up;
+    c.connect.up.reset();
+  }
+  sc.intrinsics_given = true;
+  const bool progress = !a.quiet && f.verbose;
+  sc.on_frame = [&](const dn::FrameFusionStats& st, const dn::FusedNavMesh* nav) {
+    if (!st.skipped.empty()) {
+      std::fprintf(stderr, "depthnav: note: frame %lld skipped: %s\n",
+                   static_cast<long long>(st.frame), st.skipped.c_str());
+      return;
+    }
+    if (!progress) return;
+    std::printf("frame %lld: %lld planes (%lld new, %lld merged), front %.1f ms, map %.1f ms",
+                static_cast<long long>(st.frame), static_cast<long long>(st.frame_planes),
+                static_cast<long long>(st.new_planes), static_cast<long long>(st.merged_planes),
+                st.front_ms, st.integrate_ms);
+    if (nav) {
+      std::printf(", navmesh %.1f ms (%lld of %lld planes redone), %lld polygons",
+                  nav->stats.polygons_ms + nav->stats.graph_ms, static_cast<long long>(nav->stats.rebuilt_planes),
+                  static_cast<long long>(nav->stats.planes),
+                  static_cast<long long>(nav->stats.polygons));
+    }
+    std::printf("\n");
+  };
+  const auto t0 = Clock::now();
+  dn::FuseSequenceResult r;
+  try {
+    r = dn::fuse_sequence(c, fc, sc);
+  } catch (const dn::Error& e) {
+    const std::string what = e.what();
+    if (what.rfind("--", 0) == 0 || what.rfind(a.input, 0) == 0) throw;
+    throw dn::Error(a.input + ": " + what);
+  }
+  const double total_ms = ms_since(t0);
+  // Outputs, all or nothing.
+  dn::BuildResult& res = r.fused.result;
+  dn::InputInfo in = r.input;
+  in.path = a.input;
+  std::vector<dn::OutputFile> files;
+  const std::string json = dn::fused_navmesh_json(r.fused, c, in, r.integrated, !a.reproducible);
+  files.push_back({a.output, [&](const dn::TextSink& sink) { sink(json); }});
+  auto add = [&](const std::string& path, auto produce) {
+    if (!path.empty()) files.push_back({path, produce});
+  };
+  add(a.obj, [&](const dn::TextSink& sink) { dn::write_navmesh_obj(sink, res.navmesh); });
+  add(a.adjacency, [&](const dn::TextSink& sink) { dn::write_adjacency_text(sink, res.graph); });
+  add(a.ply, [&](const dn::TextSink& sink) { dn::write_navmesh_ply(sink, res.navmesh); });
+  add(a.graphml, [&](const dn::TextSink& sink) { dn::write_graphml(sink, res.graph); });
+  add(a.dot, [&](const dn::TextSink& sink) { dn::write_dot(sink, res.graph); });
+  std::string glb, detour, trajectory;
+  if (!a.gltf.empty()) {
+    glb = dn::navmesh_glb(res.navmesh, res.up);
+    add(a.gltf, [&](const dn::TextSink& sink) { sink(glb); });
+  }
+  if (!a.detour.empty()) {
+    detour = dn::detour_navmesh_file(res.navmesh, *res.up, dn::detour_export_config(c.connect));
+    add(a.detour, [&](const dn::TextSink& sink) { sink(detour); });
+  }
+  if (!f.trajectory.empty()) {
+    trajectory = dn::trajectory_tum_text(r.poses, r.pose_frames);
+    add(f.trajectory, [&](const dn::TextSink& sink) { sink(trajectory); });
+  }
+  dn::write_files_atomically(files);
+  for (const std::string& note : r.notes) {
+    (void)note;  // already said frame by frame
+  }
+  if (res.navmesh.dropped_components > 0) {
+    std::fprintf(stderr,
+                 "depthnav: note: left out %d disjoint meshes (%d polygons) smaller than "
+                 "--min-component-area %g m^2\n",
+                 res.navmesh.dropped_components, res.navmesh.dropped_polygons,
+                 c.connect.min_component_area);
+  }
+  if (r.fused.stats.failed_polygons > 0) {
+    std::fprintf(stderr,
+                 "depthnav: note: left out %lld polygons the convex partition refused (a bug: "
+                 "please report it with this input)\n",
+                 static_cast<long long>(r.fused.stats.failed_polygons));
+  }
+  if (r.fused.stats.dropped_pieces > 0) {
+    std::fprintf(stderr, "depthnav: note: left out %lld map pieces of fewer than 16 cells\n",
+                 static_cast<long long>(r.fused.stats.dropped_pieces));
+  }
+  if (r.skipped > 0) {
+    std::fprintf(stderr, "depthnav: note: %lld of %lld frames skipped (see above)\n",
+                 static_cast<long long>(r.skipped),
+                 static_cast<long long>(r.skipped + r.integrated));
+  }
+  if (!a.quiet) {
+    std::vector<double> front, map, update = r.update_ms;
+    for (const dn::FrameFusionStats& st : r.frames) {
+      if (!st.skipped.empty()) continue;
+      front.push_back(st.front_ms);
+      map.push_back(st.integrate_ms);
+    }
+    auto median = [](std::vector<double> v) {
+      if (v.empty()) return 0.0;
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    double walkable = 0;
+    for (const dn::NavPolygon& q : res.navmesh.polygons) walkable += q.walkable ? q.area : 0;
+    std::printf("%s: %s, %lld frames fused, %lld skipped%s; up (%.4f, %.4f, %.4f), %s\n",
+                a.input.c_str(), r.kind.c_str(), static_cast<long long>(r.integrated),
+                static_cast<long long>(r.skipped), f.track ? ", poses tracked" : "",
+                r.up.x(), r.up.y(), r.up.z(), dn::up_source_name(r.up_source));
+    std::printf("map: %lld planes, %.1f MB; navmesh: %lld polygons, %d disjoint meshes, %.3f m^2 "
+                "walkable, graph nodes %zu\n",
+                static_cast<long long>(r.fused.stats.planes), r.memory_bytes / 1e6,
+                static_cast<long long>(r.fused.stats.polygons), res.navmesh.components, walkable,
+                res.graph.nodes.size());
+    std::printf("time per frame [ms, median]: frame planes %.2f, plane map %.2f, navmesh update "
+                "%.2f; final build %.2f; total %.0f ms\n",
+                median(front), median(map), median(update), r.final_build_ms, total_ms);
+    std::printf("wrote %s\n", a.output.c_str());
+  }
+  return 0;
+}
+
 // depthnav live: one navmesh per Kinect frame. Ends the process itself (see run_kinect: the
 // capture thread may be blocked in libfreenect): 0 after --frames, 3 on a timeout.
 int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const std::string& out_dir,
@@ -836,6 +1039,42 @@ int main(int argc, char** argv) {
   build->add_option("input", build_args.input, "16-bit depth PNG")->required();
   build->add_option("-o,--output", build_args.output, "navmesh JSON to write")->required();
   add_build_options(build, build_args, build_config);
+
+  BuildArgs fuse_build_args;
+  dn::BuildConfig fuse_config;
+  dn::FusionConfig fusion_config;
+  FuseArgs fuse_args;
+  CLI::App* fuse = app.add_subcommand(
+      "fuse", "every frame of a posed sequence -> one world-frame navmesh (plane map)");
+  fuse->add_option("input", fuse_build_args.input,
+                   "dataset folder: TUM, 7-Scenes, 3DMatch/SUN3D or a fakenect dump")
+      ->required();
+  fuse->add_option("-o,--output", fuse_build_args.output, "navmesh JSON to write")->required();
+  fuse->add_option("--frames", fuse_args.frames, "frames A:B (inclusive, 0-based; A: or :B)");
+  fuse->add_option("--every", fuse_args.every, "every N-th frame")->capture_default_str();
+  fuse->add_option("--update-every", fuse_args.update_every,
+                   "update the navmesh every N frames (0: only at the end)")
+      ->capture_default_str();
+  fuse->add_flag("--track", fuse_args.track,
+                 "estimate the poses (point-to-plane ICP) instead of the dataset's");
+  fuse->add_option("--trajectory", fuse_args.trajectory,
+                   "also write the poses used, as TUM lines (frame index as the time)");
+  fuse->add_option("--grid-cell", fusion_config.grid_cell, "map planes' occupancy cell [m]")
+      ->capture_default_str();
+  fuse->add_option("--associate-angle", fusion_config.associate_angle,
+                   "a frame plane joins a map plane within this normal angle [deg]")
+      ->capture_default_str();
+  fuse->add_option("--associate-distance", fusion_config.associate_distance,
+                   "...and this offset [m]")
+      ->capture_default_str();
+  fuse->add_option("--min-evidence", fusion_config.min_evidence,
+                   "log-odds a cell needs to be part of its plane (hits minus misses)")
+      ->capture_default_str();
+  fuse->add_option("--pixel-stride", fusion_config.pixel_stride,
+                   "integrate every N-th pixel each way")
+      ->capture_default_str();
+  fuse->add_flag("-v,--verbose", fuse_args.verbose, "a line per frame");
+  add_build_options(fuse, fuse_build_args, fuse_config);
 
   SynthArgs synth_args;
   dn::SynthConfig synth_config;
@@ -993,6 +1232,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*build) return run_build(build_args, build_config);
+    if (*fuse) return run_fuse(fuse_args, fuse_build_args, fuse_config, fusion_config);
     if (*path) return run_path(path_args);
     if (*render_cmd) return run_render(render_args);
     if (*live)

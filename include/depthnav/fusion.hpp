@@ -1,0 +1,223 @@
+// depthnav: multi-frame fusion ("surface unification with registration", the thesis' future
+// work): the per-frame planes of --method planes, moved into the world, fused into a plane map,
+// and one navmesh of everything seen, kept up to date incrementally.
+//
+//   posed DepthImage --cells, planes, labels (planes.hpp)--> frame planes + pixel labels
+//     --MapFuser::integrate--> PlaneMap: frame planes associated with map planes (their sums
+//       refine the plane), each map plane with a 2 cm occupancy grid in its own 2D frame
+//       (hits where its pixels land, misses where readings pass through it, obstacles above it)
+//     --MapFuser::update_navmesh--> the navmesh of the map: only planes whose walkable cells
+//       changed are polygonised again (simplification, convex partition); polygons keep stable
+//       ids; the graph is patched plane by plane.
+//
+// World frame: the camera_to_world poses given to integrate (metres). `up` is world up.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "depthnav/config.hpp"
+#include "depthnav/dataset.hpp"
+#include "depthnav/pipeline.hpp"
+#include "depthnav/planes.hpp"
+#include "depthnav/types.hpp"
+
+namespace depthnav {
+
+struct FusionConfig {
+  double grid_cell = 0.02;  // [m] occupancy cell of the map planes' grids [Limit: 0.005..0.2]
+  // A frame plane joins a map plane of the same class when their normals are within
+  // associate_angle, the frame plane's mean is within associate_distance of the map plane and
+  // its points within half that (rms; real floors bend by centimetres over metres), and one of
+  // its cells lies within associate_margin of the map plane's observed extent. Several map
+  // planes matched by one frame plane are merged.
+  double associate_angle = 10.0;     // [deg] [Limit: 0..45]
+  double associate_distance = 0.05;  // [m] [Limit: > 0]
+  double associate_margin = 0.10;    // [m] [Limit: >= 0]
+  int pixel_stride = 2;              // [pixels] integrate every stride-th pixel each way [1..8]
+  // Occupancy log-odds per cell and frame (as OctoMap's defaults): +hit where a pixel of the
+  // plane lands, -miss where a reading lies beyond the cell (the ray passed through it), clamped
+  // to [clamp_min, clamp_max] so that a change of the scene is taken up within a few frames.
+  double hit = 0.85, miss = 0.4;                // [Limit: > 0]
+  double clamp_min = -2.0, clamp_max = 3.5;     // [Limit: clamp_min < 0 < clamp_max]
+  double miss_margin = 0.03;                    // [m] beyond the cell by this or 3 sigma(z)
+  // A cell is part of its plane's surface (walkable, for walkable planes) once its log-odds
+  // exceed this: with the defaults, two hits more than misses. One stray hit (a noisy pixel
+  // behind a wall's foot) is not enough.
+  double min_evidence = 1.0;  // [Limit: 0 .. clamp_max)
+  // Pieces of fewer than RegionLoops::kMinLoopPixels (16) cells are left out and holes that
+  // small filled, as in a frame; frame planes smaller than that are not integrated.
+};
+
+// Throws Error naming the option (--grid-cell, ...) when a field is out of its limits.
+void validate(const FusionConfig& config);
+
+// A plane of the map, in the world frame.
+struct MapPlane {
+  int64_t id = 0;    // stable: creation order, never reused
+  Plane plane;       // normal: up's side for walkable planes, else towards the first camera
+  PointSums sums;    // of every frame's points on it (world frame)
+  PlaneClass kind = PlaneClass::kObstacle;  // kWalkable or kObstacle
+  // Its 2D frame: grid cell (i, j) covers origin + [i, i+1) cell ex + [j, j+1) cell ey, lifted
+  // onto the plane along `axis` = ex x ey: up for walkable planes (a gravity-aligned grid, as a
+  // heightfield), the normal at creation for the others. The frame never moves, the plane
+  // refines; so a cell, and a polygon's 2D shape, stay where they are when the plane is refit.
+  Vec3d origin = Vec3d::Zero(), ex = Vec3d::UnitX(), ey = Vec3d::UnitY(), axis = Vec3d::UnitZ();
+  int32_t i0 = 0, j0 = 0, cols = 0, rows = 0;  // grid bounds [cells]
+  std::vector<float> surface;  // per cell: log-odds that the surface is there and free
+  std::vector<float> blocked;  // per cell: log-odds of an obstacle within agent_height above
+  std::vector<uint32_t> stamp;        // per cell: last frame (+1) that hit it (once per frame)
+  std::vector<uint32_t> block_stamp;  // per cell: last frame (+1) that saw an obstacle above it
+  int32_t seen_i0 = 0, seen_j0 = 0, seen_i1 = -1, seen_j1 = -1;  // observed extent (inclusive)
+  int64_t frames = 0;        // frames that saw it
+  int64_t last_frame = -1;   // the last of them
+  bool changed = true;       // evidence changed since the last navmesh update
+
+  int64_t cell_count() const { return static_cast<int64_t>(cols) * rows; }
+};
+
+// What one frame did to the map.
+struct FrameFusionStats {
+  int64_t frame = 0;            // index of the frame (0, 1, ... in integrate order)
+  std::string skipped;          // why the frame changed nothing (no reading, no plane); else empty
+  int64_t frame_planes = 0;     // planes found in the frame
+  int64_t associated = 0;       // joined an existing map plane
+  int64_t new_planes = 0;       // started a new map plane
+  int64_t merged_planes = 0;    // map planes merged into another (one frame plane matched both)
+  int64_t small_planes = 0;     // frame planes under min_cells grid cells: not integrated
+  int64_t hit_cells = 0, missed_cells = 0, blocked_cells = 0;  // cell updates
+  double front_ms = 0;      // cells, planes, labels of the frame
+  double integrate_ms = 0;  // association, occupancy
+};
+
+// What one navmesh update did.
+struct MapNavMeshStats {
+  int64_t planes = 0;             // map planes
+  int64_t rebuilt_planes = 0;     // polygonised again (their walkable cells changed)
+  int64_t kept_planes = 0;        // unchanged: their polygons and ids kept
+  int64_t polygons = 0;           // in the navmesh
+  int64_t new_ids = 0;            // polygons that got a new id this update
+  int64_t kept_ids = 0;           // polygons of rebuilt planes that kept their id (same place)
+  int64_t restored_rings = 0;     // rings whose simplification made them touch: left unsimplified
+  int64_t failed_polygons = 0;    // refused by the convex partition (left out; a bug)
+  int64_t dropped_pieces = 0;     // walkable pieces under min_cells, left out
+  double eroded_area = 0;         // [m^2] removed by agent_radius
+  double polygons_ms = 0;         // masks, erosion, loops, simplification, partition
+  double graph_ms = 0;            // assembly of the navmesh and its graph
+};
+
+// The fused navmesh: a BuildResult in the world frame (navmesh, graph, up, stats.ms), with a
+// stable id per polygon: an id stays with a polygon while its plane's cells do not change, and a
+// polygon of a changed plane that comes out with exactly the same vertices keeps its id too.
+struct FusedNavMesh {
+  BuildResult result;
+  std::vector<int64_t> polygon_ids;   // per polygon of result.navmesh
+  std::vector<int64_t> polygon_plane;  // per polygon: the MapPlane id it lies on
+  MapNavMeshStats stats;
+};
+
+// The plane map and its navmesh, frame after frame, with one set of buffers. Not thread-safe.
+class MapFuser {
+ public:
+  // `build` gives the per-frame options (camera intrinsics, planes, slope, agent; method must be
+  // planes); `up` is world up (unit; e.g. the dataset's gravity, or estimated from the first
+  // frame and kept through the sequence). Throws Error for bad options.
+  MapFuser(const BuildConfig& build, const FusionConfig& fusion, const Vec3d& up,
+           UpSource up_source = UpSource::kGiven);
+  ~MapFuser();
+  MapFuser(const MapFuser&) = delete;
+  MapFuser& operator=(const MapFuser&) = delete;
+
+  // Integrates one depth frame (the size of build's intrinsics) at its pose. Throws Error for a
+  // wrong size or a non-rigid pose; a frame with no plane changes nothing (stats say so).
+  FrameFusionStats integrate(const DepthImage& depth, const Mat4d& camera_to_world);
+
+  // Polygonises the planes that changed since the last call and assembles the navmesh and its
+  // graph. Valid until the next call. Throws Error when the map has no polygon at all.
+  const FusedNavMesh& update_navmesh();
+  // As update_navmesh, but every plane is polygonised again (the final build of the whole map;
+  // ids are kept where polygons come out the same).
+  const FusedNavMesh& rebuild_navmesh();
+
+  const std::vector<MapPlane>& planes() const;
+  int64_t frames() const;
+  size_t memory_bytes() const;  // grids and caches held by the map
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// World up from one frame without a pose-given gravity: the planes' estimate (camera frame)
+// turned into the world by the pose; nullopt when the frame has no plane facing up.
+std::optional<Vec3d> estimate_world_up(const DepthImage& depth, const BuildConfig& build,
+                                       const Mat4d& camera_to_world);
+
+// The fused navmesh as navmesh JSON (formats.md; frame "world"), with "id" and "plane" per
+// polygon and a "fusion" block (frames, planes, stats of the last update).
+std::string fused_navmesh_json(const FusedNavMesh& fused, const BuildConfig& config,
+                               const InputInfo& input, int64_t frames, bool record_timings);
+
+// ---- Sequences ----
+
+// Gravity-aligned 2D cells of a navmesh's walkable polygons, for comparing areas without ground
+// truth: the cells (side `cell`, in the plane across `up`) whose centre lies in a walkable
+// polygon projected along up, as sorted unique keys (i << 32 | j). Area = size * cell^2.
+std::vector<int64_t> walkable_cells(const NavMesh& navmesh, const Vec3d& up, double cell);
+
+// A dataset folder fused frame by frame (depthnav fuse, bench --fusion).
+struct FuseSequenceConfig {
+  std::string input;           // TUM, 7-Scenes, 3DMatch folder or fakenect dump
+  int64_t first = 0;           // first frame (0-based) [Limit: >= 0]
+  int64_t last = -1;           // last frame (inclusive); -1 = the sequence's last
+  int64_t every = 1;           // every N-th frame [Limit: >= 1]
+  double depth_scale = 0;      // 0: the dataset's
+  DepthEncoding encoding = DepthEncoding::kPlain;
+  bool intrinsics_given = false;  // build.camera.intrinsics are the user's (else the dataset's)
+  std::optional<Vec3d> up;        // world up; else the dataset's gravity, else estimated from
+                                  // the first frame's planes and kept through the sequence
+  int64_t update_every = 1;       // navmesh update every N integrated frames; 0 = at the end
+  // Poses by tracking (track.hpp) instead of the dataset's: the first frame at the dataset's
+  // pose (identity when it has none), each next one registered against the model; a frame that
+  // does not register is skipped and noted, never merged.
+  bool track = false;
+  // Also build every frame alone (same options, its pose) and keep the union of their walkable
+  // cells at fusion.grid_cell, with the frame each cell was first seen in (bench --fusion).
+  bool frame_union = false;
+  // Called after each frame (progress lines); may be empty.
+  std::function<void(const FrameFusionStats&, const FusedNavMesh*)> on_frame;
+};
+
+struct FuseSequenceResult {
+  FusedNavMesh fused;           // after the last frame (a full rebuild of every plane)
+  std::vector<FrameFusionStats> frames;  // one per frame tried, in order
+  std::vector<double> update_ms;         // each incremental navmesh update (polygons + graph)
+  double final_build_ms = 0;             // the last frame's full rebuild of the whole map
+  int64_t integrated = 0, skipped = 0;   // frames (skipped: unreadable, no pose, no plane)
+  std::vector<std::string> notes;        // one line per skipped frame
+  std::vector<Mat4d> poses;              // per integrated frame
+  std::vector<int64_t> pose_frames;      // their frame indices
+  size_t memory_bytes = 0;               // held by the map at the end
+  Vec3d up = Vec3d::UnitZ();
+  UpSource up_source = UpSource::kGiven;
+  std::string kind;                      // dataset kind name
+  InputInfo input;                       // for the JSON's params
+  // frame_union: the union of the frames' walkable cells, and per cell its first frame.
+  std::vector<int64_t> union_cells;
+  std::vector<int64_t> union_first_frame;  // parallel to union_cells
+  std::vector<double> frame_build_ms;      // each frame's own build (frame_union)
+};
+
+// Fuses the frames first..last of a dataset folder with their poses. Frames that cannot be read,
+// have no pose, or have no plane are skipped and noted (never merged). Throws Error naming the
+// folder when no frame could be fused or the options are bad.
+FuseSequenceResult fuse_sequence(const BuildConfig& build, const FusionConfig& fusion,
+                                 const FuseSequenceConfig& config);
+
+// Poses as TUM trajectory lines ("t tx ty tz qx qy qz qw"), t = `times` (e.g. frame indices).
+std::string trajectory_tum_text(const std::vector<Mat4d>& poses, const std::vector<int64_t>& times);
+
+}  // namespace depthnav

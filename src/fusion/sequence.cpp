@@ -1,0 +1,230 @@
+// Fusion of a recorded sequence: each frame of a dataset folder read with its pose, fused into
+// the plane map, and the navmesh updated every few frames (depthnav fuse, bench --fusion).
+#include <algorithm>
+#include <chrono>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <unordered_map>
+
+#include "depthnav/error.hpp"
+#include "depthnav/fusion.hpp"
+#include "depthnav/pipeline.hpp"
+#include "pipeline_detail.hpp"
+
+namespace depthnav {
+
+std::vector<int64_t> walkable_cells(const NavMesh& m, const Vec3d& up_in, double cell) {
+  require(std::isfinite(cell) && cell > 0, "walkable cells: the cell must be > 0");
+  const Vec3d up = up_in.normalized();
+  const Vec3d ax = up.unitOrthogonal(), ay = up.cross(ax);
+  std::vector<int64_t> out;
+  std::vector<Eigen::Vector2d> poly;
+  for (int32_t p = 0; p < static_cast<int32_t>(m.polygons.size()); ++p) {
+    if (!m.polygons[p].walkable) continue;
+    poly.clear();
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    for (const int32_t v : m.vertices_of(p)) {
+      const Vec3d q = m.vertices[v].cast<double>();
+      poly.emplace_back(q.dot(ax), q.dot(ay));
+      x0 = std::min(x0, poly.back().x()), x1 = std::max(x1, poly.back().x());
+      y0 = std::min(y0, poly.back().y()), y1 = std::max(y1, poly.back().y());
+    }
+    // Convex and counter-clockwise about their normal; projected along up they keep an
+    // orientation (walkable: the normal is within the slope limit of up), either way.
+    double area2 = 0;
+    for (size_t i = 0; i < poly.size(); ++i) {
+      const auto& a = poly[i];
+      const auto& b = poly[(i + 1) % poly.size()];
+      area2 += a.x() * b.y() - a.y() * b.x();
+    }
+    if (std::abs(area2) < 1e-12) continue;
+    const double sign = area2 > 0 ? 1.0 : -1.0;
+    for (int64_t j = static_cast<int64_t>(std::floor(y0 / cell));
+         j <= static_cast<int64_t>(std::floor(y1 / cell)); ++j) {
+      for (int64_t i = static_cast<int64_t>(std::floor(x0 / cell));
+           i <= static_cast<int64_t>(std::floor(x1 / cell)); ++i) {
+        const Eigen::Vector2d c((i + 0.5) * cell, (j + 0.5) * cell);
+        bool inside = true;
+        for (size_t e = 0; e < poly.size() && inside; ++e) {
+          const auto& a = poly[e];
+          const auto& b = poly[(e + 1) % poly.size()];
+          inside = sign * ((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x()) >= 0;
+        }
+        if (inside) out.push_back((i << 32) | static_cast<int64_t>(static_cast<uint32_t>(j)));
+      }
+    }
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig& fusion,
+                                 const FuseSequenceConfig& sc) {
+  require(sc.first >= 0, "--frames: the first frame must be >= 0");
+  require(sc.every >= 1, "--every: must be >= 1");
+  require(sc.update_every >= 0, "--update-every: must be >= 0");
+  validate(fusion);
+  FuseSequenceResult out;
+  const DatasetKind kind = detect_dataset(sc.input);
+  out.kind = dataset_kind_name(kind);
+  BuildConfig build = build_in;
+  std::unique_ptr<MapFuser> fuser;
+  FrameBuilder single;  // frame_union: each frame alone
+  std::unordered_map<int64_t, int64_t> first_seen;
+  // The sequence's length, from the first frame that reads (a corrupt frame is skipped later).
+  int64_t count = -1;
+  std::string first_error;
+  for (int64_t probe = 0; probe < 16 && count < 0; ++probe) {
+    try {
+      FrameSelector which;
+      which.index = probe;
+      count = load_dataset_frame(sc.input, which, sc.depth_scale, sc.encoding).frame_count;
+    } catch (const Error& e) {
+      if (first_error.empty()) first_error = e.what();
+    }
+  }
+  require(count > 0, sc.input + ": no frame of the sequence could be read (" + first_error + ")");
+  require(sc.first < count, "--frames: the sequence has " + std::to_string(count) +
+                                " frames (0.." + std::to_string(count - 1) + ")");
+  const int64_t last = sc.last < 0 || sc.last >= count ? count - 1 : sc.last;
+  require(last >= sc.first, "--frames: the last frame is before the first");
+  int64_t since_update = 0;
+  bool first_frame = true;
+  for (int64_t f = sc.first; f <= last; f += sc.every) {
+    DatasetFrame frame;
+    try {
+      FrameSelector which;
+      which.index = f;
+      frame = load_dataset_frame(sc.input, which, sc.depth_scale, sc.encoding);
+    } catch (const Error& e) {
+      FrameFusionStats st;
+      st.frame = f;
+      st.skipped = e.what();
+      out.frames.push_back(st);
+      out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + e.what());
+      ++out.skipped;
+      continue;
+    }
+    if (first_frame) {
+      first_frame = false;
+      out.input = InputInfo(sc.input, out.kind, frame.depth_scale);
+      out.input.depth_encoding = frame.encoding;
+      if (!sc.intrinsics_given && frame.intrinsics) build.camera.intrinsics = *frame.intrinsics;
+      build.camera.intrinsics_from_user = true;
+    }
+    if (!frame.camera_to_world) {
+      FrameFusionStats st;
+      st.frame = f;
+      st.skipped = "no pose (the dataset has none for it)";
+      out.frames.push_back(st);
+      out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + st.skipped);
+      ++out.skipped;
+      continue;
+    }
+    const Mat4d& pose = *frame.camera_to_world;
+    if (!fuser) {
+      std::optional<Vec3d> up = sc.up;
+      UpSource source = UpSource::kGiven;
+      if (!up && frame.up) {
+        // Fakenect's accelerometer is in the camera frame; the others' gravity in the world.
+        up = kind == DatasetKind::kFakenect ? Vec3d(pose.block<3, 3>(0, 0) * *frame.up)
+                                            : *frame.up;
+        source = UpSource::kPose;
+      }
+      if (!up) {
+        up = estimate_world_up(frame.depth, build, pose);
+        source = UpSource::kEstimated;
+      }
+      if (!up) {
+        FrameFusionStats st;
+        st.frame = f;
+        st.skipped = "no up vector: no plane faces up in the first frame (give --up)";
+        out.frames.push_back(st);
+        out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + st.skipped);
+        ++out.skipped;
+        continue;
+      }
+      out.up = up->normalized();
+      out.up_source = source;
+      fuser = std::make_unique<MapFuser>(build, fusion, out.up, source);
+    }
+    FrameFusionStats st;
+    try {
+      st = fuser->integrate(frame.depth, pose);
+    } catch (const Error& e) {
+      st = FrameFusionStats{};
+      st.skipped = e.what();
+    }
+    st.frame = f;
+    if (!st.skipped.empty()) {
+      out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + st.skipped);
+      ++out.skipped;
+    } else {
+      ++out.integrated;
+      out.poses.push_back(pose);
+      out.pose_frames.push_back(f);
+    }
+    const FusedNavMesh* updated = nullptr;
+    if (st.skipped.empty() && sc.update_every > 0 && ++since_update >= sc.update_every) {
+      since_update = 0;
+      try {
+        updated = &fuser->update_navmesh();
+        out.update_ms.push_back(updated->stats.polygons_ms + updated->stats.graph_ms);
+      } catch (const Error&) {
+        updated = nullptr;  // nothing walkable yet
+      }
+    }
+    if (sc.frame_union && st.skipped.empty()) {
+      BuildConfig one = build;
+      one.camera.camera_to_world = pose;
+      one.connect.up = out.up;
+      try {
+        const auto t = detail::Clock::now();
+        const BuildResult& r = single.build(frame.depth, one);
+        out.frame_build_ms.push_back(detail::ms_since(t));
+        for (const int64_t c : walkable_cells(r.navmesh, out.up, fusion.grid_cell)) {
+          first_seen.emplace(c, f);
+        }
+      } catch (const Error&) {
+        // A frame with no navmesh of its own adds nothing to the union.
+      }
+    }
+    out.frames.push_back(st);
+    if (sc.on_frame) sc.on_frame(out.frames.back(), updated);
+  }
+  require(fuser != nullptr && out.integrated > 0,
+          sc.input + ": no frame could be fused (" + std::to_string(out.skipped) + " skipped" +
+              (out.notes.empty() ? std::string(")") : "; first: " + out.notes.front() + ")"));
+  const auto t = detail::Clock::now();
+  out.fused = fuser->rebuild_navmesh();
+  out.final_build_ms = detail::ms_since(t);
+  out.memory_bytes = fuser->memory_bytes();
+  if (sc.frame_union) {
+    std::vector<std::pair<int64_t, int64_t>> cells(first_seen.begin(), first_seen.end());
+    std::sort(cells.begin(), cells.end());
+    for (const auto& [c, f] : cells) {
+      out.union_cells.push_back(c);
+      out.union_first_frame.push_back(f);
+    }
+  }
+  return out;
+}
+
+std::string trajectory_tum_text(const std::vector<Mat4d>& poses,
+                                const std::vector<int64_t>& times) {
+  require(poses.size() == times.size(), "trajectory: one time per pose");
+  std::string out = "# depthnav fuse: frame tx ty tz qx qy qz qw (camera-to-world)\n";
+  char line[256];
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const Eigen::Quaterniond q(Eigen::Matrix3d(poses[i].block<3, 3>(0, 0)));
+    std::snprintf(line, sizeof line, "%lld %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n",
+                  static_cast<long long>(times[i]), poses[i](0, 3), poses[i](1, 3), poses[i](2, 3),
+                  q.x(), q.y(), q.z(), q.w());
+    out += line;
+  }
+  return out;
+}
+
+}  // namespace depthnav

@@ -1,0 +1,305 @@
+// Fusion: the plane map (association, occupancy hits, misses and obstacles), the incremental
+// navmesh (stable ids, changed planes only), synthetic sequences against their truth, and the
+// shared 7-Scenes redkitchen sequence.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <cstdlib>
+#include <set>
+
+#include "depthnav/dataset.hpp"
+#include "depthnav/error.hpp"
+#include "depthnav/fusion.hpp"
+#include "depthnav/io.hpp"
+#include "depthnav/path.hpp"
+#include "depthnav/pipeline.hpp"
+#include "depthnav/synth.hpp"
+#include "fusion/fusion_internal.hpp"
+#include "support.hpp"
+
+namespace depthnav {
+namespace {
+
+BuildConfig room_build(const Intrinsics& k) {
+  BuildConfig c;
+  c.method = Method::kPlanes;
+  c.camera.intrinsics = k;
+  c.camera.intrinsics_from_user = true;
+  return c;
+}
+
+SequenceConfig room_sequence(int frames, int remove_at, int width = 640, int height = 480) {
+  SequenceConfig s;
+  s.frame.scene = SceneKind::kRoom;
+  s.frame.intrinsics = synth_intrinsics(width, height);
+  s.frame.noise = true;
+  s.frames = frames;
+  s.remove_at = remove_at;
+  return s;
+}
+
+double iou(const std::vector<int64_t>& a, const std::vector<int64_t>& b) {
+  std::vector<int64_t> both;
+  std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(both));
+  const double uni = static_cast<double>(a.size() + b.size() - both.size());
+  return uni > 0 ? static_cast<double>(both.size()) / uni : 0.0;
+}
+
+// The truth's cells in walkable_cells' keys (up = +Z).
+std::vector<int64_t> truth_cells(const SynthConfig& scene, double cell) {
+  const Vec3d up = Vec3d::UnitZ();
+  const Vec3d ax = up.unitOrthogonal(), ay = up.cross(ax);
+  std::vector<int64_t> out;
+  for (const Vec3d& p : walkable_truth(scene, cell)) {
+    const int64_t i = static_cast<int64_t>(std::floor(p.dot(ax) / cell));
+    const int64_t j = static_cast<int64_t>(std::floor(p.dot(ay) / cell));
+    out.push_back((i << 32) | static_cast<int64_t>(static_cast<uint32_t>(j)));
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+TEST(Fusion, TransformedSumsAreTheSumsOfTheMovedPoints) {
+  PointSums s, moved;
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.7, Vec3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Vec3d t(1, -2, 0.5);
+  for (int i = 0; i < 10; ++i) {
+    for (int j = 0; j < 7; ++j) {
+      const Vec3d p(0.1 * i, 0.13 * j, 2.0 + 0.01 * i * j);
+      s.add(p);
+      moved.add(Vec3d(R * p + t));
+    }
+  }
+  const PointSums got = detail::transform_sums(s, R, t);
+  EXPECT_EQ(got.n, moved.n);
+  for (const auto& [g, w] : {std::pair{got.x, moved.x}, {got.y, moved.y}, {got.z, moved.z},
+                             {got.xx, moved.xx}, {got.xy, moved.xy}, {got.xz, moved.xz},
+                             {got.yy, moved.yy}, {got.yz, moved.yz}, {got.zz, moved.zz}}) {
+    EXPECT_NEAR(g, w, 1e-9 * std::max(1.0, std::abs(w)));
+  }
+}
+
+TEST(Fusion, RejectsBadOptionsAndFrames) {
+  const Intrinsics k = synth_intrinsics(160, 120);
+  FusionConfig bad;
+  bad.grid_cell = 0;
+  EXPECT_THROW(MapFuser(room_build(k), bad, Vec3d::UnitZ()), Error);
+  FusionConfig nan;
+  nan.associate_distance = NAN;
+  EXPECT_THROW(MapFuser(room_build(k), nan, Vec3d::UnitZ()), Error);
+  EXPECT_THROW(MapFuser(room_build(k), FusionConfig{}, Vec3d::Zero()), Error);
+  BuildConfig regions = room_build(k);
+  regions.method = Method::kRegions;
+  EXPECT_THROW(MapFuser(regions, FusionConfig{}, Vec3d::UnitZ()), Error);
+  MapFuser fuser(room_build(k), FusionConfig{}, Vec3d::UnitZ());
+  DepthImage wrong{100, 100, std::vector<float>(100 * 100, 1.0f)};
+  EXPECT_THROW(fuser.integrate(wrong, Mat4d::Identity()), Error);
+  DepthImage zero{160, 120, std::vector<float>(160 * 120, 0.0f)};
+  const FrameFusionStats st = fuser.integrate(zero, Mat4d::Identity());
+  EXPECT_FALSE(st.skipped.empty());
+  EXPECT_TRUE(fuser.planes().empty());
+  DepthImage ok{160, 120, std::vector<float>(160 * 120, 1.0f)};
+  Mat4d sheared = Mat4d::Identity();
+  sheared(0, 1) = 0.5;
+  EXPECT_THROW(fuser.integrate(ok, sheared), Error);
+  DepthImage nan_depth = ok;
+  nan_depth.depth[5] = NAN;
+  EXPECT_THROW(fuser.integrate(nan_depth, Mat4d::Identity()), Error);
+  EXPECT_THROW(fuser.update_navmesh(), Error);  // nothing fused: an empty map is an error
+}
+
+TEST(Fusion, AssociatesTheFloorAcrossViews) {
+  // Two views of the table scene 8 degrees apart: the floor and the table top each become one map
+  // plane (no second floor), and the fused floor's plane is the true one.
+  SynthConfig a;
+  a.scene = SceneKind::kTable;
+  a.noise = true;
+  SynthConfig b = a;
+  b.yaw_deg = 8;
+  b.seed = 2;
+  const SynthFrame fa = render_scene(a), fb = render_scene(b);
+  MapFuser fuser(room_build(fa.intrinsics), FusionConfig{}, Vec3d::UnitZ());
+  const FrameFusionStats s1 = fuser.integrate(fa.depth, fa.camera_to_world);
+  const size_t planes_after_one = fuser.planes().size();
+  const FrameFusionStats s2 = fuser.integrate(fb.depth, fb.camera_to_world);
+  EXPECT_GT(s1.new_planes, 0);
+  EXPECT_EQ(s2.new_planes, 0) << "the second view should only refine the map";
+  EXPECT_GE(s2.associated, 2);
+  EXPECT_EQ(fuser.planes().size(), planes_after_one);
+  int floors = 0;
+  for (const MapPlane& m : fuser.planes()) {
+    if (m.kind != PlaneClass::kWalkable) continue;
+    const double height = -m.plane.d;  // normal ~ +Z: n.p + d = 0 at z = -d
+    if (std::abs(height) < 0.03) {
+      ++floors;
+      EXPECT_GT(m.plane.normal.z(), 0.999);
+      EXPECT_EQ(m.frames, 2);
+    }
+  }
+  EXPECT_EQ(floors, 1);
+}
+
+TEST(Fusion, UnchangedPlanesKeepTheirPolygonsAndIds) {
+  SequenceConfig seq = room_sequence(24, 12);
+  const BuildConfig build = room_build(seq.frame.intrinsics);
+  MapFuser fuser(build, FusionConfig{}, Vec3d::UnitZ());
+  for (int i = 0; i < 8; ++i) {
+    const SynthFrame f = render_sequence_frame(seq, i);
+    fuser.integrate(f.depth, f.camera_to_world);
+  }
+  const FusedNavMesh first = fuser.update_navmesh();
+  ASSERT_GT(first.result.navmesh.polygons.size(), 0u);
+  EXPECT_EQ(first.polygon_ids.size(), first.result.navmesh.polygons.size());
+  std::set<int64_t> unique(first.polygon_ids.begin(), first.polygon_ids.end());
+  EXPECT_EQ(unique.size(), first.polygon_ids.size()) << "ids are unique";
+  // Nothing new integrated: every plane is kept, ids and vertices identical.
+  const FusedNavMesh& again = fuser.update_navmesh();
+  EXPECT_EQ(again.stats.rebuilt_planes, 0);
+  EXPECT_EQ(again.polygon_ids, first.polygon_ids);
+  EXPECT_EQ(again.result.navmesh.polygon_vertices, first.result.navmesh.polygon_vertices);
+  // The same view again and again: its misses settle within a few frames, then no cell
+  // changes side and nothing is redone.
+  const SynthFrame f7 = render_sequence_frame(seq, 7);
+  FusedNavMesh settled;
+  int64_t rebuilt = -1;
+  for (int repeat = 0; repeat < 40 && rebuilt != 0; ++repeat) {
+    fuser.integrate(f7.depth, f7.camera_to_world);
+    settled = fuser.update_navmesh();
+    rebuilt = settled.stats.rebuilt_planes;
+  }
+  EXPECT_EQ(rebuilt, 0);
+  fuser.integrate(f7.depth, f7.camera_to_world);
+  const FusedNavMesh& same = fuser.update_navmesh();
+  EXPECT_EQ(same.stats.rebuilt_planes, 0);
+  EXPECT_EQ(same.polygon_ids, settled.polygon_ids);
+  // A full rebuild gives the same polygons, and so the same ids.
+  const FusedNavMesh& full = fuser.rebuild_navmesh();
+  EXPECT_GT(full.stats.rebuilt_planes, 0);
+  EXPECT_EQ(full.polygon_ids, settled.polygon_ids);
+  EXPECT_EQ(full.stats.kept_ids, static_cast<int64_t>(settled.polygon_ids.size()));
+  EXPECT_EQ(full.stats.new_ids, 0);
+}
+
+TEST(Fusion, AChangedPlaneIsRedoneTheOthersKeepTheirIds) {
+  // The box leaves: the floor (which now shows where it stood) is redone; the cabinet top, which
+  // the views see the same, keeps its polygons and ids.
+  SequenceConfig seq = room_sequence(60, 20);
+  seq.radius = 1.6;  // near the east wall, looking across the box at the cabinet
+  seq.pitch_deg = 45;
+  seq.turns = 0.15;
+  const BuildConfig build = room_build(seq.frame.intrinsics);
+  MapFuser fuser(build, FusionConfig{}, Vec3d::UnitZ());
+  for (int i = 0; i < 20; ++i) {
+    const SynthFrame f = render_sequence_frame(seq, i);
+    fuser.integrate(f.depth, f.camera_to_world);
+  }
+  const FusedNavMesh before = fuser.update_navmesh();
+  auto ids_at = [](const FusedNavMesh& m, double z0, double z1) {
+    std::vector<int64_t> ids;
+    for (size_t p = 0; p < m.result.navmesh.polygons.size(); ++p) {
+      const NavPolygon& q = m.result.navmesh.polygons[p];
+      const double z = m.result.navmesh.vertices[m.result.navmesh.vertices_of(p)[0]].z();
+      if (q.walkable && z > z0 && z < z1) ids.push_back(m.polygon_ids[p]);
+    }
+    std::sort(ids.begin(), ids.end());
+    return ids;
+  };
+  const auto box_before = ids_at(before, 0.25, 0.35);
+  ASSERT_FALSE(box_before.empty()) << "the box top is walkable while it is there";
+  for (int i = 20; i < 40; ++i) {
+    const SynthFrame f = render_sequence_frame(seq, i);
+    fuser.integrate(f.depth, f.camera_to_world);
+  }
+  const FusedNavMesh& after = fuser.update_navmesh();
+  EXPECT_GT(after.stats.rebuilt_planes, 0);
+  EXPECT_GT(after.stats.kept_planes, 0);
+  EXPECT_TRUE(ids_at(after, 0.25, 0.35).empty()) << "the box is gone from the navmesh";
+  // Where the box stood is walkable floor now.
+  const PathIndex index = build_path_index(after.result.navmesh, Vec3f::UnitZ());
+  Vec3f on;
+  const int32_t p = locate_polygon(index, Vec3f(0.5f, 0.5f, 0.0f), 0.02, &on);
+  ASSERT_GE(p, 0);
+  EXPECT_NEAR(on.z(), 0.0f, 0.03f);
+}
+
+TEST(Fusion, SyntheticRoomMatchesTheTruth) {
+  // One turn round the room, the box removed half-way: the fused walkable area against the truth
+  // of the whole scene without the box.
+  const SequenceConfig seq = room_sequence(72, 36);
+  const BuildConfig build = room_build(seq.frame.intrinsics);
+  FusionConfig fusion;
+  MapFuser fuser(build, fusion, Vec3d::UnitZ());
+  for (int i = 0; i < seq.frames; ++i) {
+    const SynthFrame f = render_sequence_frame(seq, i);
+    fuser.integrate(f.depth, f.camera_to_world);
+  }
+  const FusedNavMesh& fused = fuser.rebuild_navmesh();
+  SynthConfig final_scene = seq.frame;
+  final_scene.hidden = {"box"};
+  const auto truth = truth_cells(final_scene, fusion.grid_cell);
+  const auto got = walkable_cells(fused.result.navmesh, Vec3d::UnitZ(), fusion.grid_cell);
+  const double score = iou(got, truth);
+  if (const char* dump = std::getenv("DEPTHNAV_DUMP_CELLS")) {
+    std::ofstream o(dump);
+    const Vec3d ax = Vec3d::UnitZ().unitOrthogonal(), ay = Vec3d::UnitZ().cross(ax);
+    auto put = [&](char tag, int64_t c) {
+      const Vec3d w = ((c >> 32) + 0.5) * fusion.grid_cell * ax +
+                      (static_cast<int32_t>(c) + 0.5) * fusion.grid_cell * ay;
+      o << tag << " " << w.x() << " " << w.y() << "\n";
+    };
+    for (const int64_t c : got) put('g', c);
+    for (const int64_t c : truth) put('t', c);
+  }
+  std::printf("room: IoU %.4f, %zu cells vs truth %zu, %zu polygons, %d meshes\n", score,
+              got.size(), truth.size(), fused.result.navmesh.polygons.size(),
+              fused.result.navmesh.components);
+  EXPECT_GE(score, 0.97);
+}
+
+TEST(Fusion, JsonHasIdsAndValidates) {
+  SequenceConfig seq = room_sequence(6, -1, 320, 240);
+  BuildConfig build = room_build(seq.frame.intrinsics);
+  MapFuser fuser(build, FusionConfig{}, Vec3d::UnitZ());
+  for (int i = 0; i < seq.frames; ++i) {
+    const SynthFrame f = render_sequence_frame(seq, i);
+    fuser.integrate(f.depth, f.camera_to_world);
+  }
+  const FusedNavMesh& fused = fuser.update_navmesh();
+  const std::string text = fused_navmesh_json(fused, build, InputInfo("synth", "synth"), 6, false);
+  EXPECT_TRUE(validate_navmesh_json(text).empty()) << validate_navmesh_json(text).front();
+  EXPECT_NE(text.find("\"frame\": \"world\""), std::string::npos);
+  EXPECT_NE(text.find("\"id\": "), std::string::npos);
+  EXPECT_NE(text.find("\"fusion\": {"), std::string::npos);
+  EXPECT_EQ(text, fused_navmesh_json(fused, build, InputInfo("synth", "synth"), 6, false));
+}
+
+TEST(FusionReal, RedkitchenFloorIsOneMeshCoveringTheFramesUnion) {
+  const std::string dir = test::shared_data("sevenscenes_redkitchen_f000000-000199");
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << dir << " is not there";
+  BuildConfig build;
+  FusionConfig fusion;
+  FuseSequenceConfig sc;
+  sc.input = dir;
+  sc.every = 10;
+  sc.update_every = 5;
+  sc.frame_union = true;
+  const FuseSequenceResult r = fuse_sequence(build, fusion, sc);
+  EXPECT_EQ(r.integrated, 20);
+  EXPECT_EQ(r.skipped, 0);
+  const NavMesh& m = r.fused.result.navmesh;
+  const auto fused_cells = walkable_cells(m, r.up, fusion.grid_cell);
+  std::printf("redkitchen: %zu polygons, %d meshes, fused %.3f m^2, union of frames %.3f m^2, "
+              "final build %.1f ms\n",
+              m.polygons.size(), m.components,
+              fused_cells.size() * fusion.grid_cell * fusion.grid_cell,
+              r.union_cells.size() * fusion.grid_cell * fusion.grid_cell, r.final_build_ms);
+  EXPECT_GE(static_cast<double>(fused_cells.size()), 0.95 * r.union_cells.size());
+}
+
+}  // namespace
+}  // namespace depthnav
