@@ -108,6 +108,27 @@ set_target_properties(depthnav_cli PROPERTIES OUTPUT_NAME depthnav)
 target_link_libraries(depthnav_cli PRIVATE depthnav CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(depthnav_cli PRIVATE ${DEPTHNAV_WARNINGS})
 
+# The Open3D baseline of depthnav bench --fusion (TSDF fusion + marching cubes; Debian's
+# libopen3d-dev): its own static library, never linked into libdepthnav. Not in sanitizer or fuzz
+# builds: Debian's libOpen3D is not built with ASan, and the baseline is only timed in release.
+option(DEPTHNAV_WITH_OPEN3D "Build the Open3D TSDF baseline (depthnav_open3d) when Open3D is found" ON)
+if(DEPTHNAV_WITH_OPEN3D AND NOT DEPTHNAV_SANITIZE AND NOT DEPTHNAV_FUZZ)
+  find_package(Open3D CONFIG QUIET)
+  if(Open3D_FOUND)
+    message(STATUS "depthnav: Open3D ${Open3D_VERSION} found: building depthnav_open3d")
+    add_library(depthnav_open3d STATIC src/bench/open3d_tsdf.cpp)
+    target_include_directories(depthnav_open3d PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+    # Open3D's imported target gives /usr/include, which CMake already treats as SYSTEM; said
+    # again so that its headers' warnings never fail -Werror wherever it is installed.
+    target_include_directories(depthnav_open3d SYSTEM PRIVATE ${Open3D_INCLUDE_DIRS})
+    target_link_libraries(depthnav_open3d PUBLIC depthnav PRIVATE Open3D::Open3D)
+    target_compile_definitions(depthnav_open3d PUBLIC DEPTHNAV_HAVE_OPEN3D=1)
+    target_compile_options(depthnav_open3d PRIVATE ${DEPTHNAV_WARNINGS})
+  else()
+    message(STATUS "depthnav: Open3D not found (libopen3d-dev): no depthnav_open3d")
+  endif()
+endif()
+
 # The Python module (python/; installed with the rest).
 option(DEPTHNAV_BUILD_PYTHON "Build the Python module (pybind11)" ON)
 if(DEPTHNAV_BUILD_PYTHON)

@@ -8,7 +8,8 @@
 PACKAGES := cmake g++ make pkg-config libeigen3-dev libpng-dev nlohmann-json3-dev libcli11-dev \
             libgtest-dev libbenchmark-dev librecast-dev liblzf-dev libfreenect-dev \
             libfreenect-bin libassimp-dev libcairo2-dev libpolyclipping-dev \
-            pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
+            pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib \
+            libopen3d-dev
 JOBS     ?= $(shell nproc 2>/dev/null || echo 2)
 BUILD    ?= build
 ASAN     ?= build-asan

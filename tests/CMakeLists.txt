@@ -35,6 +35,18 @@ add_dependencies(test_render depthnav_cli)
 target_include_directories(test_partition PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(test_planes PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
+# The Open3D baseline (only where its library is built: Open3D found, no sanitizers).
+if(TARGET depthnav_open3d)
+  add_executable(test_open3d_baseline test_open3d_baseline.cpp)
+  target_link_libraries(test_open3d_baseline PRIVATE depthnav_open3d depthnav_test_support
+                                                     GTest::gtest_main)
+  target_compile_options(test_open3d_baseline PRIVATE ${DEPTHNAV_WARNINGS})
+  # One OpenMP thread: Open3D opens a parallel region per 16^3 block per frame and its threads
+  # spin-wait; on a busy 2-core machine two threads made Integrate ~9x slower (median) than one.
+  gtest_discover_tests(test_open3d_baseline DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "OMP_NUM_THREADS=1")
+endif()
+
 # Fuzz corpus replay (the libFuzzer targets themselves: make fuzz).
 add_executable(test_fuzz_regressions test_fuzz_regressions.cpp fuzz/fuzz_targets.cpp)
 target_link_libraries(test_fuzz_regressions PRIVATE depthnav_test_support GTest::gtest_main)
