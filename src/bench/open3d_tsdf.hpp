@@ -16,11 +16,11 @@ namespace depthnav {
 
 struct TsdfBaselineConfig {
   double voxel_size = 0.02;  // [m] voxel edge [Limit: > 0]
-  // [m] truncation distance of the signed distance [Limit: > 0]. 4 voxels, as Open3D's examples
-  // (0.04 at 0.01, 0.08 at 0.02 in its reconstruction system): it must exceed the Kinect's depth
-  // noise (about 1.5 cm sigma at 2 m, up to ~3 cm at the 3.6 m of the 7-Scenes frames) or the
-  // surface breaks up, and the shorter it is the less a thin object (a table top, 4 cm) is
-  // eaten from behind.
+  // [m] truncation distance of the signed distance [Limit: > 0]. 4 voxels: Open3D's examples use
+  // 4-5 (sdf_trunc 0.04 at 4 m / 512 = 7.8 mm voxels in integrate_scene). It must exceed the
+  // Kinect's depth noise, sigma(z) = 0.0012 + 0.0019 (z - 0.4)^2 m (0.6 cm at 2 m, 2 cm at the
+  // 3.6 m of the 7-Scenes frames), or the surface breaks up; the shorter it is, the less a thin
+  // object (a 4 cm table top) is eaten from behind.
   double sdf_trunc = 0.08;
   double depth_max = 4.0;  // [m] readings beyond are ignored (set to "no reading") [Limit: > 0]
   // ScalableTSDFVolume (hashed 16^3-voxel blocks, allocated where the readings are: the usual
@@ -52,8 +52,8 @@ struct TsdfBaselineResult {
 // per frame, camera-to-world, metres) into one TSDF volume and extracts its triangle mesh.
 // Timing: each frame is converted to Open3D's float depth image (a copy with readings beyond
 // depth_max zeroed) and its extrinsic (world-to-camera, the pose's inverse) computed before the
-// clock starts; integrate_ms times ScalableTSDFVolume::Integrate alone (a user of Open3D who
-// already holds float depth pays nothing more; the copy is ~0.3 ms at 640x480). No colour is
+// clock starts; integrate_ms times TSDFVolume::Integrate alone (what a user of Open3D who already
+// holds float depth pays; from 16-bit PNGs they would pay a similar conversion). No colour is
 // fused (TSDFVolumeColorType::NoColor). Open3D's own threads (OpenMP) are used as it sets them:
 // every core unless OMP_NUM_THREADS says otherwise.
 // Throws Error on mismatched frame and pose counts, no frame, a frame of another size than k, bad
