@@ -93,6 +93,7 @@ add_library(depthnav
   src/bench/bench.cpp
   src/bench/thesis.cpp
   src/bench/floor_fit.cpp
+  src/bench/fusion_bench.cpp
 )
 target_include_directories(depthnav PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
@@ -108,8 +109,10 @@ target_compile_options(depthnav PRIVATE ${DEPTHNAV_WARNINGS})
 
 add_executable(depthnav_cli tools/depthnav/main.cpp)
 set_target_properties(depthnav_cli PROPERTIES OUTPUT_NAME depthnav)
-target_link_libraries(depthnav_cli PRIVATE depthnav CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(depthnav_cli PRIVATE depthnav CLI11::CLI11 nlohmann_json::nlohmann_json
+                                           ${CMAKE_DL_LIBS})
 target_compile_options(depthnav_cli PRIVATE ${DEPTHNAV_WARNINGS})
+target_compile_definitions(depthnav_cli PRIVATE CMAKE_INSTALL_LIBDIR_NAME="${CMAKE_INSTALL_LIBDIR}")
 
 # The Open3D baseline of depthnav bench --fusion (TSDF fusion + marching cubes; Debian's
 # libopen3d-dev): its own static library, never linked into libdepthnav. Not in sanitizer or fuzz
@@ -127,6 +130,16 @@ if(DEPTHNAV_WITH_OPEN3D AND NOT DEPTHNAV_SANITIZE AND NOT DEPTHNAV_FUZZ)
     target_link_libraries(depthnav_open3d PUBLIC depthnav PRIVATE Open3D::Open3D)
     target_compile_definitions(depthnav_open3d PUBLIC DEPTHNAV_HAVE_OPEN3D=1)
     target_compile_options(depthnav_open3d PRIVATE ${DEPTHNAV_WARNINGS})
+    # The plugin depthnav bench --fusion loads at run time (next to the CLI, or installed in
+    # lib/depthnav/), so that the CLI does not link Open3D.
+    set_target_properties(depthnav depthnav_open3d PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    add_library(depthnav_open3d_plugin MODULE src/bench/open3d_plugin.cpp)
+    target_link_libraries(depthnav_open3d_plugin PRIVATE depthnav_open3d)
+    target_compile_options(depthnav_open3d_plugin PRIVATE ${DEPTHNAV_WARNINGS})
+    set_target_properties(depthnav_open3d_plugin PROPERTIES OUTPUT_NAME depthnav_open3d
+                          LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+    add_dependencies(depthnav_cli depthnav_open3d_plugin)
+    install(TARGETS depthnav_open3d_plugin LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/depthnav)
   else()
     message(STATUS "depthnav: Open3D not found (libopen3d-dev): no depthnav_open3d")
   endif()

@@ -68,4 +68,40 @@ void validate(const BenchConfig& config);
 std::string run_bench(const BenchConfig& config,
                       const std::function<void(const std::string&)>& log);
 
+// ---- bench --fusion: one posed sequence fused, beside the pipeline a user would pick instead ----
+
+// The baseline's fused surface (e.g. Open3D's TSDF integration + marching cubes, which
+// libdepthnav does not link: the CLI hands it in): the frames at their camera-to-world poses in,
+// the world-frame mesh out, with the time of each frame's integration and of the extraction.
+struct FusedSurface {
+  SurfaceMesh mesh;
+  std::vector<double> integrate_ms;      // per frame, wall clock
+  std::vector<double> integrate_cpu_ms;  // per frame, CPU time (all threads), if known
+  double extract_ms = 0;
+  int64_t memory_bytes = 0;  // of its volume
+  int threads = 0;
+  std::string name;          // e.g. "open3d-tsdf"
+};
+using SurfaceFusion = std::function<FusedSurface(const std::vector<DepthImage>& frames,
+                                                 const Intrinsics& intrinsics,
+                                                 const std::vector<Mat4d>& camera_to_world)>;
+
+struct FusionBenchConfig {
+  std::string input;  // dataset folder with poses (default: the shared 7-Scenes redkitchen)
+  int64_t first = 0, last = -1, every = 1;  // frames first..last (inclusive), every N-th
+  // The agent, the same on both sides (as bench: Recast's walkableRadius/Height/Climb).
+  double max_slope = 45, agent_radius = 0.05, agent_height = 1.0, agent_climb = 0.05;
+  double recast_cell = 0.02;  // [m] Recast's cs on the baseline's mesh (ch = cs / 2)
+  double grid_cell = 0.02;    // [m] depthnav's map cells (FusionConfig::grid_cell)
+  int64_t update_every = 1;   // depthnav navmesh updates (FuseSequenceConfig::update_every)
+};
+
+// Runs depthnav fuse (with each frame's own build for the union of per-frame walkable areas and
+// the frame each place was first seen), then `baseline` (when given) + Recast on its mesh, and
+// reports per-frame times (medians; steady state: the frames after the first tenth), the final
+// build, memory, walkable areas, disjoint meshes and a path between the two places of the fused
+// floor first seen furthest apart. Log lines go to `log`; returns the "fusion" JSON block.
+std::string run_fusion_bench(const FusionBenchConfig& config, const SurfaceFusion* baseline,
+                             const std::function<void(const std::string&)>& log);
+
 }  // namespace depthnav

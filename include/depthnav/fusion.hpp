@@ -91,6 +91,7 @@ struct FrameFusionStats {
   int64_t hit_cells = 0, missed_cells = 0, blocked_cells = 0;  // cell updates
   double front_ms = 0;      // cells, planes, labels of the frame
   double integrate_ms = 0;  // association, occupancy
+  size_t map_bytes = 0;     // held by the map's grids after the frame
 };
 
 // What one navmesh update did.

@@ -470,6 +470,10 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
     }
   }
   st.integrate_ms = detail::ms_since(t0);
+  for (const MapPlane& m : map) {
+    st.map_bytes += m.surface.capacity() * sizeof(float) + m.blocked.capacity() * sizeof(float) +
+                    (m.stamp.capacity() + m.block_stamp.capacity()) * sizeof(uint32_t);
+  }
   return st;
 }
 

@@ -136,13 +136,21 @@ class Builder {
     return pixel_ray(x - 0.5, y - 0.5, k_);
   }
   const Plane& plane(int32_t p) const { return planes_.planes[p].plane; }
-  // The ray of v on plane p (never fails: grazing rays fall back to the plane point nearest the
-  // ray at the plane's distance).
+  // The ray of v on plane p (never fails). A ray that grazes the plane meets it far beyond the
+  // plane's own points (a corner of a floor seen edge-on can land hundreds of metres away): past
+  // the depth of its points (their mean + 3 sd + 0.25 m), or behind the camera, the vertex is
+  // the plane point nearest the ray's point at that depth instead.
   Vec3d on_plane(int32_t v, int32_t p) const {
     const Vec3d r = ray(v);
-    if (auto x = ray_plane(r, plane(p)); x && x->z() < 1e3) return *x;
-    const Vec3d guess = r.normalized() * plane(p).d;
-    return guess - plane(p).distance(guess) * plane(p).normal;
+    const PointSums& s = planes_.planes[p].sums;
+    const double mean_z = s.n > 0 ? s.z / s.n : 1.0;
+    const double var_z = s.n > 0 ? std::max(0.0, s.zz / s.n - mean_z * mean_z) : 0.0;
+    const double z_max = mean_z + 3 * std::sqrt(var_z) + 0.25;
+    const auto x = ray_plane(r, plane(p));
+    if (x && x->z() <= z_max) return *x;
+    // r has z = 1: r * z_max is the ray's point at that depth.
+    const Vec3d from = x ? Vec3d(r * z_max) : Vec3d(r.normalized() * plane(p).d);
+    return from - plane(p).distance(from) * plane(p).normal;
   }
   double max_move(const Vec3d& p) const {
     return 0.01 + 3 * depth_noise_sigma(p.z(), config_.planes.disparity_step);

@@ -1,5 +1,6 @@
 // depthnav command-line tool: parses arguments, calls libdepthnav, prints. Nothing else.
 // Errors: "depthnav: error: <message>" on stderr, exit code 2 for bad usage or input.
+#include <dlfcn.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -784,6 +785,47 @@ void parse_frame_range(const std::string& text, int64_t& first, int64_t& last) {
   dn::require(last < 0 || last >= first, "--frames: " + text + ": the last frame is before the first");
 }
 
+// The Open3D baseline of bench --fusion, a plugin (libdepthnav_open3d.so, built where Open3D is)
+// loaded from beside the executable or from ../lib/depthnav: the CLI itself never links Open3D.
+std::string& open3d_baseline_error() {
+  static std::string error = "not looked for";
+  return error;
+}
+dn::SurfaceFusion load_open3d_baseline(const std::string& exe) {
+  using Fuse = bool (*)(const std::vector<dn::DepthImage>*, const dn::Intrinsics*,
+                        const std::vector<dn::Mat4d>*, dn::FusedSurface*, std::string*);
+  const fs::path dir = fs::path(exe).parent_path();
+  std::string tried;
+  for (const fs::path& p : {dir / "libdepthnav_open3d.so",
+                            dir.parent_path() / "lib" / "depthnav" / "libdepthnav_open3d.so",
+                            dir.parent_path() / CMAKE_INSTALL_LIBDIR_NAME / "depthnav" /
+                                "libdepthnav_open3d.so"}) {
+    if (!fs::exists(p)) {
+      tried += (tried.empty() ? "" : ", ") + p.string();
+      continue;
+    }
+    void* handle = ::dlopen(p.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!handle) {
+      open3d_baseline_error() = p.string() + ": " + ::dlerror();
+      return nullptr;
+    }
+    auto fuse = reinterpret_cast<Fuse>(::dlsym(handle, "depthnav_open3d_fuse"));
+    if (!fuse) {
+      open3d_baseline_error() = p.string() + ": no depthnav_open3d_fuse";
+      return nullptr;
+    }
+    return [fuse](const std::vector<dn::DepthImage>& frames, const dn::Intrinsics& k,
+                  const std::vector<dn::Mat4d>& poses) {
+      dn::FusedSurface out;
+      std::string error;
+      if (!fuse(&frames, &k, &poses, &out, &error)) throw dn::Error("Open3D baseline: " + error);
+      return out;
+    };
+  }
+  open3d_baseline_error() = "no libdepthnav_open3d.so in " + tried + " (build with libopen3d-dev)";
+  return nullptr;
+}
+
 // depthnav fuse: every frame of a dataset folder into one world-frame navmesh.
 int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn::FusionConfig& fc) {
   check_writable(a.output, "-o");
@@ -1175,6 +1217,18 @@ int main(int argc, char** argv) {
   bench->add_flag("--no-compare", bench_no_compare, "skip the side-by-side comparison");
   bench->add_flag("--no-memory", bench_no_memory, "skip the peak memory measurements");
   bench->add_option("-o,--output", bench_output, "write the results as JSON");
+  bool bench_fusion = false, bench_no_baseline = false;
+  std::string bench_fusion_input, bench_frames;
+  int64_t bench_every = 1;
+  bench->add_flag("--fusion", bench_fusion,
+                  "instead: fuse a posed sequence (depthnav fuse) beside Open3D's TSDF "
+                  "integration at 2 cm + Recast on its mesh");
+  bench->add_option("--fusion-input", bench_fusion_input,
+                    "--fusion: dataset folder with poses (default: DATA/sevenscenes_redkitchen_"
+                    "f000000-000199)");
+  bench->add_option("--frames", bench_frames, "--fusion: frames A:B (inclusive)");
+  bench->add_option("--every", bench_every, "--fusion: every N-th frame")->capture_default_str();
+  bench->add_flag("--no-baseline", bench_no_baseline, "--fusion: depthnav only");
 
   dn::LiveConfig live_config;
   dn::BuildConfig live_build;
@@ -1238,6 +1292,41 @@ int main(int argc, char** argv) {
     if (*live)
       return run_live(live_config, live_build, live_out, live_up, live_camera, live_method,
                       live_quiet);
+    if (*bench && bench_fusion) {
+      check_writable(bench_output, "-o");
+      dn::FusionBenchConfig fb;
+      fb.input = bench_fusion_input.empty()
+                     ? (fs::path(bench_config.data_dir) / "sevenscenes_redkitchen_f000000-000199")
+                           .string()
+                     : bench_fusion_input;
+      dn::require(fs::is_directory(fb.input), fb.input + ": no such folder (--fusion-input)");
+      parse_frame_range(bench_frames, fb.first, fb.last);
+      dn::require(bench_every >= 1, "--every: must be >= 1");
+      fb.every = bench_every;
+      fb.max_slope = bench_config.max_slope;
+      fb.agent_radius = bench_config.agent_radius;
+      fb.agent_height = bench_config.agent_height;
+      fb.agent_climb = bench_config.agent_climb;
+      fb.recast_cell = bench_config.cell_size == 0.01 ? 0.02 : bench_config.cell_size;
+      std::error_code ec;
+      const std::string exe = fs::read_symlink("/proc/self/exe", ec).string();
+      const dn::SurfaceFusion baseline = load_open3d_baseline(exe);
+      const bool with_baseline = !bench_no_baseline && baseline != nullptr;
+      if (!bench_no_baseline && !baseline) {
+        std::fprintf(stderr,
+                     "depthnav: note: bench --fusion: the Open3D baseline is not available (%s); "
+                     "depthnav only\n",
+                     open3d_baseline_error().c_str());
+      }
+      const std::string json = dn::run_fusion_bench(
+          fb, with_baseline ? &baseline : nullptr,
+          [](const std::string& line) { std::printf("%s\n", line.c_str()); });
+      if (!bench_output.empty()) {
+        dn::write_files_atomically({{bench_output, "{\"format\": \"depthnav-bench\", \"fusion\": " + json + "}\n"}});
+        std::printf("wrote %s\n", bench_output.c_str());
+      }
+      return 0;
+    }
     if (*bench) {
       check_writable(bench_output, "-o");
       if (!bench_inputs.empty()) {
