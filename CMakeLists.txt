@@ -85,6 +85,7 @@ add_library(depthnav
   src/path/locate.cpp
   src/path/astar.cpp
   src/synth/scenes.cpp
+  src/fusion/track.cpp
   src/pipeline.cpp
   src/bench/recast_baseline.cpp
   src/bench/bench.cpp
