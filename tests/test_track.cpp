@@ -103,6 +103,7 @@ TEST(Track, BadFramesFailWithAReasonAndLeaveTheRestAlone) {
       EXPECT_TRUE(r.camera_to_world.isApprox(before)) << "frame " << i;
       EXPECT_TRUE(tracker.pose().isApprox(before)) << "frame " << i;
       EXPECT_FALSE(r.keyframe);
+      std::printf("frame %d fails: %s\n", i, r.failure.c_str());
       continue;
     }
     ASSERT_TRUE(r.ok) << "frame " << i << ": " << r.failure;
@@ -135,6 +136,18 @@ TEST(Track, AnUnrelatedViewIsNotMerged) {
   EXPECT_FALSE(r.ok);
   EXPECT_FALSE(r.failure.empty());
   EXPECT_TRUE(r.camera_to_world.isApprox(before));
+  std::printf("the far view fails: %s\n", r.failure.c_str());
+  // A wall filling the view 1 m away: a plane fits anywhere along itself, but not this model.
+  SynthConfig wall;
+  wall.scene = SceneKind::kFlat;
+  wall.intrinsics = far.intrinsics;
+  wall.noise = true;
+  const SynthFrame flat = render_scene(wall);
+  const TrackResult rw = tracker.track(flat.depth, flat.intrinsics);
+  EXPECT_FALSE(rw.ok);
+  EXPECT_FALSE(rw.failure.empty());
+  EXPECT_TRUE(rw.camera_to_world.isApprox(before));
+  std::printf("the wall fails: %s\n", rw.failure.c_str());
   // The orbit goes on as if the frame had not been there.
   for (int i = 6; i < 12; ++i) {
     const SynthFrame f = orbit_frame(i);
@@ -239,23 +252,13 @@ struct RealRun {
   double ate = 0;
   int failed = 0, keyframes = 0, frames = 0;
   double median_ms = 0, median_cpu_ms = 0, max_rmse = 0, min_inliers = 1;
+  double max_rpe_m = 0, max_rpe_deg = 0;  // worst frame-to-frame error
 };
 
 // Tracks frames [0, count) of the 7-Scenes redkitchen sequence from the first true pose.
 RealRun track_redkitchen(const std::string& dir, int count, bool verbose) {
   RealRun run;
-  TrackConfig cfg;
-  if (const char* e = std::getenv("T_SUB")) cfg.subsample = std::atoi(e);
-  if (const char* e = std::getenv("T_LEV")) cfg.levels = std::atoi(e);
-  if (const char* e = std::getenv("T_ANG")) cfg.max_normal_angle = std::atof(e);
-  if (const char* e = std::getenv("T_DIST")) cfg.max_correspondence = std::atof(e);
-  if (const char* e = std::getenv("T_SHR")) cfg.correspondence_shrink = std::atof(e);
-  if (const char* e = std::getenv("T_OVL")) cfg.keyframe_overlap = std::atof(e);
-  if (const char* e = std::getenv("T_KFT")) cfg.keyframe_translation = std::atof(e);
-  if (const char* e = std::getenv("T_KFR")) cfg.keyframe_rotation = std::atof(e);
-  if (const char* e = std::getenv("T_HUB")) cfg.huber = std::atof(e);
-  if (const char* e = std::getenv("T_IT0")) cfg.iterations[0] = std::atoi(e);
-  FrameTracker tracker(cfg);
+  FrameTracker tracker;
   std::vector<Mat4d> truth, estimated;
   std::vector<double> ms, cpu_ms;  // wall and thread CPU time per frame
   for (int i = 0; i < count; ++i) {
@@ -274,10 +277,18 @@ RealRun track_redkitchen(const std::string& dir, int count, bool verbose) {
       ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
       cpu_ms.push_back((c1.tv_sec - c0.tv_sec) * 1e3 + (c1.tv_nsec - c0.tv_nsec) * 1e-6);
     }
+    double rpe_m = 0, rpe_deg = 0;  // relative pose error against the previous registered frame
+    if (r.ok && !truth.empty()) {
+      const Mat4d e = (truth.back().inverse() * *f.camera_to_world).inverse() *
+                      (estimated.back().inverse() * r.camera_to_world);
+      rpe_m = e.topRightCorner<3, 1>().norm();
+      rpe_deg = rotation_deg(e, Mat4d::Identity());
+    }
     if (verbose)
-      std::printf("frame %3d ok %d kf %d rmse %.4f inl %.3f it %2d err %.3f %s\n", i, r.ok,
-                  r.keyframe, r.rmse, r.inlier_fraction, r.iterations,
-                  distance(r.camera_to_world, *f.camera_to_world), r.failure.c_str());
+      std::printf("frame %3d ok %d kf %d rmse %.4f inl %.3f it %2d err %.3f rpe %.4f %.3f %s\n", i,
+                  r.ok, r.keyframe, r.rmse, r.inlier_fraction, r.iterations,
+                  distance(r.camera_to_world, *f.camera_to_world), rpe_m, rpe_deg,
+                  r.failure.c_str());
     ++run.frames;
     if (!r.ok) {
       ++run.failed;
@@ -288,6 +299,8 @@ RealRun track_redkitchen(const std::string& dir, int count, bool verbose) {
       run.max_rmse = std::max(run.max_rmse, r.rmse);
       run.min_inliers = std::min(run.min_inliers, r.inlier_fraction);
     }
+    run.max_rpe_m = std::max(run.max_rpe_m, rpe_m);
+    run.max_rpe_deg = std::max(run.max_rpe_deg, rpe_deg);
     truth.push_back(*f.camera_to_world);
     estimated.push_back(r.camera_to_world);
   }
@@ -312,6 +325,7 @@ TEST(Track, RealRedkitchenFirst60Frames) {
   EXPECT_LT(run.ate, 0.03);
   EXPECT_EQ(run.failed, 0);
   EXPECT_LT(run.max_rmse, 0.02);
+  EXPECT_LT(run.max_rpe_m, 0.02);  // no frame merged far from where it belongs
 }
 
 // The target: all 200 frames (ATE <= 5 cm). Run with
@@ -323,8 +337,11 @@ TEST(Track, DISABLED_RealRedkitchenAll200Frames) {
   std::printf(
       "redkitchen 0-199: ATE %.4f m, %d of %d failed, %d keyframes, median %.2f ms/frame (wall), "
       "%.2f ms (CPU), "
-      "max rmse %.4f m, min inliers %.3f\n",
+      "max rmse %.4f m, min inliers %.3f, worst frame-to-frame error %.4f m %.3f deg\n",
       run.ate, run.failed, run.frames, run.keyframes, run.median_ms, run.median_cpu_ms,
-      run.max_rmse, run.min_inliers);
+      run.max_rmse, run.min_inliers, run.max_rpe_m, run.max_rpe_deg);
   EXPECT_LE(run.ate, 0.05);
+  // 7-Scenes' own poses jump 3.6 cm from frame 121 to 122 (their neighbours: about 5 mm), where
+  // the depth shows no such jump: that frame's error is the ground truth's.
+  EXPECT_LT(run.max_rpe_m, 0.05);
 }

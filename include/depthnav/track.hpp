@@ -24,16 +24,16 @@ struct TrackConfig {
   // 320x240; 1: at full resolution). [Limit: 1..4]
   int subsample = 2;
   int levels = 3;  // pyramid levels from level 0, each next one halves it [Limit: 1..5]
-  // Gauss-Newton iterations per level, iterations[0] for the finest (full resolution) level;
-  // levels are run coarse to fine. A level stops early once an update moves less than
+  // Gauss-Newton iterations per level, iterations[0] for the finest (level 0); levels run coarse
+  // to fine. A level stops early once an update moves less than
   // 1e-5 m / 1e-5 rad. [Limit: 0..100 each, at least one iteration in all]
-  std::array<int, 5> iterations = {4, 5, 10, 10, 10};
+  std::array<int, 5> iterations = {3, 5, 10, 10, 10};
   // [m] point-to-plane pairs farther apart are rejected; at the coarsest level, shrinking by
   // correspondence_shrink per level towards the finest (3 levels: 0.10, 0.075, 0.056 m).
   double max_correspondence = 0.10;     // [Limit: > 0]
-  double correspondence_shrink = 0.75;  // [Limit: 0..1]
-  double max_normal_angle =
-      30;  // [deg] pairs whose normals differ more are rejected [Limit: 0..90]
+  double correspondence_shrink = 0.75;  // [Limit: (0, 1]]
+  // [deg] pairs whose normals differ more are rejected (Kinect v1 normals are noisy) [Limit: 0..90]
+  double max_normal_angle = 45;
   // [m] Huber threshold of the robust weights on the point-to-plane residuals. 0 = least squares.
   double huber = 0.01;  // [Limit: >= 0]
   // Pixels closer than min_depth or farther than max_depth are ignored (0: no far limit). [m]
@@ -42,7 +42,7 @@ struct TrackConfig {
   // Of the frame's valid sampled points at the finest level, at least this fraction must find a
   // model point within the finest max_correspondence; fewer: the frame fails. [Limit: 0..1]
   double min_inlier_fraction = 0.3;
-  double max_rmse = 0.02;  // [m] final point-to-plane RMSE of the inliers above it: fails [> 0]
+  double max_rmse = 0.02;  // [m] level 0 point-to-plane RMSE of the pairs above it: fails [> 0]
   // Per-frame motion from the previous pose (the last good one; times the frames since it)
   // above these fails: a jump a hand-held camera at 30 Hz does not make. [> 0]
   double max_translation = 0.15;  // [m]
@@ -60,14 +60,15 @@ void validate(const TrackConfig& config);
 struct TrackResult {
   bool ok = false;
   Mat4d camera_to_world = Mat4d::Identity();  // the registered pose (ok), else the last good pose
-  double rmse = 0;                            // [m] point-to-plane, of the inliers at level 0
-  double inlier_fraction = 0;                 // of the valid sampled points at level 0
-  int iterations = 0;                         // Gauss-Newton iterations, all levels
-  bool keyframe = false;                      // the frame became the model
-  std::string failure;                        // one line, why it failed (empty when ok)
+  double rmse = 0;             // [m] point-to-plane, of the pairs of the last level 0 iteration
+  double inlier_fraction = 0;  // pairs / the frame's points with a normal, at level 0
+  int iterations = 0;          // Gauss-Newton iterations, all levels
+  bool keyframe = false;       // the frame became the model
+  std::string failure;         // one line, why it failed (empty when ok)
 };
 
-// One level of a frame's pyramid, in its own camera frame. Pixel i is valid when points[i].z() > 0.
+// One level of a frame's pyramid, in its own camera frame (FrameTracker's buffers). Pixel i takes
+// part when its normal is non-zero.
 struct TrackLevel {
   int width = 0, height = 0;
   double fx = 0, fy = 0, cx = 0, cy = 0;  // [pixels] of this level
@@ -104,6 +105,7 @@ class FrameTracker {
   Mat4d keyframe_pose_ = Mat4d::Identity();
   int since_good_ = 1;  // frames since the last good one (1: it was the last)
   std::vector<TrackLevel> model_, frame_;
+  std::vector<float> rows_;  // the pairs' weighted Jacobian rows of a Gauss-Newton step
 };
 
 // Absolute trajectory error as the TUM RGB-D benchmark computes it (evaluate_ate.py): the estimated

@@ -144,55 +144,53 @@ struct StepStats {
 // (omega, t) applied on the left. Returns the pairs and their squared residuals.
 StepStats accumulate(const TrackLevel& frame, const TrackLevel& model, const Eigen::Matrix3f& r,
                      const Eigen::Vector3f& t, float max_dist, float min_cos, float huber,
-                     Eigen::Matrix<double, 6, 6>& a, Eigen::Matrix<double, 6, 1>& b) {
-  double acc[27] = {};
+                     std::vector<float>& rows, Eigen::Matrix<double, 6, 6>& a,
+                     Eigen::Matrix<double, 6, 1>& b) {
+  // One row of 8 per pair, sqrt(weight) x (J, r, 0); the normal equations are then one product.
+  rows.resize(static_cast<size_t>(frame.width) * frame.height * 8);
+  float* out = rows.data();
   StepStats st;
   const float mfx = static_cast<float>(model.fx), mfy = static_cast<float>(model.fy);
-  const float mcx = static_cast<float>(model.cx), mcy = static_cast<float>(model.cy);
-  const int mw = model.width, mh = model.height;
+  const float mcx = static_cast<float>(model.cx) + 0.5f, mcy = static_cast<float>(model.cy) + 0.5f;
+  const float mw = static_cast<float>(model.width), mh = static_cast<float>(model.height);
   const float max_d2 = max_dist * max_dist;
-  for (int v = 0; v < frame.height; ++v) {
-    float row[27] = {};
-    int64_t row_pairs = 0;
-    const size_t base = static_cast<size_t>(v) * frame.width;
-    for (int u = 0; u < frame.width; ++u) {
-      const Vec3f& nf = frame.normals[base + u];
-      if (nf.z() == 0 && nf.x() == 0 && nf.y() == 0) continue;
-      const Vec3f p = r * frame.points[base + u] + t;
-      if (!(p.z() > 0)) continue;
-      const float iz = 1.0f / p.z();
-      const float fu = mfx * p.x() * iz + mcx + 0.5f, fv = mfy * p.y() * iz + mcy + 0.5f;
-      if (!(fu >= 0 && fv >= 0 && fu < static_cast<float>(mw) && fv < static_cast<float>(mh)))
-        continue;
-      const int mu = static_cast<int>(fu), mv = static_cast<int>(fv);  // nearest pixel
-      const size_t j = static_cast<size_t>(mv) * mw + mu;
-      const Vec3f& nq = model.normals[j];
-      if (nq.z() == 0 && nq.x() == 0 && nq.y() == 0) continue;
-      const Vec3f d = p - model.points[j];
-      if (d.squaredNorm() > max_d2) continue;
-      if ((r * nf).dot(nq) < min_cos) continue;
-      const float res = nq.dot(d);
-      const float ar = std::abs(res);
-      const float wgt = (huber > 0 && ar > huber) ? huber / ar : 1.0f;
-      const Vec3f c = p.cross(nq);
-      const float jac[6] = {c.x(), c.y(), c.z(), nq.x(), nq.y(), nq.z()};
-      int k = 0;
-      for (int i0 = 0; i0 < 6; ++i0) {
-        const float wj = wgt * jac[i0];
-        for (int i1 = i0; i1 < 6; ++i1) row[k++] += wj * jac[i1];
-        row[21 + i0] += wj * res;
-      }
-      st.sum_sq += static_cast<double>(res) * res;
-      ++row_pairs;
-    }
-    for (int k = 0; k < 27; ++k) acc[k] += row[k];
-    st.pairs += row_pairs;
+  const size_t n = static_cast<size_t>(frame.width) * frame.height;
+  float sum_sq = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const Vec3f& nf = frame.normals[i];
+    if (nf.z() == 0 && nf.x() == 0 && nf.y() == 0) continue;
+    const Vec3f p = r * frame.points[i] + t;
+    if (!(p.z() > 0)) continue;
+    const float iz = 1.0f / p.z();
+    const float fu = mfx * p.x() * iz + mcx, fv = mfy * p.y() * iz + mcy;
+    if (!(fu >= 0 && fv >= 0 && fu < mw && fv < mh)) continue;
+    // The nearest model pixel.
+    const size_t j = static_cast<size_t>(static_cast<int>(fv)) * model.width + static_cast<int>(fu);
+    const Vec3f& nq = model.normals[j];
+    if (nq.z() == 0 && nq.x() == 0 && nq.y() == 0) continue;
+    const Vec3f d = p - model.points[j];
+    if (d.squaredNorm() > max_d2) continue;
+    if ((r * nf).dot(nq) < min_cos) continue;
+    const float res = nq.dot(d);
+    const float ar = std::abs(res);
+    const float sw = (huber > 0 && ar > huber) ? std::sqrt(huber / ar) : 1.0f;
+    const Vec3f c = p.cross(nq);
+    out[0] = sw * c.x(), out[1] = sw * c.y(), out[2] = sw * c.z();
+    out[3] = sw * nq.x(), out[4] = sw * nq.y(), out[5] = sw * nq.z();
+    out[6] = sw * res, out[7] = 0;
+    out += 8;
+    sum_sq += res * res;
+    ++st.pairs;
   }
-  int k = 0;
-  for (int i0 = 0; i0 < 6; ++i0) {
-    for (int i1 = i0; i1 < 6; ++i1) a(i0, i1) = a(i1, i0) = acc[k++];
-    b(i0) = acc[21 + i0];
-  }
+  st.sum_sq = sum_sq;
+  const Eigen::Map<const Eigen::Matrix<float, 8, Eigen::Dynamic>> m(rows.data(), 8, st.pairs);
+  Eigen::Matrix<float, 8, 8> g;
+  g.setZero();
+  g.selfadjointView<Eigen::Lower>().rankUpdate(m);
+  const Eigen::Matrix<double, 8, 8> gd =
+      g.selfadjointView<Eigen::Lower>().toDenseMatrix().cast<double>();
+  a = gd.topLeftCorner<6, 6>();
+  b = gd.block<6, 1>(0, 6);
   return st;
 }
 
@@ -299,7 +297,7 @@ TrackResult FrameTracker::track(const DepthImage& depth, const Intrinsics& k) {
     const TrackLevel& ml = model_[l];
     for (int it = 0; it < config_.iterations[l]; ++it) {
       const StepStats st = accumulate(fl, ml, rd.cast<float>(), td.cast<float>(), max_dist, min_cos,
-                                      static_cast<float>(config_.huber), a, b);
+                                      static_cast<float>(config_.huber), rows_, a, b);
       ++out.iterations;
       if (l == 0) last = st, evaluated = true;
       if (st.pairs < kMinPairs)
@@ -325,7 +323,7 @@ TrackResult FrameTracker::track(const DepthImage& depth, const Intrinsics& k) {
     last = accumulate(frame_[0], model_[0], rd.cast<float>(), td.cast<float>(),
                       static_cast<float>(config_.max_correspondence *
                                          std::pow(config_.correspondence_shrink, levels - 1)),
-                      min_cos, static_cast<float>(config_.huber), a, b);
+                      min_cos, static_cast<float>(config_.huber), rows_, a, b);
   }
   // Re-orthonormalise the accumulated rotation.
   {
