@@ -155,28 +155,44 @@ StepStats accumulate(const TrackLevel& frame, const TrackLevel& model, const Eig
   const float mw = static_cast<float>(model.width), mh = static_cast<float>(model.height);
   const float max_d2 = max_dist * max_dist;
   const size_t n = static_cast<size_t>(frame.width) * frame.height;
+  // Plain floats (Vec3f is 3 packed floats): the loop stays fast in unoptimised builds too.
+  const float* fp = frame.points.data()->data();
+  const float* fn = frame.normals.data()->data();
+  const float* mp = model.points.data()->data();
+  const float* mn = model.normals.data()->data();
+  const float r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2), r10 = r(1, 0), r11 = r(1, 1);
+  const float r12 = r(1, 2), r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2);
+  const float t0 = t.x(), t1 = t.y(), t2 = t.z();
   float sum_sq = 0;
   for (size_t i = 0; i < n; ++i) {
-    const Vec3f& nf = frame.normals[i];
-    if (nf.z() == 0 && nf.x() == 0 && nf.y() == 0) continue;
-    const Vec3f p = r * frame.points[i] + t;
-    if (!(p.z() > 0)) continue;
-    const float iz = 1.0f / p.z();
-    const float fu = mfx * p.x() * iz + mcx, fv = mfy * p.y() * iz + mcy;
+    const float* nf = fn + 3 * i;
+    if (nf[0] == 0 && nf[1] == 0 && nf[2] == 0) continue;
+    const float* q = fp + 3 * i;
+    const float px = r00 * q[0] + r01 * q[1] + r02 * q[2] + t0;
+    const float py = r10 * q[0] + r11 * q[1] + r12 * q[2] + t1;
+    const float pz = r20 * q[0] + r21 * q[1] + r22 * q[2] + t2;
+    if (!(pz > 0)) continue;
+    const float iz = 1.0f / pz;
+    const float fu = mfx * px * iz + mcx, fv = mfy * py * iz + mcy;
     if (!(fu >= 0 && fv >= 0 && fu < mw && fv < mh)) continue;
     // The nearest model pixel.
-    const size_t j = static_cast<size_t>(static_cast<int>(fv)) * model.width + static_cast<int>(fu);
-    const Vec3f& nq = model.normals[j];
-    if (nq.z() == 0 && nq.x() == 0 && nq.y() == 0) continue;
-    const Vec3f d = p - model.points[j];
-    if (d.squaredNorm() > max_d2) continue;
-    if ((r * nf).dot(nq) < min_cos) continue;
-    const float res = nq.dot(d);
+    const size_t j =
+        3 * (static_cast<size_t>(static_cast<int>(fv)) * model.width + static_cast<int>(fu));
+    const float nx = mn[j], ny = mn[j + 1], nz = mn[j + 2];
+    if (nx == 0 && ny == 0 && nz == 0) continue;
+    const float dx = px - mp[j], dy = py - mp[j + 1], dz = pz - mp[j + 2];
+    if (dx * dx + dy * dy + dz * dz > max_d2) continue;
+    const float cos_n = (r00 * nf[0] + r01 * nf[1] + r02 * nf[2]) * nx +
+                        (r10 * nf[0] + r11 * nf[1] + r12 * nf[2]) * ny +
+                        (r20 * nf[0] + r21 * nf[1] + r22 * nf[2]) * nz;
+    if (cos_n < min_cos) continue;
+    const float res = nx * dx + ny * dy + nz * dz;
     const float ar = std::abs(res);
     const float sw = (huber > 0 && ar > huber) ? std::sqrt(huber / ar) : 1.0f;
-    const Vec3f c = p.cross(nq);
-    out[0] = sw * c.x(), out[1] = sw * c.y(), out[2] = sw * c.z();
-    out[3] = sw * nq.x(), out[4] = sw * nq.y(), out[5] = sw * nq.z();
+    // d r / d (omega, t) = (p x n, n)
+    out[0] = sw * (py * nz - pz * ny), out[1] = sw * (pz * nx - px * nz);
+    out[2] = sw * (px * ny - py * nx);
+    out[3] = sw * nx, out[4] = sw * ny, out[5] = sw * nz;
     out[6] = sw * res, out[7] = 0;
     out += 8;
     sum_sq += res * res;
