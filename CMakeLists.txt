@@ -29,6 +29,13 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # depthnav render
 pkg_check_modules(POLYCLIPPING REQUIRED IMPORTED_TARGET polyclipping)  # the agent: Clipper
 find_package(Threads REQUIRED)
 find_package(assimp REQUIRED)  # OBJ / PLY meshes in
+# depthnav view's HTTP server. Debian builds cpp-httplib as a library with TLS, zlib and brotli:
+# its pkg-config flags keep our view of its classes the same as the library's.
+# Only src/view/server.cpp (and test_view) include it, and only they get these flags.
+pkg_check_modules(HTTPLIB REQUIRED cpp-httplib)
+# three.js (r111, non-module builds) for depthnav view's page, read at run time (libjs-three).
+set(DEPTHNAV_THREE_DIR "/usr/share/javascript/three" CACHE PATH
+    "folder with three.min.js and examples/js/controls/OrbitControls.js")
 
 # Warnings as errors on our own code only.
 set(DEPTHNAV_WARNINGS -Wall -Wextra -Wpedantic -Werror)
@@ -84,6 +91,9 @@ add_library(depthnav
   src/graph/search_graph.cpp
   src/path/locate.cpp
   src/path/astar.cpp
+  src/path/path_json.cpp
+  src/view/page.cpp
+  src/view/server.cpp
   src/synth/scenes.cpp
   src/pipeline.cpp
   src/bench/recast_baseline.cpp
@@ -95,10 +105,29 @@ target_include_directories(depthnav PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOU
                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(depthnav SYSTEM PRIVATE ${RECAST_INCLUDE_DIR})
+# The view page (HTML, script, style) embedded into the library at build time.
+set(DEPTHNAV_VIEW_ASSETS
+    kViewHtml=${CMAKE_CURRENT_SOURCE_DIR}/src/view/assets/view.html
+    kViewJs=${CMAKE_CURRENT_SOURCE_DIR}/src/view/assets/view.js
+    kViewCss=${CMAKE_CURRENT_SOURCE_DIR}/src/view/assets/view.css)
+set(DEPTHNAV_VIEW_ASSET_FILES ${DEPTHNAV_VIEW_ASSETS})
+list(TRANSFORM DEPTHNAV_VIEW_ASSET_FILES REPLACE "^[A-Za-z]+=" "")
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/view_assets.hpp
+  COMMAND ${CMAKE_COMMAND} "-DASSETS=${DEPTHNAV_VIEW_ASSETS}"
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/generated/view_assets.hpp
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_assets.cmake
+  DEPENDS ${DEPTHNAV_VIEW_ASSET_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_assets.cmake
+  COMMENT "Embedding the view page" VERBATIM)
+target_sources(depthnav PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated/view_assets.hpp)
+set_source_files_properties(src/view/page.cpp PROPERTIES
+  INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR}/generated
+  COMPILE_DEFINITIONS DEPTHNAV_THREE_DIR="${DEPTHNAV_THREE_DIR}")
+set_source_files_properties(src/view/server.cpp PROPERTIES COMPILE_OPTIONS "${HTTPLIB_CFLAGS_OTHER}")
 target_link_libraries(depthnav PUBLIC Eigen3::Eigen ${RECAST_LIBRARY} ${DETOUR_LIBRARY}
                                PRIVATE PNG::PNG nlohmann_json::nlohmann_json liblzf::liblzf
                                        PkgConfig::FREENECT PkgConfig::CAIRO PkgConfig::POLYCLIPPING
-                                       Threads::Threads
+                                       ${HTTPLIB_LINK_LIBRARIES} Threads::Threads
                                        assimp::assimp)
 target_compile_features(depthnav PUBLIC cxx_std_20)
 target_compile_options(depthnav PRIVATE ${DEPTHNAV_WARNINGS})

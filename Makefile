@@ -8,7 +8,11 @@
 PACKAGES := cmake g++ make pkg-config libeigen3-dev libpng-dev nlohmann-json3-dev libcli11-dev \
             libgtest-dev libbenchmark-dev librecast-dev liblzf-dev libfreenect-dev \
             libfreenect-bin libassimp-dev libcairo2-dev libpolyclipping-dev \
-            pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
+            pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib \
+            libcpp-httplib-dev libjs-three chromium
+# depthnav view's browser tests drive chromium with puppeteer-core (npm): Debian's nodejs and npm
+# unless node and npm are already there (e.g. NodeSource's node, which bundles npm).
+NODE_PACKAGES := $(if $(and $(shell command -v node 2>/dev/null),$(shell command -v npm 2>/dev/null)),,nodejs npm)
 JOBS     ?= $(shell nproc 2>/dev/null || echo 2)
 BUILD    ?= build
 ASAN     ?= build-asan
@@ -23,7 +27,7 @@ FUZZ_TARGETS := png_depth pcd obj_mesh ply_mesh tum_lists fakenect_dump navmesh_
 .PHONY: demo test install deps build build-asan bench fuzz format clean
 
 deps:
-	@missing=""; for p in $(PACKAGES); do \
+	@missing=""; for p in $(PACKAGES) $(NODE_PACKAGES); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "ok installed" || missing="$$missing $$p"; \
 	done; \
 	if [ -n "$$missing" ]; then \

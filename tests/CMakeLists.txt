@@ -17,7 +17,7 @@ target_compile_definitions(depthnav_test_support PUBLIC
   DEPTHNAV_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   DEPTHNAV_CLI="$<TARGET_FILE:depthnav_cli>")
 
-foreach(name geometry thesis_fixture surface io e2e_synth real_data path walkable regions cli bench export datasets pcd live meshes render floor partition planes)
+foreach(name geometry thesis_fixture surface io e2e_synth real_data path walkable regions cli bench export datasets pcd live meshes render floor partition planes view)
   add_executable(test_${name} test_${name}.cpp)
   target_link_libraries(test_${name} PRIVATE depthnav_test_support GTest::gtest_main)
   target_compile_options(test_${name} PRIVATE ${DEPTHNAV_WARNINGS})
@@ -31,6 +31,9 @@ target_link_libraries(test_pcd PRIVATE liblzf::liblzf)
 add_dependencies(test_live depthnav_cli)
 target_link_libraries(test_render PRIVATE PkgConfig::CAIRO)
 add_dependencies(test_render depthnav_cli)
+target_link_libraries(test_view PRIVATE ${HTTPLIB_LINK_LIBRARIES})
+target_compile_options(test_view PRIVATE ${HTTPLIB_CFLAGS_OTHER})
+add_dependencies(test_view depthnav_cli)
 
 target_include_directories(test_partition PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(test_planes PRIVATE ${PROJECT_SOURCE_DIR}/src)
@@ -58,4 +61,35 @@ if(NOT DEPTHNAV_SANITIZE)
                    -DPYTHON_DIR=${DEPTHNAV_PYTHON_INSTALL_DIR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/install_and_build.cmake)
   set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
+endif()
+
+# depthnav view in a real browser (tests/browser/): Debian's chromium driven by puppeteer-core,
+# which a fixture installs into the build folder (npm ci). Not in sanitizer builds (test_view
+# covers the server there). Missing node, npm or chromium fails these tests: make test installs
+# them.
+if(NOT DEPTHNAV_SANITIZE)
+  find_program(DEPTHNAV_NODE node)
+  find_program(DEPTHNAV_NPM npm)
+  find_program(DEPTHNAV_CHROMIUM chromium)
+  set(DEPTHNAV_BROWSER_DIR ${CMAKE_CURRENT_BINARY_DIR}/browser)
+  set(DEPTHNAV_BROWSER_CASES pixels path nopath html live)
+  if(DEPTHNAV_NODE AND DEPTHNAV_NPM AND DEPTHNAV_CHROMIUM)
+    add_test(NAME browser_npm_ci
+             COMMAND ${CMAKE_COMMAND} -DNPM=${DEPTHNAV_NPM} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/browser
+                     -DDIR=${DEPTHNAV_BROWSER_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/browser/npm_ci.cmake)
+    set_tests_properties(browser_npm_ci PROPERTIES FIXTURES_SETUP browser_node TIMEOUT 600)
+    foreach(name ${DEPTHNAV_BROWSER_CASES})
+      add_test(NAME browser_${name}
+               COMMAND ${CMAKE_COMMAND} -E env NODE_PATH=${DEPTHNAV_BROWSER_DIR}/node_modules
+                       DEPTHNAV_CLI=$<TARGET_FILE:depthnav_cli> CHROMIUM=${DEPTHNAV_CHROMIUM}
+                       DEPTHNAV_TEST_DIR=${DEPTHNAV_BROWSER_DIR}/work
+                       ${DEPTHNAV_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/view.test.js ${name})
+      set_tests_properties(browser_${name} PROPERTIES FIXTURES_REQUIRED browser_node TIMEOUT 180)
+    endforeach()
+  else()
+    foreach(name ${DEPTHNAV_BROWSER_CASES})
+      add_test(NAME browser_${name}
+               COMMAND sh -c "echo 'browser_${name}: needs node, npm and chromium (found: node=${DEPTHNAV_NODE} npm=${DEPTHNAV_NPM} chromium=${DEPTHNAV_CHROMIUM}); run make deps' >&2; exit 1")
+    endforeach()
+  endif()
 endif()

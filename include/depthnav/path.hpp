@@ -3,6 +3,7 @@
 #pragma once
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "depthnav/types.hpp"
@@ -64,5 +65,9 @@ PathResult find_path(const PathIndex& index, const PathQuery& query);
 // are the node positions; `polygons` the polygons crossed. For comparison with find_path.
 PathResult find_graph_path(const PathIndex& index, const SearchGraph& graph,
                            const PathQuery& query);
+
+// The result as `depthnav path --json` prints it (formats.md): one line, no newline. `graph`:
+// the answer came from find_graph_path ("graph": "edge-as-node"), else "polygons".
+std::string path_result_json(const PathResult& result, bool graph = false);
 
 }  // namespace depthnav

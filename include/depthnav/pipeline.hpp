@@ -206,5 +206,8 @@ struct LoadedNavMesh {
 // Throws Error("<path>: ...") for an unreadable file, invalid JSON or a file that fails
 // validate_navmesh_json.
 LoadedNavMesh load_navmesh_json(const std::string& path, double convex_tolerance = 0.002);
+// The same from the file's text; `path` names it in the errors ("<path>: ...").
+LoadedNavMesh parse_navmesh_json(const std::string& text, const std::string& path,
+                                 double convex_tolerance = 0.002);
 
 }  // namespace depthnav

@@ -416,9 +416,14 @@ std::vector<std::string> validate_navmesh_json(const std::string& text, double t
 }
 
 LoadedNavMesh load_navmesh_json(const std::string& path, double tolerance) {
+  return parse_navmesh_json(read_file(path), path, tolerance);
+}
+
+LoadedNavMesh parse_navmesh_json(const std::string& text, const std::string& path,
+                                 double tolerance) {
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(read_file(path));
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {  // parse_error, out_of_range (huge numbers)
     throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
   }

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <sstream>
 
@@ -22,6 +23,7 @@
 #include "depthnav/pipeline.hpp"
 #include "depthnav/render.hpp"
 #include "depthnav/synth.hpp"
+#include "depthnav/view.hpp"
 
 namespace dn = depthnav;
 namespace fs = std::filesystem;
@@ -664,17 +666,7 @@ int run_path(const PathArgs& a) {
   const dn::PathResult r =
       a.graph ? dn::find_graph_path(index, loaded.graph, query) : dn::find_path(index, query);
   if (a.json) {
-    std::printf("{\"found\": %s, \"length\": %.9g, \"points\": [", r.found ? "true" : "false",
-                r.length);
-    for (size_t i = 0; i < r.points.size(); ++i) {
-      if (i) std::printf(", ");
-      print_vec(r.points[i]);
-    }
-    std::printf("], \"polygons\": [");
-    for (size_t i = 0; i < r.polygons.size(); ++i) std::printf(i ? ", %d" : "%d", r.polygons[i]);
-    std::printf("], \"expanded\": %lld, \"micros\": %.3f, \"graph\": \"%s\"}\n",
-                static_cast<long long>(r.expanded), r.micros,
-                a.graph ? "edge-as-node" : "polygons");
+    std::printf("%s\n", dn::path_result_json(r, a.graph).c_str());
     return 0;
   }
   if (!r.found) {
@@ -747,11 +739,56 @@ int run_render(const RenderArgs& a) {
   return 0;
 }
 
+struct ViewArgs {
+  std::string navmesh, depth, html;
+  int port = 8765;
+  bool watch = false;
+};
+
+// depthnav view: the navmesh in a browser, served on 127.0.0.1 or written as one HTML file.
+int run_view(const ViewArgs& a) {
+  dn::require(a.port >= 0 && a.port <= 65535, "--port: must be in 0..65535");
+  dn::require(a.html.empty() || !a.watch, "--watch: only when serving (not with --html)");
+  check_writable(a.html, "--html");
+  const std::string text = dn::read_file(a.navmesh);
+  const dn::LoadedNavMesh loaded = dn::parse_navmesh_json(text, a.navmesh);
+  std::vector<float> points;
+  if (!a.depth.empty()) {
+    const bool raw = loaded.depth_encoding == dn::DepthEncoding::kNyu;
+    dn::require(loaded.depth_scale > 0 || raw,
+                "--depth: the navmesh was not built from a depth image (no depth scale)");
+    try {
+      points = dn::view_depth_points(
+          loaded,
+          dn::load_depth_image(a.depth, raw ? 0.0 : loaded.depth_scale, loaded.depth_encoding));
+    } catch (const dn::Error& e) {
+      const std::string what = e.what();
+      throw dn::Error(what.rfind(a.depth, 0) == 0 ? what : a.depth + ": " + what);
+    }
+  }
+  const dn::ViewAssets assets = dn::load_view_assets();
+  if (!a.html.empty()) {
+    dn::write_files_atomically({{a.html, dn::view_standalone_html(text, points, assets)}});
+    std::printf("wrote %s\n", a.html.c_str());
+    return 0;
+  }
+  dn::ViewServer server(assets);
+  server.set_points(std::move(points));
+  server.publish(text);
+  return dn::serve_view_until_signal(
+      server, a.port, a.watch ? a.navmesh : std::string(),
+      [](const std::string& url) {
+        std::printf("depthnav view: serving on %s (127.0.0.1 only; Ctrl-C stops)\n", url.c_str());
+        std::fflush(stdout);
+      },
+      [](const std::string& note) { std::fprintf(stderr, "depthnav: note: %s\n", note.c_str()); });
+}
+
 // depthnav live: one navmesh per Kinect frame. Ends the process itself (see run_kinect: the
 // capture thread may be blocked in libfreenect): 0 after --frames, 3 on a timeout.
 int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const std::string& out_dir,
              const std::string& up, const std::string& camera, const std::string& method,
-             bool quiet) {
+             bool quiet, bool view, int view_port) {
   if (!out_dir.empty()) {
     std::error_code ec;
     fs::create_directories(out_dir, ec);
@@ -763,6 +800,15 @@ int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const std::string& out
   const std::optional<dn::Vec3d> given_up =
       up.empty() ? std::nullopt : std::optional<dn::Vec3d>(parse_vec3(up, "--up"));
   dn::validate(c);
+  // --view: every navmesh is pushed to the open pages (server-sent events).
+  std::unique_ptr<dn::ViewServer> server;
+  if (view) {
+    dn::require(view_port >= 0 && view_port <= 65535, "--port: must be in 0..65535");
+    server = std::make_unique<dn::ViewServer>(dn::load_view_assets());
+    server->start(view_port);
+    std::printf("depthnav live: view on %s\n", server->url().c_str());
+    std::fflush(stdout);
+  }
   int64_t built = 0, written = 0;
   double build_ms_sum = 0;
   dn::FrameBuilder builder;  // one set of buffers for the whole stream
@@ -782,6 +828,12 @@ int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const std::string& out
     const double ms = ms_since(t);
     build_ms_sum += ms;
     ++built;
+    if (server) {
+      dn::InputInfo in("kinect", "live", 0.0);
+      in.frame = f.index;
+      in.timestamp = f.timestamp;
+      server->publish(dn::navmesh_json(r, fc, in, true));
+    }
     if (!out_dir.empty()) {
       char name[64];
       std::snprintf(name, sizeof name, "navmesh-%06lld.json", static_cast<long long>(f.index));
@@ -961,6 +1013,12 @@ int main(int argc, char** argv) {
   add_agent_options(live, live_build.connect.max_slope, live_build.connect.agent_radius,
                     live_build.connect.agent_height, live_build.connect.step_height);
   live->add_flag("-q,--quiet", live_quiet, "print only the summary");
+  bool live_view = false;
+  int live_port = 8765;
+  live->add_flag("--view", live_view,
+                 "serve the 3D view on 127.0.0.1 (see depthnav view); each navmesh is pushed to "
+                 "the open pages");
+  live->add_option("--port", live_port, "--view: port (0 = any free port)")->capture_default_str();
 
   RenderArgs render_args;
   CLI::App* render_cmd = app.add_subcommand(
@@ -979,6 +1037,22 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--snap", render_args.snap, "path snap distance [m]")
       ->capture_default_str();
 
+  ViewArgs view_args;
+  CLI::App* view_cmd = app.add_subcommand(
+      "view", "the navmesh in a browser: a local 3D page with its graph and paths");
+  view_cmd->add_option("navmesh", view_args.navmesh, "navmesh JSON (from depthnav build)")
+      ->required();
+  view_cmd->add_option("--depth", view_args.depth,
+                       "depth PNG or PGM to show as a point cloud (the build's camera, depth "
+                       "scale and encoding)");
+  view_cmd->add_option("--port", view_args.port, "port on 127.0.0.1 (0 = any free port)")
+      ->capture_default_str();
+  view_cmd->add_option("--html", view_args.html,
+                       "write one self-contained HTML file instead of serving (paths computed "
+                       "in the page)");
+  view_cmd->add_flag("--watch", view_args.watch,
+                     "re-read NAVMESH.json when it changes and push it to the open pages");
+
   std::string validate_path;
   CLI::App* validate = app.add_subcommand("validate", "check a navmesh JSON against formats.md");
   validate->add_option("navmesh", validate_path, "navmesh JSON")->required();
@@ -995,9 +1069,10 @@ int main(int argc, char** argv) {
     if (*build) return run_build(build_args, build_config);
     if (*path) return run_path(path_args);
     if (*render_cmd) return run_render(render_args);
+    if (*view_cmd) return run_view(view_args);
     if (*live)
       return run_live(live_config, live_build, live_out, live_up, live_camera, live_method,
-                      live_quiet);
+                      live_quiet, live_view, live_port);
     if (*bench) {
       check_writable(bench_output, "-o");
       if (!bench_inputs.empty()) {
