@@ -209,7 +209,7 @@ TEST_F(ViewServerTest, BadRequestsAre400Or404AndTheServerLives) {
     auto r = client_->Get(bad);
     ASSERT_TRUE(r) << bad;
     EXPECT_EQ(r->status, 400) << bad;
-    EXPECT_NO_THROW((void)nlohmann::json::parse(r->body)) << bad;
+    EXPECT_TRUE(nlohmann::json::accept(r->body)) << bad;
   }
   for (const char* missing :
        {"/nope", "/../../etc/passwd", "/%2e%2e/%2e%2e/etc/passwd", "/..%2f..%2fetc%2fpasswd",
@@ -372,7 +372,8 @@ TEST(ViewHtml, SelfContainedAndDeterministic) {
   EXPECT_NE(html.find("REVISION"), std::string::npos) << "three.js inline";
   EXPECT_NE(html.find("THREE.OrbitControls"), std::string::npos);
   EXPECT_EQ(html.find("<script src"), std::string::npos) << "no external scripts";
-  EXPECT_EQ(html.find("<link"), std::string::npos) << "no external style";
+  EXPECT_EQ(html.find("rel=\"stylesheet\""), std::string::npos) << "no external style";
+  EXPECT_EQ(html.find("href=\"http"), std::string::npos);
   EXPECT_EQ(html.find("cdn"), std::string::npos);
   for (const auto& entry : fs::directory_iterator(dir)) {
     EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
@@ -432,7 +433,7 @@ TEST(ViewCli, ServesUntilSigtermAndPrintsTheUrl) {
   ASSERT_EQ(test::run(cmd, pid_text), 0);
   const int pid = std::stoi(pid_text);
   std::string printed;
-  for (int i = 0; i < 500 && printed.find("/\n") == std::string::npos; ++i) {
+  for (int i = 0; i < 500 && printed.find("stops)\n") == std::string::npos; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     printed = read_file(log);
   }

@@ -262,7 +262,7 @@ void ViewServer::start(int port, const std::string& host) {
   s.server.new_task_queue = [] { return new httplib::ThreadPool(16); };
   s.server.set_payload_max_length(kMaxBody);
   s.server.set_keep_alive_timeout(1);
-  s.server.set_read_timeout(5, 0);
+  s.server.set_read_timeout(3, 0);
   s.server.set_write_timeout(5, 0);
   // SO_REUSEADDR only (no SO_REUSEPORT): a port another server holds is an error here.
   s.server.set_socket_options([](int sock) {
