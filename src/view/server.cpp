@@ -80,6 +80,7 @@ struct ViewServer::Impl {
   ViewAssets assets;
   httplib::Server server;
   std::thread listener;
+  std::atomic<bool> listener_done{false};
   std::string host;
   int port = 0;
   bool started = false;
@@ -283,7 +284,15 @@ void ViewServer::start(int port, const std::string& host) {
   s.host = host;
   s.port = bound;
   s.started = true;
-  s.listener = std::thread([&s] { s.server.listen_after_bind(); });
+  s.listener_done = false;
+  s.listener = std::thread([&s] {
+    s.server.listen_after_bind();
+    s.listener_done = true;
+  });
+  // httplib's stop() does nothing before the listener runs: wait for it, so that a stop() right
+  // after start() cannot leave the thread listening (and join() hanging).
+  while (!s.server.is_running() && !s.listener_done)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
 }
 
 void ViewServer::publish(std::string navmesh_json_text) {
