@@ -320,6 +320,18 @@ async function screenshot(b, json, depth, out) {
     await page.evaluate(() => window.depthnavView.setGraph(true));
     const st = await clickPath(page, ...ROUND_THE_BOX);
     assert.strictEqual(st.found, true);
+    // Orbit 25 degrees about up round the path's middle, to show the scene in 3D.
+    await page.evaluate(() => {
+      const V = window.depthnavView, cam = V.camera, c = V.controls(), st = V.state;
+      const mid = new THREE.Vector3((st.from[0] + st.to[0]) / 2, (st.from[1] + st.to[1]) / 2, (st.from[2] + st.to[2]) / 2);
+      const offset = cam.position.clone().sub(mid);
+      offset.applyAxisAngle(cam.up, 25 * Math.PI / 180);
+      offset.addScaledVector(cam.up, 0.15);
+      cam.position.copy(mid).add(offset);
+      c.target.copy(mid);
+      c.update();
+      V.render();
+    });
     await page.screenshot({ path: out });
     console.log('wrote ' + out + ' (path ' + st.length.toFixed(4) + ' m)');
   } finally { await stop(server); }

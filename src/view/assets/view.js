@@ -401,6 +401,8 @@
   }
   window.addEventListener('resize', resize);
 
+  V.camera = camera;
+  V.controls = () => controls;
   V.cameraMatrices = () => {
     camera.updateMatrixWorld();
     const rect = renderer.domElement.getBoundingClientRect();
@@ -566,8 +568,9 @@
     pick([hits[0].point.x, hits[0].point.y, hits[0].point.z]);
   }
 
+  const markerSize = () => Math.min(radius * 0.012, 0.012);
   function marker(p, colour) {
-    const m = new THREE.Mesh(new THREE.SphereBufferGeometry(radius * 0.012, 12, 8),
+    const m = new THREE.Mesh(new THREE.SphereBufferGeometry(markerSize(), 12, 8),
                              new THREE.MeshBasicMaterial({ color: colour, depthTest: false }));
     m.position.set(p[0], p[1], p[2]);
     m.renderOrder = 10;
@@ -579,13 +582,19 @@
     const info = $('path-info');
     info.classList.toggle('nopath', !result || !result.found);
     if (result && result.found) {
-      const pos = [];
-      result.points.forEach((p) => pos.push(...add(p, lift)));
-      const g = new THREE.BufferGeometry();
-      g.setAttribute('position', new THREE.Float32BufferAttribute(pos, 3));
-      const line = new THREE.Line(g, new THREE.LineBasicMaterial({ color: 0xffff40, depthTest: false }));
-      line.renderOrder = 9;
-      groups.path.add(line);
+      // A tube along the path (lines are 1 px wide in WebGL), drawn over everything.
+      const curve = new THREE.CurvePath();
+      for (let i = 1; i < result.points.length; ++i) {
+        const a = add(result.points[i - 1], lift), b = add(result.points[i], lift);
+        curve.add(new THREE.LineCurve3(new THREE.Vector3(a[0], a[1], a[2]), new THREE.Vector3(b[0], b[1], b[2])));
+      }
+      if (curve.curves.length) {
+        const tube = new THREE.Mesh(
+          new THREE.TubeBufferGeometry(curve, 24 * curve.curves.length, markerSize() * 0.4, 6, false),
+          new THREE.MeshBasicMaterial({ color: 0xffff40, depthTest: false }));
+        tube.renderOrder = 9;
+        groups.path.add(tube);
+      }
       info.textContent = 'path ' + result.length.toFixed(4) + ' m\n' + result.points.length + ' points, ' +
                          result.polygons.length + ' polygons';
     } else {
