@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <thread>
 
 #include "depthnav/error.hpp"
@@ -450,6 +451,58 @@ TEST(ViewCli, ServesUntilSigtermAndPrintsTheUrl) {
                       status),
             0)
       << "still running after SIGTERM";
+}
+
+// depthnav live --view under fakenect: every frame's navmesh reaches an open event stream.
+TEST(LiveView, PushesEachNavmeshToTheOpenPage) {
+  std::string out;
+  if (test::run("command -v fakenect", out) != 0) GTEST_SKIP() << "fakenect not installed";
+  const std::string dir = test::temp_dir("view_live");
+  ASSERT_EQ(test::run(kCli + " synth table --noise -o " + dir + "/f.png --fakenect " + dir +
+                          "/dump --frames 16 --interval 0.25",
+                      out),
+            0)
+      << out;
+  const std::string log = dir + "/live.txt";
+  std::string pid_text;
+  ASSERT_EQ(
+      test::run("fakenect " + dir + "/dump " + kCli +
+                    " live --view --port 0 --frames 16 --timeout 3 -q > " + log + " 2>&1 & echo $!",
+                pid_text),
+      0);
+  const std::string pid = std::to_string(std::stoi(pid_text));
+  std::string printed;
+  for (int i = 0; i < 500 && printed.find("/\n") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    printed = read_file(log);
+  }
+  const size_t at = printed.find("view on http://127.0.0.1:");
+  ASSERT_NE(at, std::string::npos) << printed;
+  const int port = std::stoi(printed.substr(at + 25));
+  std::set<std::string> versions;
+  std::string stream;
+  httplib::Client c("127.0.0.1", port);
+  c.set_read_timeout(10, 0);
+  c.Get("/events", [&](const char* data, size_t n) {
+    stream.append(data, n);
+    for (size_t p = stream.find("data: "); p != std::string::npos;
+         p = stream.find("data: ", p + 1)) {
+      const size_t end = stream.find('\n', p);
+      if (end != std::string::npos) versions.insert(stream.substr(p + 6, end - p - 6));
+    }
+    return versions.size() < 3;
+  });
+  EXPECT_GE(versions.size(), 3u) << stream;
+  httplib::Client c2("127.0.0.1", port);
+  auto nav = c2.Get("/navmesh.json");
+  if (nav && nav->status == 200) {  // unless the recording has ended already
+    EXPECT_TRUE(validate_navmesh_json(nav->body).empty());
+  }
+  EXPECT_EQ(test::run("for i in $(seq 200); do kill -0 " + pid +
+                          " 2>/dev/null || exit 0; sleep 0.05; done; kill " + pid + "; exit 1",
+                      out),
+            0)
+      << "live did not end after its frames";
 }
 
 }  // namespace
