@@ -94,6 +94,9 @@ struct FusionBenchConfig {
   double recast_cell = 0.02;  // [m] Recast's cs on the baseline's mesh (ch = cs / 2)
   double grid_cell = 0.02;    // [m] depthnav's map cells (FusionConfig::grid_cell)
   int64_t update_every = 1;   // depthnav navmesh updates (FuseSequenceConfig::update_every)
+  // depthnav tracks its own poses (fuse --track; the baseline keeps the dataset's), and the
+  // report gives the absolute trajectory error against the dataset's poses.
+  bool track = false;
 };
 
 // Runs depthnav fuse (with each frame's own build for the union of per-frame walkable areas and

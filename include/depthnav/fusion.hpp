@@ -23,6 +23,7 @@
 #include "depthnav/dataset.hpp"
 #include "depthnav/pipeline.hpp"
 #include "depthnav/planes.hpp"
+#include "depthnav/track.hpp"
 #include "depthnav/types.hpp"
 
 namespace depthnav {
@@ -198,9 +199,12 @@ struct FuseSequenceResult {
   std::vector<double> update_ms;         // each incremental navmesh update (polygons + graph)
   double final_build_ms = 0;             // the last frame's full rebuild of the whole map
   int64_t integrated = 0, skipped = 0;   // frames (skipped: unreadable, no pose, no plane)
+  int64_t unregistered = 0;              // of the skipped: tracking failed (never merged)
   std::vector<std::string> notes;        // one line per skipped frame
-  std::vector<Mat4d> poses;              // per integrated frame
+  std::vector<Mat4d> poses;              // per integrated frame (tracked with `track`)
   std::vector<int64_t> pose_frames;      // their frame indices
+  std::vector<Mat4d> dataset_poses;      // the dataset's pose of each, when every one has one
+                                         // (the ground truth of a tracked run)
   size_t memory_bytes = 0;               // held by the map at the end
   Vec3d up = Vec3d::UnitZ();
   UpSource up_source = UpSource::kGiven;

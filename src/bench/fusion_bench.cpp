@@ -56,6 +56,7 @@ std::string run_fusion_bench(const FusionBenchConfig& cfg, const SurfaceFusion* 
   sc.every = cfg.every;
   sc.update_every = cfg.update_every;
   sc.frame_union = true;
+  sc.track = cfg.track;
   log("fusion: " + cfg.input);
   const FuseSequenceResult r = fuse_sequence(build, fusion, sc);
   const NavMesh& nm = r.fused.result.navmesh;
@@ -168,6 +169,16 @@ std::string run_fusion_bench(const FusionBenchConfig& cfg, const SurfaceFusion* 
                                                         static_cast<double>(r.union_cells.size())},
       {"frame_build_ms", median(r.frame_build_ms)},
       {"path", path_json}};
+  if (cfg.track) {
+    const double ate = r.dataset_poses.empty()
+                           ? -1.0
+                           : absolute_trajectory_rmse(r.poses, r.dataset_poses);
+    dn_json["tracked"] = true;
+    dn_json["ate_rmse_m"] = ate;
+    dn_json["unregistered"] = r.unregistered;
+    log(fmt("depthnav --track: ATE %.4f m over %.0f frames, %.0f did not register (skipped)", ate,
+            static_cast<double>(r.integrated), static_cast<double>(r.unregistered)));
+  }
   log(fmt("depthnav: %.0f frames; per frame (steady median): frame planes %.2f ms, plane map "
           "%.2f ms, navmesh update %.2f ms",
           static_cast<double>(r.integrated), median(front), median(steady(map)),
@@ -192,6 +203,8 @@ std::string run_fusion_bench(const FusionBenchConfig& cfg, const SurfaceFusion* 
     // The same frames and poses for the baseline.
     std::vector<DepthImage> frames;
     Intrinsics k;
+    const std::vector<Mat4d>& poses = cfg.track ? r.dataset_poses : r.poses;
+    require(poses.size() == r.pose_frames.size(), cfg.input + ": the baseline needs every pose");
     for (size_t i = 0; i < r.pose_frames.size(); ++i) {
       FrameSelector which;
       which.index = r.pose_frames[i];
@@ -199,7 +212,7 @@ std::string run_fusion_bench(const FusionBenchConfig& cfg, const SurfaceFusion* 
       if (f.intrinsics) k = *f.intrinsics;
       frames.push_back(std::move(f.depth));
     }
-    FusedSurface s = (*baseline)(frames, k, r.poses);
+    FusedSurface s = (*baseline)(frames, k, poses);
     frames.clear();
     RecastConfig rc;
     rc.cell_size = cfg.recast_cell;

@@ -91,6 +91,7 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
   const int64_t last = sc.last < 0 || sc.last >= count ? count - 1 : sc.last;
   require(last >= sc.first, "--frames: the last frame is before the first");
   int64_t since_update = 0;
+  std::unique_ptr<FrameTracker> tracker;
   bool first_frame = true;
   for (int64_t f = sc.first; f <= last; f += sc.every) {
     DatasetFrame frame;
@@ -113,6 +114,32 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
       out.input.depth_encoding = frame.encoding;
       if (!sc.intrinsics_given && frame.intrinsics) build.camera.intrinsics = *frame.intrinsics;
       build.camera.intrinsics_from_user = true;
+    }
+    const std::optional<Mat4d> dataset_pose = frame.camera_to_world;
+    if (sc.track) {
+      // The first frame at the dataset's pose (the world of its gravity), else the identity.
+      if (!tracker) {
+        tracker = std::make_unique<FrameTracker>(TrackConfig{});
+        tracker->reset(dataset_pose.value_or(Mat4d::Identity()));
+      }
+      TrackResult t;
+      try {
+        t = tracker->track(frame.depth, build.camera.intrinsics);
+      } catch (const Error& e) {
+        t.ok = false;
+        t.failure = e.what();
+      }
+      if (!t.ok) {
+        FrameFusionStats st;
+        st.frame = f;
+        st.skipped = "did not register: " + t.failure;
+        out.frames.push_back(st);
+        out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + st.skipped);
+        ++out.skipped;
+        ++out.unregistered;
+        continue;
+      }
+      frame.camera_to_world = t.camera_to_world;
     }
     if (!frame.camera_to_world) {
       FrameFusionStats st;
@@ -165,6 +192,7 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
       ++out.integrated;
       out.poses.push_back(pose);
       out.pose_frames.push_back(f);
+      if (dataset_pose) out.dataset_poses.push_back(*dataset_pose);
     }
     const FusedNavMesh* updated = nullptr;
     if (st.skipped.empty() && sc.update_every > 0 && ++since_update >= sc.update_every) {
@@ -194,6 +222,7 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
     out.frames.push_back(st);
     if (sc.on_frame) sc.on_frame(out.frames.back(), updated);
   }
+  if (out.dataset_poses.size() != out.poses.size()) out.dataset_poses.clear();
   require(fuser != nullptr && out.integrated > 0,
           sc.input + ": no frame could be fused (" + std::to_string(out.skipped) + " skipped" +
               (out.notes.empty() ? std::string(")") : "; first: " + out.notes.front() + ")"));
