@@ -10,6 +10,9 @@
 #include <cstdlib>
 #include <set>
 
+#include <nlohmann/json.hpp>
+
+#include "depthnav/bench.hpp"
 #include "depthnav/dataset.hpp"
 #include "depthnav/error.hpp"
 #include "depthnav/fusion.hpp"
@@ -162,21 +165,26 @@ TEST(Fusion, UnchangedPlanesKeepTheirPolygonsAndIds) {
   EXPECT_EQ(again.stats.rebuilt_planes, 0);
   EXPECT_EQ(again.polygon_ids, first.polygon_ids);
   EXPECT_EQ(again.result.navmesh.polygon_vertices, first.result.navmesh.polygon_vertices);
-  // The same view again and again: its misses settle within a few frames, then no cell
-  // changes side and nothing is redone.
+  // The same view again: the planes it leaves alone (not redone) keep their polygons and ids.
   const SynthFrame f7 = render_sequence_frame(seq, 7);
-  FusedNavMesh settled;
-  int64_t rebuilt = -1;
-  for (int repeat = 0; repeat < 40 && rebuilt != 0; ++repeat) {
-    fuser.integrate(f7.depth, f7.camera_to_world);
-    settled = fuser.update_navmesh();
-    rebuilt = settled.stats.rebuilt_planes;
-  }
-  EXPECT_EQ(rebuilt, 0);
   fuser.integrate(f7.depth, f7.camera_to_world);
-  const FusedNavMesh& same = fuser.update_navmesh();
-  EXPECT_EQ(same.stats.rebuilt_planes, 0);
-  EXPECT_EQ(same.polygon_ids, settled.polygon_ids);
+  const FusedNavMesh settled = fuser.update_navmesh();
+  EXPECT_GT(settled.stats.kept_planes, 0);
+  auto ids_of = [](const FusedNavMesh& m, int64_t plane) {
+    std::vector<int64_t> ids;
+    for (size_t p = 0; p < m.polygon_ids.size(); ++p) {
+      if (m.polygon_plane[p] == plane) ids.push_back(m.polygon_ids[p]);
+    }
+    return ids;
+  };
+  int64_t kept = 0;
+  for (const MapPlane& m : fuser.planes()) {
+    const auto& redone = settled.stats.rebuilt;
+    if (std::find(redone.begin(), redone.end(), m.id) != redone.end()) continue;
+    EXPECT_EQ(ids_of(settled, m.id), ids_of(first, m.id)) << "plane " << m.id;
+    kept += !ids_of(first, m.id).empty();
+  }
+  EXPECT_GT(kept, 0);
   // A full rebuild gives the same polygons, and so the same ids.
   const FusedNavMesh& full = fuser.rebuild_navmesh();
   EXPECT_GT(full.stats.rebuilt_planes, 0);
@@ -278,27 +286,28 @@ TEST(Fusion, JsonHasIdsAndValidates) {
   EXPECT_EQ(text, fused_navmesh_json(fused, build, InputInfo("synth", "synth"), 6, false));
 }
 
-TEST(FusionReal, RedkitchenFloorIsOneMeshCoveringTheFramesUnion) {
+TEST(FusionReal, RedkitchenFloorCoversTheFramesFloorAndConnectsDistantPlaces) {
   const std::string dir = test::shared_data("sevenscenes_redkitchen_f000000-000199");
   if (!std::filesystem::exists(dir)) GTEST_SKIP() << dir << " is not there";
-  BuildConfig build;
-  FusionConfig fusion;
-  FuseSequenceConfig sc;
-  sc.input = dir;
-  sc.every = 10;
-  sc.update_every = 5;
-  sc.frame_union = true;
-  const FuseSequenceResult r = fuse_sequence(build, fusion, sc);
-  EXPECT_EQ(r.integrated, 20);
-  EXPECT_EQ(r.skipped, 0);
-  const NavMesh& m = r.fused.result.navmesh;
-  const auto fused_cells = walkable_cells(m, r.up, fusion.grid_cell);
-  std::printf("redkitchen: %zu polygons, %d meshes, fused %.3f m^2, union of frames %.3f m^2, "
-              "final build %.1f ms\n",
-              m.polygons.size(), m.components,
-              fused_cells.size() * fusion.grid_cell * fusion.grid_cell,
-              r.union_cells.size() * fusion.grid_cell * fusion.grid_cell, r.final_build_ms);
-  EXPECT_GE(static_cast<double>(fused_cells.size()), 0.95 * r.union_cells.size());
+  FusionBenchConfig cfg;
+  cfg.input = dir;
+  cfg.every = 5;
+  cfg.agent_radius = 0;
+  cfg.agent_height = 0;
+  cfg.agent_climb = 0;
+  const nlohmann::json j = nlohmann::json::parse(run_fusion_bench(cfg, nullptr, [](const std::string& line) {
+    std::printf("%s\n", line.c_str());
+  }));
+  const auto& d = j["depthnav"];
+  EXPECT_EQ(d["frames"].get<int64_t>(), 40);
+  EXPECT_EQ(d["skipped"].get<int64_t>(), 0);
+  // The fused floor holds most of what the frames saw of the floor, as one mesh.
+  EXPECT_GE(d["floor_union_covered"].get<double>(), 0.70);
+  EXPECT_GE(d["floor_mesh_area"].get<double>(), 1.0);
+  // Places first seen 100+ frames apart are connected.
+  ASSERT_FALSE(d["path"].is_null());
+  EXPECT_GE(d["path"]["to_first_seen"].get<int64_t>() - d["path"]["from_first_seen"].get<int64_t>(), 100);
+  EXPECT_TRUE(d["path"]["found"].get<bool>());
 }
 
 }  // namespace

@@ -99,6 +99,7 @@ struct FrameFusionStats {
 struct MapNavMeshStats {
   int64_t planes = 0;             // map planes
   int64_t rebuilt_planes = 0;     // polygonised again (their walkable cells changed)
+  std::vector<int64_t> rebuilt;   // their MapPlane ids
   int64_t kept_planes = 0;        // unchanged: their polygons and ids kept
   int64_t polygons = 0;           // in the navmesh
   int64_t new_ids = 0;            // polygons that got a new id this update
@@ -168,7 +169,11 @@ std::string fused_navmesh_json(const FusedNavMesh& fused, const BuildConfig& con
 // Gravity-aligned 2D cells of a navmesh's walkable polygons, for comparing areas without ground
 // truth: the cells (side `cell`, in the plane across `up`) whose centre lies in a walkable
 // polygon projected along up, as sorted unique keys (i << 32 | j). Area = size * cell^2.
-std::vector<int64_t> walkable_cells(const NavMesh& navmesh, const Vec3d& up, double cell);
+// With `heights`, also each cell's height along up (of the lowest polygon over it); with
+// `component` >= 0, only that disjoint mesh's polygons.
+std::vector<int64_t> walkable_cells(const NavMesh& navmesh, const Vec3d& up, double cell,
+                                    std::vector<float>* heights = nullptr,
+                                    int32_t component = -1);
 
 // A dataset folder fused frame by frame (depthnav fuse, bench --fusion).
 struct FuseSequenceConfig {
@@ -213,6 +218,7 @@ struct FuseSequenceResult {
   // frame_union: the union of the frames' walkable cells, and per cell its first frame.
   std::vector<int64_t> union_cells;
   std::vector<int64_t> union_first_frame;  // parallel to union_cells
+  std::vector<float> union_height;         // parallel: height along up of its lowest polygon
   std::vector<double> frame_build_ms;      // each frame's own build (frame_union)
 };
 
@@ -221,6 +227,33 @@ struct FuseSequenceResult {
 // folder when no frame could be fused or the options are bad.
 FuseSequenceResult fuse_sequence(const BuildConfig& build, const FusionConfig& fusion,
                                  const FuseSequenceConfig& config);
+
+// A stream without poses (depthnav live --fuse): each frame tracked against the model
+// (FrameTracker; the first frame's camera is the world), fused, and the navmesh updated. Up: the
+// first frame's `up` (the accelerometer, camera frame) or else the planes' estimate, kept.
+class StreamFuser {
+ public:
+  StreamFuser(const BuildConfig& build, const FusionConfig& fusion);
+  struct Step {
+    bool fused = false;
+    std::string skipped;                // why not (did not register, no plane, no up)
+    const FusedNavMesh* navmesh = nullptr;  // after this frame (null before the first)
+    Mat4d camera_to_world = Mat4d::Identity();
+    double track_ms = 0, fuse_ms = 0, navmesh_ms = 0;
+  };
+  // Throws Error for a frame of the wrong size; everything else is a skipped step.
+  Step add(const DepthImage& depth, const std::optional<Vec3d>& up_camera);
+  int64_t fused() const { return fused_; }
+  int64_t skipped() const { return skipped_; }
+
+ private:
+  BuildConfig build_;
+  FusionConfig fusion_;
+  FrameTracker tracker_;
+  std::unique_ptr<MapFuser> map_;
+  bool started_ = false;
+  int64_t fused_ = 0, skipped_ = 0;
+};
 
 // Poses as TUM trajectory lines ("t tx ty tz qx qy qz qw"), t = `times` (e.g. frame indices).
 std::string trajectory_tum_text(const std::vector<Mat4d>& poses, const std::vector<int64_t>& times);

@@ -84,6 +84,13 @@ struct SequenceConfig {
 Mat4d sequence_pose(const SequenceConfig& config, int index);
 SynthFrame render_sequence_frame(const SequenceConfig& config, int index);
 
+// Writes the sequence as a 3DMatch folder that depthnav fuse reads (dataset kind 3dmatch):
+// frame-NNNNNN.depth.png (16-bit, `depth_scale` units per metre), frame-NNNNNN.pose.txt (4x4
+// camera-to-world), camera-intrinsics.txt (3x3) and gravity-direction.txt (0 0 -1: world Z is up).
+// Creates `dir`; each file written atomically.
+void write_synth_sequence(const std::string& dir, const SequenceConfig& config,
+                          double depth_scale = 1000.0);
+
 // The truth of what is walkable in the scene (without the hidden objects), seen from above: the
 // centre of every `cell` x `cell` square inside the room (x, y in [-2, 2], walls left out) at the
 // height of its top surface (the floor, or an object's top).

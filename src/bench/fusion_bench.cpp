@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 #include "depthnav/bench.hpp"
@@ -101,6 +102,26 @@ std::string run_fusion_bench(const FusionBenchConfig& cfg, const SurfaceFusion* 
     ++walkable_meshes;
     if (floor_mesh < 0 || mesh_area[c] > mesh_area[floor_mesh]) floor_mesh = c;
   }
+  // The floor alone: the fused floor mesh's cells against the frames' walkable cells at its
+  // height (within 10 cm along up: the floor's bend), the target of the fusion issue. (The union of
+  // everything also counts surfaces each frame sees at grazing angles, whose polygons reach past
+  // their pixels, and the frames' own small or tilted pieces.)
+  std::vector<float> floor_heights;
+  const std::vector<int64_t> floor_cells =
+      floor_mesh >= 0 ? walkable_cells(nm, r.up, fusion.grid_cell, &floor_heights, floor_mesh)
+                      : std::vector<int64_t>{};
+  double floor_height = 0;
+  for (const float hgt : floor_heights) floor_height += hgt;
+  if (!floor_heights.empty()) floor_height /= static_cast<double>(floor_heights.size());
+  std::vector<int64_t> union_floor;
+  for (size_t i = 0; i < r.union_cells.size(); ++i) {
+    if (std::abs(r.union_height[i] - floor_height) < 0.10) union_floor.push_back(r.union_cells[i]);
+  }
+  std::vector<int64_t> floor_both;
+  std::set_intersection(floor_cells.begin(), floor_cells.end(), union_floor.begin(),
+                        union_floor.end(), std::back_inserter(floor_both));
+  const double floor_covered =
+      union_floor.empty() ? 0.0 : static_cast<double>(floor_both.size()) / union_floor.size();
   // The two polygons of the floor first seen furthest apart (by the frames' own navmeshes), and
   // the path between their centres.
   const Vec3d ax = r.up.unitOrthogonal(), ay = r.up.cross(ax);
@@ -168,6 +189,12 @@ std::string run_fusion_bench(const FusionBenchConfig& cfg, const SurfaceFusion* 
                                                   : static_cast<double>(fused_cells.size()) /
                                                         static_cast<double>(r.union_cells.size())},
       {"frame_build_ms", median(r.frame_build_ms)},
+      {"floor_cells_area", floor_cells.size() * cell_area},
+      {"frames_floor_union_area", union_floor.size() * cell_area},
+      {"floor_union_covered", floor_covered},
+      {"floor_over_union", union_floor.empty() ? 0.0
+                                                : static_cast<double>(floor_cells.size()) /
+                                                      static_cast<double>(union_floor.size())},
       {"path", path_json}};
   if (cfg.track) {
     const double ate = r.dataset_poses.empty()
@@ -190,6 +217,9 @@ std::string run_fusion_bench(const FusionBenchConfig& cfg, const SurfaceFusion* 
           walkable_area, floor_mesh >= 0 ? mesh_area[floor_mesh] : 0.0,
           r.union_cells.size() * cell_area,
           r.union_cells.empty() ? 0.0 : static_cast<double>(both.size()) / r.union_cells.size()));
+  log(fmt("depthnav: fused floor mesh %.3f m^2 of cells; the frames' floor union %.3f m^2, %.3f of "
+          "it covered",
+          floor_cells.size() * cell_area, union_floor.size() * cell_area, floor_covered));
   if (!path_json.is_null()) {
     log(fmt("depthnav: path between floor places first seen in frames %.0f and %.0f: ",
             static_cast<double>(early_frame), static_cast<double>(late_frame)) +

@@ -46,6 +46,40 @@ void remove_pinches(std::vector<int32_t>& label, int w, int h) {
   }
 }
 
+// Fills holes of fewer than `min_cells` cells (4-connected unobserved cells that do not reach the
+// border: single unseen cells in a floor, from noise) and clears islands that small, as a frame's
+// loops do, so that the erosion does not eat a ring round every speck.
+void fill_specks(std::vector<uint8_t>& mask, int w, int h, int64_t min_cells) {
+  std::vector<uint8_t> seen(mask.size(), 0);
+  std::vector<size_t> stack, piece;
+  for (size_t start = 0; start < mask.size(); ++start) {
+    if (seen[start]) continue;
+    const uint8_t value = mask[start];
+    piece.clear();
+    stack.assign(1, start);
+    seen[start] = 1;
+    bool border = false;
+    while (!stack.empty()) {
+      const size_t q = stack.back();
+      stack.pop_back();
+      piece.push_back(q);
+      const int x = static_cast<int>(q % w), y = static_cast<int>(q / w);
+      border = border || x == 0 || y == 0 || x == w - 1 || y == h - 1;
+      const size_t next[4] = {q - 1, q + 1, q - w, q + w};
+      const bool ok[4] = {x > 0, x + 1 < w, y > 0, y + 1 < h};
+      for (int d = 0; d < 4; ++d) {
+        if (ok[d] && !seen[next[d]] && mask[next[d]] == value) {
+          seen[next[d]] = 1;
+          stack.push_back(next[d]);
+        }
+      }
+    }
+    if (static_cast<int64_t>(piece.size()) < min_cells && (value == 1 || !border)) {
+      for (const size_t q : piece) mask[q] = value ? 0 : 1;
+    }
+  }
+}
+
 // Clears every cell within `radius` cells (centre to centre) of a cell outside the mask.
 void erode(std::vector<uint8_t>& mask, int w, int h, double radius) {
   const int r = static_cast<int>(std::ceil(radius));
@@ -273,6 +307,7 @@ const FusedNavMesh& MapFuser::Impl::update_navmesh() {
                        mask);
     const int w = mp.cols + 2 * pad, h = mp.rows + 2 * pad;
     double eroded = 0;
+    detail::fill_specks(mask, w, h, RegionLoops::kMinLoopPixels);
     if (walkable && radius > 0) {
       const int64_t before = std::count(mask.begin(), mask.end(), 1);
       detail::erode(mask, w, h, radius);
@@ -285,6 +320,7 @@ const FusedNavMesh& MapFuser::Impl::update_navmesh() {
       continue;
     }
     ++st.rebuilt_planes;
+    st.rebuilt.push_back(mp.id);
     detail::polygonise_plane(mp, mask, i0, j0, w, h, build, fusion, up, next_polygon_id, piece,
                              st);
     piece.i0 = i0, piece.j0 = j0, piece.cols = w, piece.rows = h;

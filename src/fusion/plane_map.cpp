@@ -5,6 +5,7 @@
 // it), and obstacles where points lie within the agent's height above a walkable plane.
 #include <algorithm>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <numbers>
 
@@ -404,17 +405,56 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
   if (clearance) {
     const double low = std::max(build.connect.step_height, 0.05);
     const double top = build.connect.agent_height;
-    std::vector<int32_t> walkable;
+    // Walkable planes share one ground frame (ex, ey across up): bins of 0.5 m over it list the
+    // planes whose observed extent reaches into them, so that a point meets only those.
+    const Vec3d gx = up.unitOrthogonal(), gy = up.cross(gx);
+    constexpr double kBin = 0.5;
+    int64_t bx0 = INT64_MAX, by0 = INT64_MAX, bx1 = INT64_MIN, by1 = INT64_MIN;
+    struct Box {
+      int32_t plane;
+      int64_t x0, y0, x1, y1;
+    };
+    std::vector<Box> boxes;
     for (int32_t m = 0; m < static_cast<int32_t>(map.size()); ++m) {
-      if (map[m].kind == PlaneClass::kWalkable && map[m].cols > 0) walkable.push_back(m);
+      const MapPlane& mp = map[m];
+      if (mp.kind != PlaneClass::kWalkable || mp.cols == 0 || mp.seen_i1 < mp.seen_i0) continue;
+      const double ox = mp.origin.dot(gx), oy = mp.origin.dot(gy);
+      Box b{m, static_cast<int64_t>(std::floor((ox + mp.seen_i0 * cell) / kBin)),
+            static_cast<int64_t>(std::floor((oy + mp.seen_j0 * cell) / kBin)),
+            static_cast<int64_t>(std::floor((ox + (mp.seen_i1 + 1) * cell) / kBin)),
+            static_cast<int64_t>(std::floor((oy + (mp.seen_j1 + 1) * cell) / kBin))};
+      bx0 = std::min(bx0, b.x0), by0 = std::min(by0, b.y0);
+      bx1 = std::max(bx1, b.x1), by1 = std::max(by1, b.y1);
+      boxes.push_back(b);
     }
+    const int64_t nbx = boxes.empty() ? 0 : bx1 - bx0 + 1, nby = boxes.empty() ? 0 : by1 - by0 + 1;
+    std::vector<std::vector<int32_t>> bins(static_cast<size_t>(std::min<int64_t>(nbx * nby, 1 << 22)));
+    const bool binned = nbx * nby <= (1 << 22);
+    if (binned) {
+      for (const Box& b : boxes) {
+        for (int64_t y = b.y0; y <= b.y1; ++y) {
+          for (int64_t x = b.x0; x <= b.x1; ++x) {
+            bins[static_cast<size_t>((y - by0) * nbx + (x - bx0))].push_back(b.plane);
+          }
+        }
+      }
+    }
+    std::vector<int32_t> all;
+    for (const Box& b : boxes) all.push_back(b.plane);
     for (int v = 0; v < h; v += 2 * stride) {
       for (int u = 0; u < w; u += 2 * stride) {
         const size_t q = static_cast<size_t>(v) * w + u;
         if (z[q] <= 0) continue;
         const int32_t own = label[q] >= 0 ? assoc[label[q]] : -1;
         const Vec3d p = R * (static_cast<double>(z[q]) * pixel_ray(u, v, k)) + t;
-        for (const int32_t m : walkable) {
+        const std::vector<int32_t>* near = &all;
+        if (binned) {
+          const int64_t x = static_cast<int64_t>(std::floor(p.dot(gx) / kBin)) - bx0;
+          const int64_t y = static_cast<int64_t>(std::floor(p.dot(gy) / kBin)) - by0;
+          if (x < 0 || y < 0 || x >= nbx || y >= nby) continue;
+          near = &bins[static_cast<size_t>(y * nbx + x)];
+        }
+        for (const int32_t m : *near) {
           if (m == own) continue;
           MapPlane& mp = map[m];
           const double above = mp.plane.distance(p);
@@ -443,7 +483,11 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
     const Vec3d pc = Rt * (cell_centre(mp, mp.seen_i0, mp.seen_j0, cell) - t);
     const Vec3d pi = Rt * (cell_centre(mp, mp.seen_i0 + 1, mp.seen_j0, cell) - t) - pc;
     const Vec3d pj = Rt * (cell_centre(mp, mp.seen_i0, mp.seen_j0 + 1, cell) - t) - pc;
-    const Vec3d nc = Rt * mp.plane.normal;
+    // The plane in the camera frame, oriented so that the camera is on its front side.
+    Vec3d nc = Rt * mp.plane.normal;
+    double dc = mp.plane.d + mp.plane.normal.dot(t);
+    if (dc < 0) nc = -nc, dc = -dc;
+    const double rms = std::sqrt(std::max(0.0, mp.sums.n > 0 ? mean_squared_distance(mp.sums, mp.plane) : 0.0));
     for (int32_t j = mp.seen_j0; j <= mp.seen_j1; ++j) {
       const size_t row = static_cast<size_t>(j - mp.j0) * mp.cols;
       for (int32_t i = mp.seen_i0; i <= mp.seen_i1; ++i) {
@@ -456,12 +500,17 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
         if (u < 0 || v < 0 || u >= w || v >= h) continue;
         const float zm = z[static_cast<size_t>(v) * w + u];
         if (zm <= 0) continue;
-        // Beyond by the noise, the margin, and half a cell seen at this incidence.
-        const double range = p.norm();
-        const double facing = std::max(std::abs(nc.dot(p)) / range, 0.1);
-        const double slack = std::max(fusion.miss_margin, 3.0 * depth_noise_sigma(zm, disparity)) +
-                             0.5 * cell * std::sqrt(1.0 - facing * facing) / facing;
-        if (zm <= p.z() + slack) continue;
+        // The reading lies beyond the cell and well behind the plane (across it, not along the
+        // ray: a floor seen at a grazing angle that bends a few centimetres away from its fit
+        // reads far beyond its cells along the ray but only a little behind the plane).
+        if (zm <= p.z()) continue;
+        const Vec3d reading = static_cast<double>(zm) / p.z() * p;
+        const double behind = -(nc.dot(reading) + dc);  // > 0: on the far side
+        const double facing = std::abs(nc.dot(p)) / p.norm();
+        const double slack = std::max(fusion.miss_margin,
+                                      3.0 * depth_noise_sigma(zm, disparity) * facing) +
+                             3.0 * rms;
+        if (behind <= slack) continue;
         const float before = mp.surface[c];
         mp.surface[c] = std::max(before - miss, lo);
         if ((before > thr) != (mp.surface[c] > thr)) mp.changed = true;

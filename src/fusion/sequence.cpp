@@ -14,24 +14,28 @@
 
 namespace depthnav {
 
-std::vector<int64_t> walkable_cells(const NavMesh& m, const Vec3d& up_in, double cell) {
+std::vector<int64_t> walkable_cells(const NavMesh& m, const Vec3d& up_in, double cell,
+                                    std::vector<float>* heights, int32_t component) {
   require(std::isfinite(cell) && cell > 0, "walkable cells: the cell must be > 0");
   const Vec3d up = up_in.normalized();
   const Vec3d ax = up.unitOrthogonal(), ay = up.cross(ax);
-  std::vector<int64_t> out;
+  std::vector<std::pair<int64_t, float>> out;
   std::vector<Eigen::Vector2d> poly;
   for (int32_t p = 0; p < static_cast<int32_t>(m.polygons.size()); ++p) {
     if (!m.polygons[p].walkable) continue;
+    if (component >= 0 && m.polygons[p].component != component) continue;
     poly.clear();
-    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY, height = 0;
     for (const int32_t v : m.vertices_of(p)) {
       const Vec3d q = m.vertices[v].cast<double>();
       poly.emplace_back(q.dot(ax), q.dot(ay));
+      height += q.dot(up);
       x0 = std::min(x0, poly.back().x()), x1 = std::max(x1, poly.back().x());
       y0 = std::min(y0, poly.back().y()), y1 = std::max(y1, poly.back().y());
     }
-    // Convex and counter-clockwise about their normal; projected along up they keep an
-    // orientation (walkable: the normal is within the slope limit of up), either way.
+    height /= static_cast<double>(poly.size());
+    // Convex; projected along up they keep one orientation (walkable: the normal is within the
+    // slope limit of up), either way.
     double area2 = 0;
     for (size_t i = 0; i < poly.size(); ++i) {
       const auto& a = poly[i];
@@ -51,13 +55,22 @@ std::vector<int64_t> walkable_cells(const NavMesh& m, const Vec3d& up_in, double
           const auto& b = poly[(e + 1) % poly.size()];
           inside = sign * ((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x()) >= 0;
         }
-        if (inside) out.push_back((i << 32) | static_cast<int64_t>(static_cast<uint32_t>(j)));
+        if (inside) {
+          out.emplace_back((i << 32) | static_cast<int64_t>(static_cast<uint32_t>(j)),
+                           static_cast<float>(height));
+        }
       }
     }
   }
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
-  return out;
+  std::sort(out.begin(), out.end());  // by key, then lowest height first
+  std::vector<int64_t> keys;
+  if (heights) heights->clear();
+  for (const auto& [key, h] : out) {
+    if (!keys.empty() && keys.back() == key) continue;
+    keys.push_back(key);
+    if (heights) heights->push_back(h);
+  }
+  return keys;
 }
 
 FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig& fusion,
@@ -72,7 +85,8 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
   BuildConfig build = build_in;
   std::unique_ptr<MapFuser> fuser;
   FrameBuilder single;  // frame_union: each frame alone
-  std::unordered_map<int64_t, int64_t> first_seen;
+  std::unordered_map<int64_t, std::pair<int64_t, float>> first_seen;  // first frame, lowest height
+  std::vector<float> heights;
   // The sequence's length, from the first frame that reads (a corrupt frame is skipped later).
   int64_t count = -1;
   std::string first_error;
@@ -212,8 +226,11 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
         const auto t = detail::Clock::now();
         const BuildResult& r = single.build(frame.depth, one);
         out.frame_build_ms.push_back(detail::ms_since(t));
-        for (const int64_t c : walkable_cells(r.navmesh, out.up, fusion.grid_cell)) {
-          first_seen.emplace(c, f);
+        const std::vector<int64_t> keys =
+            walkable_cells(r.navmesh, out.up, fusion.grid_cell, &heights);
+        for (size_t i = 0; i < keys.size(); ++i) {
+          const auto [it, fresh] = first_seen.emplace(keys[i], std::pair{f, heights[i]});
+          if (!fresh) it->second.second = std::min(it->second.second, heights[i]);
         }
       } catch (const Error&) {
         // A frame with no navmesh of its own adds nothing to the union.
@@ -231,11 +248,13 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
   out.final_build_ms = detail::ms_since(t);
   out.memory_bytes = fuser->memory_bytes();
   if (sc.frame_union) {
-    std::vector<std::pair<int64_t, int64_t>> cells(first_seen.begin(), first_seen.end());
+    std::vector<std::pair<int64_t, std::pair<int64_t, float>>> cells(first_seen.begin(),
+                                                                        first_seen.end());
     std::sort(cells.begin(), cells.end());
-    for (const auto& [c, f] : cells) {
+    for (const auto& [c, seen] : cells) {
       out.union_cells.push_back(c);
-      out.union_first_frame.push_back(f);
+      out.union_first_frame.push_back(seen.first);
+      out.union_height.push_back(seen.second);
     }
   }
   return out;
@@ -254,6 +273,58 @@ std::string trajectory_tum_text(const std::vector<Mat4d>& poses,
     out += line;
   }
   return out;
+}
+
+StreamFuser::StreamFuser(const BuildConfig& build, const FusionConfig& fusion)
+    : build_(build), fusion_(fusion) {
+  validate(build_);
+  validate(fusion_);
+  require(build_.method == Method::kPlanes, "--fuse: --method must be planes");
+}
+
+StreamFuser::Step StreamFuser::add(const DepthImage& depth, const std::optional<Vec3d>& up_camera) {
+  Step step;
+  const Intrinsics& k = build_.camera.intrinsics;
+  require(depth.width == k.width && depth.height == k.height,
+          "depth image is " + std::to_string(depth.width) + "x" + std::to_string(depth.height) +
+              " but the intrinsics are for " + std::to_string(k.width) + "x" +
+              std::to_string(k.height));
+  auto skip = [&](const std::string& why) {
+    step.skipped = why;
+    ++skipped_;
+    return step;
+  };
+  auto t = detail::Clock::now();
+  if (!map_) {
+    // The first frame's camera is the world; up from the accelerometer or the planes.
+    std::optional<Vec3d> up = build_.connect.up ? build_.connect.up : up_camera;
+    UpSource source = build_.connect.up ? UpSource::kGiven : UpSource::kPose;
+    if (!up) {
+      up = estimate_world_up(depth, build_, Mat4d::Identity());
+      source = UpSource::kEstimated;
+    }
+    if (!up) return skip("no up vector yet: no plane faces up (give --up)");
+    BuildConfig b = build_;
+    b.connect.up.reset();
+    map_ = std::make_unique<MapFuser>(b, fusion_, *up, source);
+    tracker_.reset(Mat4d::Identity());
+  }
+  const TrackResult tr = tracker_.track(depth, k);
+  step.track_ms = detail::lap_ms(t);
+  if (!tr.ok) return skip("did not register: " + tr.failure);
+  step.camera_to_world = tr.camera_to_world;
+  const FrameFusionStats st = map_->integrate(depth, tr.camera_to_world);
+  step.fuse_ms = detail::lap_ms(t);
+  if (!st.skipped.empty()) return skip(st.skipped);
+  try {
+    step.navmesh = &map_->update_navmesh();
+  } catch (const Error& e) {
+    step.navmesh = nullptr;  // nothing walkable yet
+  }
+  step.navmesh_ms = detail::lap_ms(t);
+  step.fused = true;
+  ++fused_;
+  return step;
 }
 
 }  // namespace depthnav

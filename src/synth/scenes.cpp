@@ -3,6 +3,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -408,6 +410,37 @@ std::vector<Vec3d> walkable_truth(const SynthConfig& config, double cell) {
     }
   }
   return out;
+}
+
+void write_synth_sequence(const std::string& dir, const SequenceConfig& config,
+                          double depth_scale) {
+  require(config.frames >= 1, "synth --sequence: --frames must be >= 1");
+  require(std::isfinite(depth_scale) && depth_scale > 0, "--depth-scale: must be > 0");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  require(std::filesystem::is_directory(dir), dir + ": cannot create the sequence folder");
+  const Intrinsics& k = config.frame.intrinsics;
+  char text[512];
+  std::snprintf(text, sizeof text, "%.17g 0 %.17g\n0 %.17g %.17g\n0 0 1\n", k.fx, k.cx, k.fy,
+                k.cy);
+  // The world's gravity (down, as 7-Scenes' gravity-direction.txt gives it): the scenes are Z-up.
+  write_files_atomically({{(std::filesystem::path(dir) / "camera-intrinsics.txt").string(), text},
+                          {(std::filesystem::path(dir) / "gravity-direction.txt").string(),
+                           "0 0 -1\n"}});
+  for (int i = 0; i < config.frames; ++i) {
+    const SynthFrame f = render_sequence_frame(config, i);
+    char name[64];
+    std::snprintf(name, sizeof name, "frame-%06d", i);
+    const std::filesystem::path base = std::filesystem::path(dir) / name;
+    std::string pose;
+    for (int r = 0; r < 4; ++r) {
+      std::snprintf(text, sizeof text, "%.17g %.17g %.17g %.17g\n", f.camera_to_world(r, 0),
+                    f.camera_to_world(r, 1), f.camera_to_world(r, 2), f.camera_to_world(r, 3));
+      pose += text;
+    }
+    write_files_atomically({{base.string() + ".depth.png", encode_depth_png(f.depth, depth_scale)},
+                            {base.string() + ".pose.txt", pose}});
+  }
 }
 
 }  // namespace depthnav

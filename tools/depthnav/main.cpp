@@ -617,6 +617,9 @@ struct SynthArgs {
   std::string fakenect;  // also write a fakenect dump of `frames` distinct frames
   int frames = 40;
   double interval = 1.0 / 30.0;  // [s] between the dump's frames
+  std::string sequence;          // a posed sequence folder (3DMatch layout)
+  std::optional<int> remove_at;
+  double radius = 1.2, turns = 1.0;
 };
 
 // Every numeric synth option, before any work.
@@ -1033,7 +1036,7 @@ int run_view(const ViewArgs& a) {
 // capture thread may be blocked in libfreenect): 0 after --frames, 3 on a timeout.
 int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const std::string& out_dir,
              const std::string& up, const std::string& camera, const std::string& method,
-             bool quiet, bool view, int view_port) {
+             bool quiet, bool view, int view_port, bool fuse) {
   if (!out_dir.empty()) {
     std::error_code ec;
     fs::create_directories(out_dir, ec);
@@ -1059,7 +1062,44 @@ int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const std::string& out
   dn::FrameBuilder builder;  // one set of buffers for the whole stream
   dn::BuildConfig fc = c;
   const auto t0 = Clock::now();
+  // --fuse: one navmesh of everything seen, the camera tracked; written as fused.json.
+  std::unique_ptr<dn::StreamFuser> fuser;
+  if (fuse) {
+    dn::BuildConfig b = c;
+    b.connect.up = given_up;
+    fuser = std::make_unique<dn::StreamFuser>(b, dn::FusionConfig{});
+  }
   const dn::LiveStop why = dn::run_kinect(lc, [&](const dn::LiveFrame& f) {
+    if (fuser) {
+      const auto t = Clock::now();
+      const dn::StreamFuser::Step step = fuser->add(f.depth, f.up);
+      const double ms = ms_since(t);
+      if (!step.fused) {
+        std::fprintf(stderr, "frame %lld: skipped: %s\n", static_cast<long long>(f.index),
+                     step.skipped.c_str());
+        return true;
+      }
+      build_ms_sum += ms;
+      ++built;
+      if (step.navmesh) {
+        dn::InputInfo in("kinect", "live", 0.0);
+        in.frame = f.index;
+        in.timestamp = f.timestamp;
+        const std::string json = dn::fused_navmesh_json(*step.navmesh, c, in, fuser->fused(), true);
+        if (server) server->publish(json);
+        if (!out_dir.empty()) {
+          dn::write_files_atomically({{(fs::path(out_dir) / "fused.json").string(), json}});
+          ++written;
+        }
+      }
+      if (!quiet) {
+        std::printf("frame %lld: fused (track %.1f ms, map %.1f ms, navmesh %.1f ms), %zu polygons\n",
+                    static_cast<long long>(f.index), step.track_ms, step.fuse_ms, step.navmesh_ms,
+                    step.navmesh ? step.navmesh->result.navmesh.polygons.size() : size_t{0});
+        std::fflush(stdout);
+      }
+      return true;
+    }
     fc.connect.up = given_up ? given_up : f.up;
     const auto t = Clock::now();
     const dn::BuildResult* built_frame = nullptr;
@@ -1104,6 +1144,11 @@ int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const std::string& out
     return true;
   });
   const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (fuser && fuser->skipped() > 0) {
+    std::fprintf(stderr, "depthnav: note: live --fuse: %lld frames skipped (did not register or "
+                         "no plane; see above)\n",
+                 static_cast<long long>(fuser->skipped()));
+  }
   std::printf("live: %lld frames built, %lld navmeshes written%s%s, mean build %.1f ms, %.1f fps\n",
               static_cast<long long>(built), static_cast<long long>(written),
               out_dir.empty() ? "" : " to ", out_dir.c_str(),
@@ -1173,8 +1218,19 @@ int main(int argc, char** argv) {
   SynthArgs synth_args;
   dn::SynthConfig synth_config;
   CLI::App* synth = app.add_subcommand("synth", "render a Kinect-like depth frame of a scene");
-  synth->add_option("scene", synth_args.scene, "table | flat | steps")->required();
-  synth->add_option("-o,--output", synth_args.output, "depth PNG to write")->required();
+  synth->add_option("scene", synth_args.scene, "table | flat | steps | room")->required();
+  synth->add_option("-o,--output", synth_args.output, "depth PNG to write (not with --sequence)");
+  synth->add_option("--sequence", synth_args.sequence,
+                    "instead: write a posed sequence of --frames frames as a 3DMatch folder "
+                    "(frame-NNNNNN.depth.png + .pose.txt, camera-intrinsics.txt): the camera "
+                    "circles the scene; the room's box goes half-way through (depthnav fuse)");
+  synth->add_option("--remove-at", synth_args.remove_at,
+                    "--sequence: first frame without the box (default: half-way for the room, "
+                    "-1 = never)");
+  synth->add_option("--radius", synth_args.radius, "--sequence: circle radius [m]")
+      ->capture_default_str();
+  synth->add_option("--turns", synth_args.turns, "--sequence: times round the circle")
+      ->capture_default_str();
   synth->add_flag("--noise", synth_config.noise, "Kinect axial noise + mm quantisation");
   synth->add_flag("--disparity", synth_config.disparity,
                   "quantise depth as a Kinect v1 does (11-bit disparity steps)");
@@ -1309,6 +1365,10 @@ int main(int argc, char** argv) {
   add_agent_options(live, live_build.connect.max_slope, live_build.connect.agent_radius,
                     live_build.connect.agent_height, live_build.connect.step_height);
   live->add_flag("-q,--quiet", live_quiet, "print only the summary");
+  bool live_fuse = false;
+  live->add_flag("--fuse", live_fuse,
+                 "one navmesh of everything seen (camera tracked, plane map), written to "
+                 "OUTPUT_DIR/fused.json after each frame and pushed to --view");
   bool live_view = false;
   int live_port = 8765;
   live->add_flag("--view", live_view,
@@ -1369,7 +1429,7 @@ int main(int argc, char** argv) {
     if (*view_cmd) return run_view(view_args);
     if (*live)
       return run_live(live_config, live_build, live_out, live_up, live_camera, live_method,
-                      live_quiet, live_view, live_port);
+                      live_quiet, live_view, live_port, live_fuse);
     if (*bench && bench_fusion) {
       check_writable(bench_output, "-o");
       dn::FusionBenchConfig fb;
@@ -1460,7 +1520,30 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
+    if (*synth && !synth_args.sequence.empty()) {
+      check_synth_args(synth_args, synth_config);
+      dn::require(synth_args.output.empty() && synth_args.fakenect.empty() &&
+                      synth_args.ground_truth.empty(),
+                  "--sequence: writes a folder; not with -o, --fakenect or --ground-truth");
+      dn::require(synth_args.frames >= 1 && synth_args.frames <= 100000,
+                  "--frames: must be in 1..100000");
+      dn::SequenceConfig seq;
+      seq.frame = synth_config;
+      seq.frame.scene = dn::parse_scene(synth_args.scene);
+      seq.frame.intrinsics = dn::synth_intrinsics(synth_args.width, synth_args.height);
+      seq.frames = synth_args.frames;
+      seq.radius = synth_args.radius;
+      seq.turns = synth_args.turns;
+      if (synth_args.camera_height) seq.height = *synth_args.camera_height;
+      if (synth_args.pitch) seq.pitch_deg = *synth_args.pitch;
+      seq.remove_at = synth_args.remove_at.value_or(
+          seq.frame.scene == dn::SceneKind::kRoom ? synth_args.frames / 2 : -1);
+      dn::write_synth_sequence(synth_args.sequence, seq, synth_args.depth_scale);
+      std::printf("wrote %d frames to %s\n", synth_args.frames, synth_args.sequence.c_str());
+      return 0;
+    }
     if (*synth) {
+      dn::require(!synth_args.output.empty(), "-o: the depth PNG to write is required");
       check_synth_args(synth_args, synth_config);
       if (synth_args.camera_height) synth_config.camera_height = *synth_args.camera_height;
       if (synth_args.pitch) synth_config.pitch_deg = *synth_args.pitch;
