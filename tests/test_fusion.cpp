@@ -5,12 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <cstdlib>
-#include <set>
-
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "depthnav/bench.hpp"
 #include "depthnav/dataset.hpp"
@@ -68,8 +67,7 @@ std::vector<int64_t> truth_cells(const SynthConfig& scene, double cell) {
 
 TEST(Fusion, TransformedSumsAreTheSumsOfTheMovedPoints) {
   PointSums s, moved;
-  const Eigen::Matrix3d R =
-      Eigen::AngleAxisd(0.7, Vec3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Vec3d(1, 2, 3).normalized()).toRotationMatrix();
   const Vec3d t(1, -2, 0.5);
   for (int i = 0; i < 10; ++i) {
     for (int j = 0; j < 7; ++j) {
@@ -80,9 +78,15 @@ TEST(Fusion, TransformedSumsAreTheSumsOfTheMovedPoints) {
   }
   const PointSums got = detail::transform_sums(s, R, t);
   EXPECT_EQ(got.n, moved.n);
-  for (const auto& [g, w] : {std::pair{got.x, moved.x}, {got.y, moved.y}, {got.z, moved.z},
-                             {got.xx, moved.xx}, {got.xy, moved.xy}, {got.xz, moved.xz},
-                             {got.yy, moved.yy}, {got.yz, moved.yz}, {got.zz, moved.zz}}) {
+  for (const auto& [g, w] : {std::pair{got.x, moved.x},
+                             {got.y, moved.y},
+                             {got.z, moved.z},
+                             {got.xx, moved.xx},
+                             {got.xy, moved.xy},
+                             {got.xz, moved.xz},
+                             {got.yy, moved.yy},
+                             {got.yz, moved.yz},
+                             {got.zz, moved.zz}}) {
     EXPECT_NEAR(g, w, 1e-9 * std::max(1.0, std::abs(w)));
   }
 }
@@ -286,6 +290,127 @@ TEST(Fusion, JsonHasIdsAndValidates) {
   EXPECT_EQ(text, fused_navmesh_json(fused, build, InputInfo("synth", "synth"), 6, false));
 }
 
+// A synthetic room sequence on disk (3DMatch layout), small frames for speed.
+std::string room_folder(const std::string& name, int frames, double turns = 1.0) {
+  const std::string dir = test::temp_dir(name);
+  SequenceConfig seq = room_sequence(frames, frames / 2, 320, 240);
+  seq.turns = turns;
+  write_synth_sequence(dir, seq);
+  return dir;
+}
+
+TEST(FusionSequence, CorruptAndEmptyFramesAreSkippedAndReported) {
+  const std::string dir = room_folder("fuse_corrupt", 12);
+  // Frame 3: a truncated PNG; frame 5: no reading at all.
+  {
+    std::ofstream(dir + "/frame-000003.depth.png", std::ios::binary | std::ios::trunc)
+        << "\x89PNG\r\n";
+  }
+  {
+    DepthImage zero{320, 240, std::vector<float>(320 * 240, 0.0f)};
+    std::ofstream(dir + "/frame-000005.depth.png", std::ios::binary | std::ios::trunc)
+        << encode_depth_png(zero, 1000.0);
+  }
+  FuseSequenceConfig sc;
+  sc.input = dir;
+  const FuseSequenceResult r = fuse_sequence(BuildConfig{}, FusionConfig{}, sc);
+  EXPECT_EQ(r.integrated, 10);
+  EXPECT_EQ(r.skipped, 2);
+  ASSERT_EQ(r.notes.size(), 2u);
+  EXPECT_NE(r.notes[0].find("frame 3"), std::string::npos) << r.notes[0];
+  EXPECT_NE(r.notes[0].find("frame-000003.depth.png"), std::string::npos) << r.notes[0];
+  EXPECT_NE(r.notes[1].find("frame 5"), std::string::npos) << r.notes[1];
+  EXPECT_EQ(std::find(r.pose_frames.begin(), r.pose_frames.end(), 3), r.pose_frames.end());
+  EXPECT_GT(r.fused.result.navmesh.polygons.size(), 0u);
+  // The CLI says so on stderr and still writes the navmesh; the same input twice gives the same
+  // bytes with --reproducible.
+  std::string out;
+  const std::string nav = test::temp_dir("fuse_corrupt_out") + "/nav.json";
+  ASSERT_EQ(
+      test::run(std::string(DEPTHNAV_CLI) + " fuse " + dir + " -o " + nav + " --reproducible 2>&1",
+                out),
+      0)
+      << out;
+  EXPECT_NE(out.find("frame 3 skipped"), std::string::npos) << out;
+  EXPECT_NE(out.find("2 of 12 frames skipped"), std::string::npos) << out;
+  std::ifstream in(nav);
+  const std::string first((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_TRUE(validate_navmesh_json(first).empty());
+  ASSERT_EQ(test::run(std::string(DEPTHNAV_CLI) + " fuse " + dir + " -o " + nav +
+                          " --reproducible -q 2>&1",
+                      out),
+            0);
+  std::ifstream again(nav);
+  EXPECT_EQ(first,
+            std::string((std::istreambuf_iterator<char>(again)), std::istreambuf_iterator<char>()));
+}
+
+TEST(FusionSequence, TrackingFollowsTheTrueCameraAndSkipsWhatDoesNotRegister) {
+  const std::string dir = room_folder("fuse_track", 16, 0.1);  // 2.25 degrees a frame
+  {
+    // Frame 8: a flat wall 1 m away, nothing like the room: it must not be merged.
+    DepthImage wall{320, 240, std::vector<float>(320 * 240, 1.0f)};
+    std::ofstream(dir + "/frame-000008.depth.png", std::ios::binary | std::ios::trunc)
+        << encode_depth_png(wall, 1000.0);
+  }
+  FuseSequenceConfig sc;
+  sc.input = dir;
+  sc.track = true;
+  const FuseSequenceResult r = fuse_sequence(BuildConfig{}, FusionConfig{}, sc);
+  EXPECT_EQ(r.unregistered, 1);
+  EXPECT_EQ(std::find(r.pose_frames.begin(), r.pose_frames.end(), 8), r.pose_frames.end());
+  ASSERT_EQ(r.dataset_poses.size(), r.poses.size());
+  const double ate = absolute_trajectory_rmse(r.poses, r.dataset_poses);
+  std::printf("synthetic room, tracked: ATE %.4f m over %lld frames\n", ate,
+              static_cast<long long>(r.integrated));
+  EXPECT_LT(ate, 0.02);
+}
+
+TEST(FusionSequence, CliRejectsBadInputs) {
+  const std::string dir = room_folder("fuse_cli_bad", 2);
+  const std::string cli = DEPTHNAV_CLI;
+  const std::string nav = test::temp_dir("fuse_cli_bad_out") + "/nav.json";
+  for (const auto& [args, says] : std::vector<std::pair<std::string, std::string>>{
+           {dir + "/frame-000000.depth.png", "not a folder"},
+           {dir + " --frames 5:2", "before the first"},
+           {dir + " --frames x", "--frames"},
+           {dir + " --frames 9:", "out of range"},
+           {dir + " --every 0", "--every"},
+           {dir + " --grid-cell nan", "--grid-cell"},
+           {dir + " --associate-angle 90", "--associate-angle"},
+           {dir + " --pose " + dir + "/frame-000000.pose.txt", "--pose"},
+           {dir + " --method regions", "--method"}}) {
+    std::string out;
+    EXPECT_EQ(test::run(cli + " fuse " + args + " -o " + nav + " 2>&1", out), 2) << args << out;
+    EXPECT_NE(out.find(says), std::string::npos) << args << ": " << out;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+  }
+  EXPECT_FALSE(std::filesystem::exists(nav));
+}
+
+TEST(FusionSequence, LiveFuseUnderFakenect) {
+  std::string out;
+  if (test::run("command -v fakenect", out) != 0) GTEST_SKIP() << "fakenect not installed";
+  const std::string work = test::temp_dir("live_fuse");
+  const std::string cli = DEPTHNAV_CLI;
+  ASSERT_EQ(test::run(cli + " synth table -o " + work + "/t.png --fakenect " + work +
+                          "/dump --frames 12 2>&1",
+                      out),
+            0)
+      << out;
+  ASSERT_EQ(test::run("fakenect " + work + "/dump " + cli + " live --fuse --frames 12 -q -o " +
+                          work + "/out 2>&1",
+                      out),
+            0)
+      << out;
+  EXPECT_NE(out.find("live: 12 frames built"), std::string::npos) << out;
+  std::ifstream in(work + "/out/fused.json");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_FALSE(text.empty());
+  EXPECT_TRUE(validate_navmesh_json(text).empty());
+  EXPECT_NE(text.find("\"fusion\": {\"frames\":"), std::string::npos);
+}
+
 TEST(FusionReal, RedkitchenFloorCoversTheFramesFloorAndConnectsDistantPlaces) {
   const std::string dir = test::shared_data("sevenscenes_redkitchen_f000000-000199");
   if (!std::filesystem::exists(dir)) GTEST_SKIP() << dir << " is not there";
@@ -295,9 +420,8 @@ TEST(FusionReal, RedkitchenFloorCoversTheFramesFloorAndConnectsDistantPlaces) {
   cfg.agent_radius = 0;
   cfg.agent_height = 0;
   cfg.agent_climb = 0;
-  const nlohmann::json j = nlohmann::json::parse(run_fusion_bench(cfg, nullptr, [](const std::string& line) {
-    std::printf("%s\n", line.c_str());
-  }));
+  const nlohmann::json j = nlohmann::json::parse(run_fusion_bench(
+      cfg, nullptr, [](const std::string& line) { std::printf("%s\n", line.c_str()); }));
   const auto& d = j["depthnav"];
   EXPECT_EQ(d["frames"].get<int64_t>(), 40);
   EXPECT_EQ(d["skipped"].get<int64_t>(), 0);
@@ -306,7 +430,8 @@ TEST(FusionReal, RedkitchenFloorCoversTheFramesFloorAndConnectsDistantPlaces) {
   EXPECT_GE(d["floor_mesh_area"].get<double>(), 1.0);
   // Places first seen 100+ frames apart are connected.
   ASSERT_FALSE(d["path"].is_null());
-  EXPECT_GE(d["path"]["to_first_seen"].get<int64_t>() - d["path"]["from_first_seen"].get<int64_t>(), 100);
+  EXPECT_GE(d["path"]["to_first_seen"].get<int64_t>() - d["path"]["from_first_seen"].get<int64_t>(),
+            100);
   EXPECT_TRUE(d["path"]["found"].get<bool>());
 }
 

@@ -80,11 +80,11 @@ struct FusedSurface {
   double extract_ms = 0;
   int64_t memory_bytes = 0;  // of its volume
   int threads = 0;
-  std::string name;          // e.g. "open3d-tsdf"
+  std::string name;  // e.g. "open3d-tsdf"
 };
-using SurfaceFusion = std::function<FusedSurface(const std::vector<DepthImage>& frames,
-                                                 const Intrinsics& intrinsics,
-                                                 const std::vector<Mat4d>& camera_to_world)>;
+using SurfaceFusion =
+    std::function<FusedSurface(const std::vector<DepthImage>& frames, const Intrinsics& intrinsics,
+                               const std::vector<Mat4d>& camera_to_world)>;
 
 struct FusionBenchConfig {
   std::string input;  // dataset folder with poses (default: the shared 7-Scenes redkitchen)

@@ -42,9 +42,9 @@ struct FusionConfig {
   // Occupancy log-odds per cell and frame (as OctoMap's defaults): +hit where a pixel of the
   // plane lands, -miss where a reading lies beyond the cell (the ray passed through it), clamped
   // to [clamp_min, clamp_max] so that a change of the scene is taken up within a few frames.
-  double hit = 0.85, miss = 0.4;                // [Limit: > 0]
-  double clamp_min = -2.0, clamp_max = 3.5;     // [Limit: clamp_min < 0 < clamp_max]
-  double miss_margin = 0.03;                    // [m] beyond the cell by this or 3 sigma(z)
+  double hit = 0.85, miss = 0.4;             // [Limit: > 0]
+  double clamp_min = -2.0, clamp_max = 3.5;  // [Limit: clamp_min < 0 < clamp_max]
+  double miss_margin = 0.03;                 // [m] beyond the cell by this or 3 sigma(z)
   // A cell is part of its plane's surface (walkable, for walkable planes) once its log-odds
   // exceed this: with the defaults, two hits more than misses. One stray hit (a noisy pixel
   // behind a wall's foot) is not enough.
@@ -58,9 +58,9 @@ void validate(const FusionConfig& config);
 
 // A plane of the map, in the world frame.
 struct MapPlane {
-  int64_t id = 0;    // stable: creation order, never reused
-  Plane plane;       // normal: up's side for walkable planes, else towards the first camera
-  PointSums sums;    // of every frame's points on it (world frame)
+  int64_t id = 0;  // stable: creation order, never reused
+  Plane plane;     // normal: up's side for walkable planes, else towards the first camera
+  PointSums sums;  // of every frame's points on it (world frame)
   PlaneClass kind = PlaneClass::kObstacle;  // kWalkable or kObstacle
   // Its 2D frame: grid cell (i, j) covers origin + [i, i+1) cell ex + [j, j+1) cell ey, lifted
   // onto the plane along `axis` = ex x ey: up for walkable planes (a gravity-aligned grid, as a
@@ -68,48 +68,48 @@ struct MapPlane {
   // refines; so a cell, and a polygon's 2D shape, stay where they are when the plane is refit.
   Vec3d origin = Vec3d::Zero(), ex = Vec3d::UnitX(), ey = Vec3d::UnitY(), axis = Vec3d::UnitZ();
   int32_t i0 = 0, j0 = 0, cols = 0, rows = 0;  // grid bounds [cells]
-  std::vector<float> surface;  // per cell: log-odds that the surface is there and free
-  std::vector<float> blocked;  // per cell: log-odds of an obstacle within agent_height above
+  std::vector<float> surface;         // per cell: log-odds that the surface is there and free
+  std::vector<float> blocked;         // per cell: log-odds of an obstacle within agent_height above
   std::vector<uint32_t> stamp;        // per cell: last frame (+1) that hit it (once per frame)
   std::vector<uint32_t> block_stamp;  // per cell: last frame (+1) that saw an obstacle above it
   int32_t seen_i0 = 0, seen_j0 = 0, seen_i1 = -1, seen_j1 = -1;  // observed extent (inclusive)
-  int64_t frames = 0;        // frames that saw it
-  int64_t last_frame = -1;   // the last of them
-  bool changed = true;       // evidence changed since the last navmesh update
+  int64_t frames = 0;                                            // frames that saw it
+  int64_t last_frame = -1;                                       // the last of them
+  bool changed = true;  // evidence changed since the last navmesh update
 
   int64_t cell_count() const { return static_cast<int64_t>(cols) * rows; }
 };
 
 // What one frame did to the map.
 struct FrameFusionStats {
-  int64_t frame = 0;            // index of the frame (0, 1, ... in integrate order)
-  std::string skipped;          // why the frame changed nothing (no reading, no plane); else empty
-  int64_t frame_planes = 0;     // planes found in the frame
-  int64_t associated = 0;       // joined an existing map plane
-  int64_t new_planes = 0;       // started a new map plane
-  int64_t merged_planes = 0;    // map planes merged into another (one frame plane matched both)
-  int64_t small_planes = 0;     // frame planes under min_cells grid cells: not integrated
+  int64_t frame = 0;          // index of the frame (0, 1, ... in integrate order)
+  std::string skipped;        // why the frame changed nothing (no reading, no plane); else empty
+  int64_t frame_planes = 0;   // planes found in the frame
+  int64_t associated = 0;     // joined an existing map plane
+  int64_t new_planes = 0;     // started a new map plane
+  int64_t merged_planes = 0;  // map planes merged into another (one frame plane matched both)
+  int64_t small_planes = 0;   // frame planes under min_cells grid cells: not integrated
   int64_t hit_cells = 0, missed_cells = 0, blocked_cells = 0;  // cell updates
-  double front_ms = 0;      // cells, planes, labels of the frame
-  double integrate_ms = 0;  // association, occupancy
-  size_t map_bytes = 0;     // held by the map's grids after the frame
+  double front_ms = 0;                                         // cells, planes, labels of the frame
+  double integrate_ms = 0;                                     // association, occupancy
+  size_t map_bytes = 0;  // held by the map's grids after the frame
 };
 
 // What one navmesh update did.
 struct MapNavMeshStats {
-  int64_t planes = 0;             // map planes
-  int64_t rebuilt_planes = 0;     // polygonised again (their walkable cells changed)
-  std::vector<int64_t> rebuilt;   // their MapPlane ids
-  int64_t kept_planes = 0;        // unchanged: their polygons and ids kept
-  int64_t polygons = 0;           // in the navmesh
-  int64_t new_ids = 0;            // polygons that got a new id this update
-  int64_t kept_ids = 0;           // polygons of rebuilt planes that kept their id (same place)
-  int64_t restored_rings = 0;     // rings whose simplification made them touch: left unsimplified
-  int64_t failed_polygons = 0;    // refused by the convex partition (left out; a bug)
-  int64_t dropped_pieces = 0;     // walkable pieces under min_cells, left out
-  double eroded_area = 0;         // [m^2] removed by agent_radius
-  double polygons_ms = 0;         // masks, erosion, loops, simplification, partition
-  double graph_ms = 0;            // assembly of the navmesh and its graph
+  int64_t planes = 0;            // map planes
+  int64_t rebuilt_planes = 0;    // polygonised again (their walkable cells changed)
+  std::vector<int64_t> rebuilt;  // their MapPlane ids
+  int64_t kept_planes = 0;       // unchanged: their polygons and ids kept
+  int64_t polygons = 0;          // in the navmesh
+  int64_t new_ids = 0;           // polygons that got a new id this update
+  int64_t kept_ids = 0;          // polygons of rebuilt planes that kept their id (same place)
+  int64_t restored_rings = 0;    // rings whose simplification made them touch: left unsimplified
+  int64_t failed_polygons = 0;   // refused by the convex partition (left out; a bug)
+  int64_t dropped_pieces = 0;    // walkable pieces under min_cells, left out
+  double eroded_area = 0;        // [m^2] removed by agent_radius
+  double polygons_ms = 0;        // masks, erosion, loops, simplification, partition
+  double graph_ms = 0;           // assembly of the navmesh and its graph
 };
 
 // The fused navmesh: a BuildResult in the world frame (navmesh, graph, up, stats.ms), with a
@@ -117,7 +117,7 @@ struct MapNavMeshStats {
 // polygon of a changed plane that comes out with exactly the same vertices keeps its id too.
 struct FusedNavMesh {
   BuildResult result;
-  std::vector<int64_t> polygon_ids;   // per polygon of result.navmesh
+  std::vector<int64_t> polygon_ids;    // per polygon of result.navmesh
   std::vector<int64_t> polygon_plane;  // per polygon: the MapPlane id it lies on
   MapNavMeshStats stats;
 };
@@ -172,16 +172,15 @@ std::string fused_navmesh_json(const FusedNavMesh& fused, const BuildConfig& con
 // With `heights`, also each cell's height along up (of the lowest polygon over it); with
 // `component` >= 0, only that disjoint mesh's polygons.
 std::vector<int64_t> walkable_cells(const NavMesh& navmesh, const Vec3d& up, double cell,
-                                    std::vector<float>* heights = nullptr,
-                                    int32_t component = -1);
+                                    std::vector<float>* heights = nullptr, int32_t component = -1);
 
 // A dataset folder fused frame by frame (depthnav fuse, bench --fusion).
 struct FuseSequenceConfig {
-  std::string input;           // TUM, 7-Scenes, 3DMatch folder or fakenect dump
-  int64_t first = 0;           // first frame (0-based) [Limit: >= 0]
-  int64_t last = -1;           // last frame (inclusive); -1 = the sequence's last
-  int64_t every = 1;           // every N-th frame [Limit: >= 1]
-  double depth_scale = 0;      // 0: the dataset's
+  std::string input;       // TUM, 7-Scenes, 3DMatch folder or fakenect dump
+  int64_t first = 0;       // first frame (0-based) [Limit: >= 0]
+  int64_t last = -1;       // last frame (inclusive); -1 = the sequence's last
+  int64_t every = 1;       // every N-th frame [Limit: >= 1]
+  double depth_scale = 0;  // 0: the dataset's
   DepthEncoding encoding = DepthEncoding::kPlain;
   bool intrinsics_given = false;  // build.camera.intrinsics are the user's (else the dataset's)
   std::optional<Vec3d> up;        // world up; else the dataset's gravity, else estimated from
@@ -199,7 +198,7 @@ struct FuseSequenceConfig {
 };
 
 struct FuseSequenceResult {
-  FusedNavMesh fused;           // after the last frame (a full rebuild of every plane)
+  FusedNavMesh fused;                    // after the last frame (a full rebuild of every plane)
   std::vector<FrameFusionStats> frames;  // one per frame tried, in order
   std::vector<double> update_ms;         // each incremental navmesh update (polygons + graph)
   double final_build_ms = 0;             // the last frame's full rebuild of the whole map
@@ -213,8 +212,8 @@ struct FuseSequenceResult {
   size_t memory_bytes = 0;               // held by the map at the end
   Vec3d up = Vec3d::UnitZ();
   UpSource up_source = UpSource::kGiven;
-  std::string kind;                      // dataset kind name
-  InputInfo input;                       // for the JSON's params
+  std::string kind;  // dataset kind name
+  InputInfo input;   // for the JSON's params
   // frame_union: the union of the frames' walkable cells, and per cell its first frame.
   std::vector<int64_t> union_cells;
   std::vector<int64_t> union_first_frame;  // parallel to union_cells
@@ -236,7 +235,7 @@ class StreamFuser {
   StreamFuser(const BuildConfig& build, const FusionConfig& fusion);
   struct Step {
     bool fused = false;
-    std::string skipped;                // why not (did not register, no plane, no up)
+    std::string skipped;                    // why not (did not register, no plane, no up)
     const FusedNavMesh* navmesh = nullptr;  // after this frame (null before the first)
     Mat4d camera_to_world = Mat4d::Identity();
     double track_ms = 0, fuse_ms = 0, navmesh_ms = 0;

@@ -72,13 +72,13 @@ std::string ground_truth_json(const SynthFrame& frame, const SynthConfig& config
 // frame remove_at on (< 0: never) the object `removed` is gone. Each frame's noise seed is the
 // frame's seed + its index.
 struct SequenceConfig {
-  SynthConfig frame;        // scene, intrinsics, noise (its pose fields are not used)
-  int frames = 120;         // [Limit: >= 1]
-  double radius = 1.2;      // [m]
-  double height = 1.6;      // [m]
-  double pitch_deg = 40;    // [deg]
-  double turns = 1.0;       // round the circle
-  int remove_at = -1;       // first frame without `removed`
+  SynthConfig frame;      // scene, intrinsics, noise (its pose fields are not used)
+  int frames = 120;       // [Limit: >= 1]
+  double radius = 1.2;    // [m]
+  double height = 1.6;    // [m]
+  double pitch_deg = 40;  // [deg]
+  double turns = 1.0;     // round the circle
+  int remove_at = -1;     // first frame without `removed`
   std::string removed = "box";
 };
 Mat4d sequence_pose(const SequenceConfig& config, int index);

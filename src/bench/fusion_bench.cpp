@@ -171,7 +171,8 @@ std::string run_fusion_bench(const FusionBenchConfig& cfg, const SurfaceFusion* 
       {"plane_map_ms", median(steady(map))},
       {"navmesh_update_ms", median(steady(update))},
       {"update_ms", median(steady(per_frame))},
-      {"update_ms_max", per_frame.empty() ? 0.0 : *std::max_element(per_frame.begin(), per_frame.end())},
+      {"update_ms_max",
+       per_frame.empty() ? 0.0 : *std::max_element(per_frame.begin(), per_frame.end())},
       {"final_build_ms", r.final_build_ms},
       {"map_memory_mb", r.memory_bytes / 1e6},
       {"map_grid_mb_by_quarter", grid_mb},
@@ -183,41 +184,43 @@ std::string run_fusion_bench(const FusionBenchConfig& cfg, const SurfaceFusion* 
       {"walkable_cells_area", fused_cells.size() * cell_area},
       {"frames_union_area", r.union_cells.size() * cell_area},
       {"union_covered", r.union_cells.empty() ? 0.0
-                                               : static_cast<double>(both.size()) /
-                                                     static_cast<double>(r.union_cells.size())},
+                                              : static_cast<double>(both.size()) /
+                                                    static_cast<double>(r.union_cells.size())},
       {"fused_over_union", r.union_cells.empty() ? 0.0
-                                                  : static_cast<double>(fused_cells.size()) /
-                                                        static_cast<double>(r.union_cells.size())},
+                                                 : static_cast<double>(fused_cells.size()) /
+                                                       static_cast<double>(r.union_cells.size())},
       {"frame_build_ms", median(r.frame_build_ms)},
       {"floor_cells_area", floor_cells.size() * cell_area},
       {"frames_floor_union_area", union_floor.size() * cell_area},
       {"floor_union_covered", floor_covered},
       {"floor_over_union", union_floor.empty() ? 0.0
-                                                : static_cast<double>(floor_cells.size()) /
-                                                      static_cast<double>(union_floor.size())},
+                                               : static_cast<double>(floor_cells.size()) /
+                                                     static_cast<double>(union_floor.size())},
       {"path", path_json}};
   if (cfg.track) {
-    const double ate = r.dataset_poses.empty()
-                           ? -1.0
-                           : absolute_trajectory_rmse(r.poses, r.dataset_poses);
+    const double ate =
+        r.dataset_poses.empty() ? -1.0 : absolute_trajectory_rmse(r.poses, r.dataset_poses);
     dn_json["tracked"] = true;
     dn_json["ate_rmse_m"] = ate;
     dn_json["unregistered"] = r.unregistered;
     log(fmt("depthnav --track: ATE %.4f m over %.0f frames, %.0f did not register (skipped)", ate,
             static_cast<double>(r.integrated), static_cast<double>(r.unregistered)));
   }
-  log(fmt("depthnav: %.0f frames; per frame (steady median): frame planes %.2f ms, plane map "
+  log(
+      fmt("depthnav: %.0f frames; per frame (steady median): frame planes %.2f ms, plane map "
           "%.2f ms, navmesh update %.2f ms",
           static_cast<double>(r.integrated), median(front), median(steady(map)),
           median(steady(update))));
   log(fmt("depthnav: final build of the whole map %.2f ms; map %.1f MB; %.0f walkable meshes",
           r.final_build_ms, r.memory_bytes / 1e6, static_cast<double>(walkable_meshes)));
-  log(fmt("depthnav: walkable %.3f m^2 (floor mesh %.3f m^2); frames' union %.3f m^2, %.3f of it "
+  log(
+      fmt("depthnav: walkable %.3f m^2 (floor mesh %.3f m^2); frames' union %.3f m^2, %.3f of it "
           "covered",
           walkable_area, floor_mesh >= 0 ? mesh_area[floor_mesh] : 0.0,
           r.union_cells.size() * cell_area,
           r.union_cells.empty() ? 0.0 : static_cast<double>(both.size()) / r.union_cells.size()));
-  log(fmt("depthnav: fused floor mesh %.3f m^2 of cells; the frames' floor union %.3f m^2, %.3f of "
+  log(
+      fmt("depthnav: fused floor mesh %.3f m^2 of cells; the frames' floor union %.3f m^2, %.3f of "
           "it covered",
           floor_cells.size() * cell_area, union_floor.size() * cell_area, floor_covered));
   if (!path_json.is_null()) {
@@ -277,8 +280,8 @@ std::string run_fusion_bench(const FusionBenchConfig& cfg, const SurfaceFusion* 
     out["update_vs_integrate"] = integrate > 0 ? ours / integrate : 0.0;
     log(s.name + fmt(" (%.0f threads): integrate %.2f ms per frame (CPU %.2f ms); extract %.1f ms",
                      static_cast<double>(s.threads), integrate, integrate_cpu, s.extract_ms));
-    log(fmt("recast on its mesh: %.1f ms, %.0f polygons, %.3f m^2 walkable; map %.1f MB",
-            recast_ms, static_cast<double>(rr.polygons), rr.walkable_area, s.memory_bytes / 1e6));
+    log(fmt("recast on its mesh: %.1f ms, %.0f polygons, %.3f m^2 walkable; map %.1f MB", recast_ms,
+            static_cast<double>(rr.polygons), rr.walkable_area, s.memory_bytes / 1e6));
     log(fmt("depthnav update / baseline integrate: %.3f (%.1fx faster)", ours / integrate,
             ours > 0 ? integrate / ours : 0.0));
   }

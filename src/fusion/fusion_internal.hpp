@@ -12,13 +12,13 @@ namespace depthnav::detail {
 // A map plane's share of the navmesh, as last polygonised.
 struct PlanePiece {
   bool valid = false;
-  int32_t i0 = 0, j0 = 0, cols = 0, rows = 0;  // bounds of `mask`
-  std::vector<uint8_t> mask;                   // the (eroded) cells it was made from
-  NavMesh navmesh;                             // its polygons, links and disjoint meshes
-  SearchGraph graph;                           // their graph
-  std::vector<int64_t> ids;                    // stable id per polygon
+  int32_t i0 = 0, j0 = 0, cols = 0, rows = 0;        // bounds of `mask`
+  std::vector<uint8_t> mask;                         // the (eroded) cells it was made from
+  NavMesh navmesh;                                   // its polygons, links and disjoint meshes
+  SearchGraph graph;                                 // their graph
+  std::vector<int64_t> ids;                          // stable id per polygon
   std::map<std::vector<int32_t>, int64_t> by_shape;  // 2D shape (shape_key) -> id
-  double eroded_area = 0;                           // [m^2]
+  double eroded_area = 0;                            // [m^2]
   int64_t dropped_pieces = 0, restored_rings = 0, failed_polygons = 0;
 };
 
@@ -54,7 +54,7 @@ struct MapFuser::Impl {
   PlaneSet frame_planes;
   std::vector<PlaneClass> classes;
   LabelImage labels;
-  std::vector<int32_t> assoc;                   // frame plane -> map plane index, -1: none
+  std::vector<int32_t> assoc;                     // frame plane -> map plane index, -1: none
   std::vector<std::vector<int32_t>> plane_cells;  // frame plane -> its cells
   // The map.
   std::vector<MapPlane> map;

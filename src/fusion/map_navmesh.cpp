@@ -117,7 +117,8 @@ std::vector<int32_t> shape_key(const NavMesh& nm, int32_t p, const MapPlane& m) 
     flat.emplace_back(static_cast<int32_t>(std::lround(d.dot(m.ex) * 1e4)),
                       static_cast<int32_t>(std::lround(d.dot(m.ey) * 1e4)));
   }
-  const size_t start = static_cast<size_t>(std::min_element(flat.begin(), flat.end()) - flat.begin());
+  const size_t start =
+      static_cast<size_t>(std::min_element(flat.begin(), flat.end()) - flat.begin());
   std::vector<int32_t> key;
   key.reserve(flat.size() * 2);
   for (size_t i = 0; i < flat.size(); ++i) {
@@ -321,8 +322,7 @@ const FusedNavMesh& MapFuser::Impl::update_navmesh() {
     }
     ++st.rebuilt_planes;
     st.rebuilt.push_back(mp.id);
-    detail::polygonise_plane(mp, mask, i0, j0, w, h, build, fusion, up, next_polygon_id, piece,
-                             st);
+    detail::polygonise_plane(mp, mask, i0, j0, w, h, build, fusion, up, next_polygon_id, piece, st);
     piece.i0 = i0, piece.j0 = j0, piece.cols = w, piece.rows = h;
     piece.mask = mask;
     piece.eroded_area = eroded;

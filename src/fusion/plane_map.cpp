@@ -19,13 +19,14 @@ namespace depthnav {
 namespace detail {
 
 PointSums transform_sums(const PointSums& s, const Eigen::Matrix3d& R, const Vec3d& t) {
-  // sum(Rp + t) = R sum(p) + n t; sum((Rp + t)(Rp + t)^T) = R S R^T + R s t^T + t s^T R^T + n t t^T.
+  // sum(Rp + t) = R sum(p) + n t; sum((Rp + t)(Rp + t)^T) = R S R^T + R s t^T + t s^T R^T + n t
+  // t^T.
   Eigen::Matrix3d S;
   S << s.xx, s.xy, s.xz, s.xy, s.yy, s.yz, s.xz, s.yz, s.zz;
   const Vec3d sum(s.x, s.y, s.z);
   const Vec3d rs = R * sum;
-  const Eigen::Matrix3d S2 = R * S * R.transpose() + rs * t.transpose() + t * rs.transpose() +
-                             s.n * t * t.transpose();
+  const Eigen::Matrix3d S2 =
+      R * S * R.transpose() + rs * t.transpose() + t * rs.transpose() + s.n * t * t.transpose();
   PointSums o;
   o.n = s.n;
   const Vec3d m = rs + s.n * t;
@@ -41,7 +42,7 @@ namespace {
 
 using detail::Clock;
 
-constexpr int kGrowPad = 8;  // [cells] added beyond a point outside a grid
+constexpr int kGrowPad = 8;                           // [cells] added beyond a point outside a grid
 constexpr int64_t kMaxPlaneCells = int64_t{1} << 25;  // a grid never exceeds this (671 m^2 at 2 cm)
 
 // Grows `m`'s grid so that cell (i, j) is inside; false when that would exceed kMaxPlaneCells.
@@ -106,7 +107,9 @@ void note_seen(MapPlane& m, int32_t i, int32_t j) {
   m.seen_j0 = std::min(m.seen_j0, j), m.seen_j1 = std::max(m.seen_j1, j);
 }
 
-double angle_cos(double deg) { return std::cos(deg * std::numbers::pi / 180.0); }
+double angle_cos(double deg) {
+  return std::cos(deg * std::numbers::pi / 180.0);
+}
 
 }  // namespace
 
@@ -146,14 +149,20 @@ MapFuser::~MapFuser() = default;
 FrameFusionStats MapFuser::integrate(const DepthImage& depth, const Mat4d& camera_to_world) {
   return impl_->integrate(depth, camera_to_world);
 }
-const FusedNavMesh& MapFuser::update_navmesh() { return impl_->update_navmesh(); }
+const FusedNavMesh& MapFuser::update_navmesh() {
+  return impl_->update_navmesh();
+}
 const FusedNavMesh& MapFuser::rebuild_navmesh() {
   for (MapPlane& m : impl_->map) m.changed = true;
   for (detail::PlanePiece& p : impl_->pieces) p.mask.clear(), p.valid = false;
   return impl_->update_navmesh();
 }
-const std::vector<MapPlane>& MapFuser::planes() const { return impl_->map; }
-int64_t MapFuser::frames() const { return impl_->frame_count; }
+const std::vector<MapPlane>& MapFuser::planes() const {
+  return impl_->map;
+}
+int64_t MapFuser::frames() const {
+  return impl_->frame_count;
+}
 
 size_t MapFuser::memory_bytes() const {
   size_t bytes = 0;
@@ -196,8 +205,8 @@ void MapFuser::Impl::merge_into(int32_t keep, int32_t gone) {
   a.sums.add(b.sums);
   const PlaneFit fit = fit_plane(a.sums);
   if (fit.ok) {
-    const Vec3d n = fit.plane.normal.dot(a.plane.normal) < 0 ? Vec3d(-fit.plane.normal)
-                                                             : fit.plane.normal;
+    const Vec3d n =
+        fit.plane.normal.dot(a.plane.normal) < 0 ? Vec3d(-fit.plane.normal) : fit.plane.normal;
     a.plane = Plane{n, -n.dot(a.sums.mean())};
   }
   a.frames += b.frames;
@@ -342,8 +351,10 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
         merge_into(target, o);
         if (o < target) --target;
         for (int32_t& a : assoc) {
-          if (a == o) a = target;
-          else if (a > o) --a;
+          if (a == o)
+            a = target;
+          else if (a > o)
+            --a;
         }
         ++st.merged_planes;
       }
@@ -354,8 +365,8 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
     mp.sums.add(ws);
     const PlaneFit fit = fit_plane(mp.sums);
     if (fit.ok) {
-      const Vec3d fn = fit.plane.normal.dot(mp.plane.normal) < 0 ? Vec3d(-fit.plane.normal)
-                                                                 : fit.plane.normal;
+      const Vec3d fn =
+          fit.plane.normal.dot(mp.plane.normal) < 0 ? Vec3d(-fit.plane.normal) : fit.plane.normal;
       mp.plane = Plane{fn, -fn.dot(mp.sums.mean())};
     }
     if (mp.last_frame != st.frame) ++mp.frames;
@@ -428,7 +439,8 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
       boxes.push_back(b);
     }
     const int64_t nbx = boxes.empty() ? 0 : bx1 - bx0 + 1, nby = boxes.empty() ? 0 : by1 - by0 + 1;
-    std::vector<std::vector<int32_t>> bins(static_cast<size_t>(std::min<int64_t>(nbx * nby, 1 << 22)));
+    std::vector<std::vector<int32_t>> bins(
+        static_cast<size_t>(std::min<int64_t>(nbx * nby, 1 << 22)));
     const bool binned = nbx * nby <= (1 << 22);
     if (binned) {
       for (const Box& b : boxes) {
@@ -487,7 +499,8 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
     Vec3d nc = Rt * mp.plane.normal;
     double dc = mp.plane.d + mp.plane.normal.dot(t);
     if (dc < 0) nc = -nc, dc = -dc;
-    const double rms = std::sqrt(std::max(0.0, mp.sums.n > 0 ? mean_squared_distance(mp.sums, mp.plane) : 0.0));
+    const double rms =
+        std::sqrt(std::max(0.0, mp.sums.n > 0 ? mean_squared_distance(mp.sums, mp.plane) : 0.0));
     for (int32_t j = mp.seen_j0; j <= mp.seen_j1; ++j) {
       const size_t row = static_cast<size_t>(j - mp.j0) * mp.cols;
       for (int32_t i = mp.seen_i0; i <= mp.seen_i1; ++i) {
@@ -507,9 +520,9 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
         const Vec3d reading = static_cast<double>(zm) / p.z() * p;
         const double behind = -(nc.dot(reading) + dc);  // > 0: on the far side
         const double facing = std::abs(nc.dot(p)) / p.norm();
-        const double slack = std::max(fusion.miss_margin,
-                                      3.0 * depth_noise_sigma(zm, disparity) * facing) +
-                             3.0 * rms;
+        const double slack =
+            std::max(fusion.miss_margin, 3.0 * depth_noise_sigma(zm, disparity) * facing) +
+            3.0 * rms;
         if (behind <= slack) continue;
         const float before = mp.surface[c];
         mp.surface[c] = std::max(before - miss, lo);

@@ -1,8 +1,8 @@
 // Fusion of a recorded sequence: each frame of a dataset folder read with its pose, fused into
 // the plane map, and the navmesh updated every few frames (depthnav fuse, bench --fusion).
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
-#include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
 #include <unordered_map>
@@ -100,8 +100,8 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
     }
   }
   require(count > 0, sc.input + ": no frame of the sequence could be read (" + first_error + ")");
-  require(sc.first < count, "--frames: the sequence has " + std::to_string(count) +
-                                " frames (0.." + std::to_string(count - 1) + ")");
+  require(sc.first < count, "--frames: the sequence has " + std::to_string(count) + " frames (0.." +
+                                std::to_string(count - 1) + ")");
   const int64_t last = sc.last < 0 || sc.last >= count ? count - 1 : sc.last;
   require(last >= sc.first, "--frames: the last frame is before the first");
   int64_t since_update = 0;
@@ -120,6 +120,7 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
       out.frames.push_back(st);
       out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + e.what());
       ++out.skipped;
+      if (sc.on_frame) sc.on_frame(st, nullptr);
       continue;
     }
     if (first_frame) {
@@ -151,6 +152,7 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
         out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + st.skipped);
         ++out.skipped;
         ++out.unregistered;
+        if (sc.on_frame) sc.on_frame(st, nullptr);
         continue;
       }
       frame.camera_to_world = t.camera_to_world;
@@ -162,6 +164,7 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
       out.frames.push_back(st);
       out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + st.skipped);
       ++out.skipped;
+      if (sc.on_frame) sc.on_frame(st, nullptr);
       continue;
     }
     const Mat4d& pose = *frame.camera_to_world;
@@ -170,8 +173,7 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
       UpSource source = UpSource::kGiven;
       if (!up && frame.up) {
         // Fakenect's accelerometer is in the camera frame; the others' gravity in the world.
-        up = kind == DatasetKind::kFakenect ? Vec3d(pose.block<3, 3>(0, 0) * *frame.up)
-                                            : *frame.up;
+        up = kind == DatasetKind::kFakenect ? Vec3d(pose.block<3, 3>(0, 0) * *frame.up) : *frame.up;
         source = UpSource::kPose;
       }
       if (!up) {
@@ -185,6 +187,7 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
         out.frames.push_back(st);
         out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + st.skipped);
         ++out.skipped;
+        if (sc.on_frame) sc.on_frame(st, nullptr);
         continue;
       }
       out.up = up->normalized();
@@ -249,7 +252,7 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
   out.memory_bytes = fuser->memory_bytes();
   if (sc.frame_union) {
     std::vector<std::pair<int64_t, std::pair<int64_t, float>>> cells(first_seen.begin(),
-                                                                        first_seen.end());
+                                                                     first_seen.end());
     std::sort(cells.begin(), cells.end());
     for (const auto& [c, seen] : cells) {
       out.union_cells.push_back(c);

@@ -77,8 +77,8 @@ Scene make_scene(SceneKind kind) {
 Scene make_scene(const SynthConfig& config) {
   Scene s = make_scene(config.scene);
   for (const std::string& name : config.hidden) {
-    const auto it = std::find_if(s.boxes.begin(), s.boxes.end(),
-                                 [&](const Box& b) { return b.name == name; });
+    const auto it =
+        std::find_if(s.boxes.begin(), s.boxes.end(), [&](const Box& b) { return b.name == name; });
     require(it != s.boxes.end(), "synth: the scene has no object '" + name + "' to hide");
     s.boxes.erase(it);
   }
@@ -362,8 +362,8 @@ std::string ground_truth_json(const SynthFrame& frame, const SynthConfig& config
 Mat4d sequence_pose(const SequenceConfig& config, int index) {
   require(config.frames >= 1, "synth --sequence: --frames must be >= 1");
   require(std::isfinite(config.radius) && config.radius >= 0 && std::isfinite(config.height) &&
-              config.height > 0.05 && std::isfinite(config.turns) && std::isfinite(config.pitch_deg) &&
-              config.pitch_deg > 0 && config.pitch_deg <= 90,
+              config.height > 0.05 && std::isfinite(config.turns) &&
+              std::isfinite(config.pitch_deg) && config.pitch_deg > 0 && config.pitch_deg <= 90,
           "synth --sequence: radius, height, turns and pitch must be finite (pitch in (0, 90])");
   // On a circle round the room's centre, looking across it (away from the centre's near side).
   const double a = 2.0 * std::numbers::pi * config.turns * index / config.frames;
@@ -421,12 +421,11 @@ void write_synth_sequence(const std::string& dir, const SequenceConfig& config,
   require(std::filesystem::is_directory(dir), dir + ": cannot create the sequence folder");
   const Intrinsics& k = config.frame.intrinsics;
   char text[512];
-  std::snprintf(text, sizeof text, "%.17g 0 %.17g\n0 %.17g %.17g\n0 0 1\n", k.fx, k.cx, k.fy,
-                k.cy);
+  std::snprintf(text, sizeof text, "%.17g 0 %.17g\n0 %.17g %.17g\n0 0 1\n", k.fx, k.cx, k.fy, k.cy);
   // The world's gravity (down, as 7-Scenes' gravity-direction.txt gives it): the scenes are Z-up.
-  write_files_atomically({{(std::filesystem::path(dir) / "camera-intrinsics.txt").string(), text},
-                          {(std::filesystem::path(dir) / "gravity-direction.txt").string(),
-                           "0 0 -1\n"}});
+  write_files_atomically(
+      {{(std::filesystem::path(dir) / "camera-intrinsics.txt").string(), text},
+       {(std::filesystem::path(dir) / "gravity-direction.txt").string(), "0 0 -1\n"}});
   for (int i = 0; i < config.frames; ++i) {
     const SynthFrame f = render_sequence_frame(config, i);
     char name[64];

@@ -777,7 +777,8 @@ void parse_frame_range(const std::string& text, int64_t& first, int64_t& last) {
   const std::string a = text.substr(0, colon), b = text.substr(colon + 1);
   if (!a.empty()) first = number(a);
   if (!b.empty()) last = number(b);
-  dn::require(last < 0 || last >= first, "--frames: " + text + ": the last frame is before the first");
+  dn::require(last < 0 || last >= first,
+              "--frames: " + text + ": the last frame is before the first");
 }
 
 // The Open3D baseline of bench --fusion, a plugin (libdepthnav_open3d.so, built where Open3D is)
@@ -791,10 +792,10 @@ dn::SurfaceFusion load_open3d_baseline(const std::string& exe) {
                         const std::vector<dn::Mat4d>*, dn::FusedSurface*, std::string*);
   const fs::path dir = fs::path(exe).parent_path();
   std::string tried;
-  for (const fs::path& p : {dir / "libdepthnav_open3d.so",
-                            dir.parent_path() / "lib" / "depthnav" / "libdepthnav_open3d.so",
-                            dir.parent_path() / CMAKE_INSTALL_LIBDIR_NAME / "depthnav" /
-                                "libdepthnav_open3d.so"}) {
+  for (const fs::path& p :
+       {dir / "libdepthnav_open3d.so",
+        dir.parent_path() / "lib" / "depthnav" / "libdepthnav_open3d.so",
+        dir.parent_path() / CMAKE_INSTALL_LIBDIR_NAME / "depthnav" / "libdepthnav_open3d.so"}) {
     if (!fs::exists(p)) {
       tried += (tried.empty() ? "" : ", ") + p.string();
       continue;
@@ -834,8 +835,9 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
   check_writable(f.trajectory, "--trajectory");
   check_build_args(a);
   dn::require(fs::is_directory(a.input),
-              a.input + ": not a folder (fuse takes a TUM, 7-Scenes or 3DMatch folder or a "
-                        "fakenect dump)");
+              a.input +
+                  ": not a folder (fuse takes a TUM, 7-Scenes or 3DMatch folder or a "
+                  "fakenect dump)");
   dn::require(!a.frame && !a.timestamp, "--frame/--timestamp: fuse takes --frames A:B");
   dn::require(a.pose.empty(), "--pose: fuse takes each frame's pose from the dataset (or --track)");
   dn::require(a.repeat == 1, "--repeat: not used by fuse");
@@ -851,7 +853,8 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
   sc.depth_scale = a.depth_scale_given ? a.depth_scale : 0;
   sc.track = f.track;
   // The camera: the user's (file, preset or flags at the first frame's size) over the dataset's.
-  const bool camera_given = !a.intrinsics.empty() || !a.camera.empty() || a.fx || a.fy || a.cx || a.cy;
+  const bool camera_given =
+      !a.intrinsics.empty() || !a.camera.empty() || a.fx || a.fy || a.cx || a.cy;
   {
     dn::FrameSelector which;
     which.index = sc.first;
@@ -886,7 +889,8 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
                 st.front_ms, st.integrate_ms);
     if (nav) {
       std::printf(", navmesh %.1f ms (%lld of %lld planes redone), %lld polygons",
-                  nav->stats.polygons_ms + nav->stats.graph_ms, static_cast<long long>(nav->stats.rebuilt_planes),
+                  nav->stats.polygons_ms + nav->stats.graph_ms,
+                  static_cast<long long>(nav->stats.rebuilt_planes),
                   static_cast<long long>(nav->stats.planes),
                   static_cast<long long>(nav->stats.polygons));
     }
@@ -972,16 +976,18 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
     for (const dn::NavPolygon& q : res.navmesh.polygons) walkable += q.walkable ? q.area : 0;
     std::printf("%s: %s, %lld frames fused, %lld skipped%s; up (%.4f, %.4f, %.4f), %s\n",
                 a.input.c_str(), r.kind.c_str(), static_cast<long long>(r.integrated),
-                static_cast<long long>(r.skipped), f.track ? ", poses tracked" : "",
-                r.up.x(), r.up.y(), r.up.z(), dn::up_source_name(r.up_source));
-    std::printf("map: %lld planes, %.1f MB; navmesh: %lld polygons, %d disjoint meshes, %.3f m^2 "
-                "walkable, graph nodes %zu\n",
-                static_cast<long long>(r.fused.stats.planes), r.memory_bytes / 1e6,
-                static_cast<long long>(r.fused.stats.polygons), res.navmesh.components, walkable,
-                res.graph.nodes.size());
-    std::printf("time per frame [ms, median]: frame planes %.2f, plane map %.2f, navmesh update "
-                "%.2f; final build %.2f; total %.0f ms\n",
-                median(front), median(map), median(update), r.final_build_ms, total_ms);
+                static_cast<long long>(r.skipped), f.track ? ", poses tracked" : "", r.up.x(),
+                r.up.y(), r.up.z(), dn::up_source_name(r.up_source));
+    std::printf(
+        "map: %lld planes, %.1f MB; navmesh: %lld polygons, %d disjoint meshes, %.3f m^2 "
+        "walkable, graph nodes %zu\n",
+        static_cast<long long>(r.fused.stats.planes), r.memory_bytes / 1e6,
+        static_cast<long long>(r.fused.stats.polygons), res.navmesh.components, walkable,
+        res.graph.nodes.size());
+    std::printf(
+        "time per frame [ms, median]: frame planes %.2f, plane map %.2f, navmesh update "
+        "%.2f; final build %.2f; total %.0f ms\n",
+        median(front), median(map), median(update), r.final_build_ms, total_ms);
     std::printf("wrote %s\n", a.output.c_str());
   }
   return 0;
@@ -1093,9 +1099,10 @@ int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const std::string& out
         }
       }
       if (!quiet) {
-        std::printf("frame %lld: fused (track %.1f ms, map %.1f ms, navmesh %.1f ms), %zu polygons\n",
-                    static_cast<long long>(f.index), step.track_ms, step.fuse_ms, step.navmesh_ms,
-                    step.navmesh ? step.navmesh->result.navmesh.polygons.size() : size_t{0});
+        std::printf(
+            "frame %lld: fused (track %.1f ms, map %.1f ms, navmesh %.1f ms), %zu polygons\n",
+            static_cast<long long>(f.index), step.track_ms, step.fuse_ms, step.navmesh_ms,
+            step.navmesh ? step.navmesh->result.navmesh.polygons.size() : size_t{0});
         std::fflush(stdout);
       }
       return true;
@@ -1145,8 +1152,9 @@ int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const std::string& out
   });
   const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
   if (fuser && fuser->skipped() > 0) {
-    std::fprintf(stderr, "depthnav: note: live --fuse: %lld frames skipped (did not register or "
-                         "no plane; see above)\n",
+    std::fprintf(stderr,
+                 "depthnav: note: live --fuse: %lld frames skipped (did not register or "
+                 "no plane; see above)\n",
                  static_cast<long long>(fuser->skipped()));
   }
   std::printf("live: %lld frames built, %lld navmeshes written%s%s, mean build %.1f ms, %.1f fps\n",
@@ -1433,10 +1441,10 @@ int main(int argc, char** argv) {
     if (*bench && bench_fusion) {
       check_writable(bench_output, "-o");
       dn::FusionBenchConfig fb;
-      fb.input = bench_fusion_input.empty()
-                     ? (fs::path(bench_config.data_dir) / "sevenscenes_redkitchen_f000000-000199")
-                           .string()
-                     : bench_fusion_input;
+      fb.input =
+          bench_fusion_input.empty()
+              ? (fs::path(bench_config.data_dir) / "sevenscenes_redkitchen_f000000-000199").string()
+              : bench_fusion_input;
       dn::require(fs::is_directory(fb.input), fb.input + ": no such folder (--fusion-input)");
       parse_frame_range(bench_frames, fb.first, fb.last);
       dn::require(bench_every >= 1, "--every: must be >= 1");
@@ -1457,11 +1465,12 @@ int main(int argc, char** argv) {
                      "depthnav only\n",
                      open3d_baseline_error().c_str());
       }
-      const std::string json = dn::run_fusion_bench(
-          fb, with_baseline ? &baseline : nullptr,
-          [](const std::string& line) { std::printf("%s\n", line.c_str()); });
+      const std::string json =
+          dn::run_fusion_bench(fb, with_baseline ? &baseline : nullptr,
+                               [](const std::string& line) { std::printf("%s\n", line.c_str()); });
       if (!bench_output.empty()) {
-        dn::write_files_atomically({{bench_output, "{\"format\": \"depthnav-bench\", \"fusion\": " + json + "}\n"}});
+        dn::write_files_atomically(
+            {{bench_output, "{\"format\": \"depthnav-bench\", \"fusion\": " + json + "}\n"}});
         std::printf("wrote %s\n", bench_output.c_str());
       }
       return 0;
