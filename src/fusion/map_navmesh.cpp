@@ -308,8 +308,9 @@ const FusedNavMesh& MapFuser::Impl::update_navmesh() {
                        mask);
     const int w = mp.cols + 2 * pad, h = mp.rows + 2 * pad;
     double eroded = 0;
-    detail::fill_specks(mask, w, h, RegionLoops::kMinLoopPixels);
     if (walkable && radius > 0) {
+      // (Without erosion the loops drop and fill specks themselves.)
+      detail::fill_specks(mask, w, h, RegionLoops::kMinLoopPixels);
       const int64_t before = std::count(mask.begin(), mask.end(), 1);
       detail::erode(mask, w, h, radius);
       eroded = static_cast<double>(before - std::count(mask.begin(), mask.end(), 1)) * cell * cell;

@@ -492,6 +492,22 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
   const double disparity = build.planes.disparity_step;
   for (MapPlane& mp : map) {
     if (mp.seen_i1 < mp.seen_i0) continue;
+    // Out of view as a whole (its observed extent's corners all beyond one side of the image,
+    // none near or behind the camera): nothing to test.
+    {
+      bool left = true, right = true, above = true, below = true;
+      for (const auto& [ci, cj] : {std::pair{mp.seen_i0, mp.seen_j0}, {mp.seen_i1 + 1, mp.seen_j0},
+                                   {mp.seen_i0, mp.seen_j1 + 1}, {mp.seen_i1 + 1, mp.seen_j1 + 1}}) {
+        const Vec3d q = Rt * (detail::lift_to_plane(mp, ci * cell, cj * cell) - t);
+        if (q.z() < 0.3) {
+          left = right = above = below = false;
+          break;
+        }
+        const double u = k.fx * q.x() / q.z() + k.cx, v = k.fy * q.y() / q.z() + k.cy;
+        left = left && u < 0, right = right && u >= w, above = above && v < 0, below = below && v >= h;
+      }
+      if (left || right || above || below) continue;
+    }
     const Vec3d pc = Rt * (cell_centre(mp, mp.seen_i0, mp.seen_j0, cell) - t);
     const Vec3d pi = Rt * (cell_centre(mp, mp.seen_i0 + 1, mp.seen_j0, cell) - t) - pc;
     const Vec3d pj = Rt * (cell_centre(mp, mp.seen_i0, mp.seen_j0 + 1, cell) - t) - pc;
