@@ -78,6 +78,7 @@ bench: build
 	./$(BUILD)/bench/bench_pipeline --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 	./$(BUILD)/bench/bench_path
 	./$(BUILD)/depthnav bench --runs 10 --scaling --live --thesis -o $(BUILD)/bench.json
+	OMP_NUM_THREADS=1 ./$(BUILD)/depthnav bench --fusion -o $(BUILD)/bench-fusion.json
 	@if [ -d $(BUILD)/python/module ]; then \
 	  PYTHONPATH=$(BUILD)/python/module /usr/bin/python3 bench/bench_python.py --runs 100 --cli $(BUILD)/depthnav; \
 	fi

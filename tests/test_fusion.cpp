@@ -273,6 +273,25 @@ TEST(Fusion, SyntheticRoomMatchesTheTruth) {
   EXPECT_GE(score, 0.97);
 }
 
+TEST(Fusion, MemoryIsBoundedByTheMappedAreaNotTheFrames) {
+  // The same camera path twice: the second pass sees no new ground, so the grids do not grow.
+  const SequenceConfig seq = room_sequence(24, -1, 320, 240);
+  MapFuser fuser(room_build(seq.frame.intrinsics), FusionConfig{}, Vec3d::UnitZ());
+  size_t after_first = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int i = 0; i < seq.frames; ++i) {
+      const SynthFrame f = render_sequence_frame(seq, i);
+      const FrameFusionStats st = fuser.integrate(f.depth, f.camera_to_world);
+      if (pass == 0 && i == seq.frames - 1) after_first = st.map_bytes;
+      if (pass == 1) {
+        EXPECT_LE(st.map_bytes, after_first + after_first / 20) << "frame " << i;
+      }
+    }
+  }
+  EXPECT_GT(after_first, 0u);
+  EXPECT_EQ(fuser.frames(), 2 * seq.frames);
+}
+
 TEST(Fusion, JsonHasIdsAndValidates) {
   SequenceConfig seq = room_sequence(6, -1, 320, 240);
   BuildConfig build = room_build(seq.frame.intrinsics);

@@ -8,6 +8,7 @@
 #include <numbers>
 #include <set>
 
+#include "depthnav/dataset.hpp"
 #include "depthnav/error.hpp"
 #include "depthnav/floor.hpp"
 #include "depthnav/navmesh.hpp"
@@ -607,4 +608,29 @@ TEST(PlanesNavmesh, FloorRecallOnRealFrames) {
     ++tested;
   }
   if (tested == 0) GTEST_SKIP() << "shared data not present";
+}
+
+// Planes seen edge-on near their boundary: the ray through a boundary corner meets the plane far
+// beyond its points. On redkitchen frames 25, 30 and 190 that put walkable vertices up to 300 m
+// away (360 m^2 of "walkable" floor). Vertices stay near their plane's points now.
+TEST(PlanesReal, GrazingPlanesKeepTheirVerticesNearTheirPoints) {
+  const std::string dir = test::shared_data("sevenscenes_redkitchen_f000000-000199");
+  if (!std::ifstream(dir + "/frame-000025.depth.png")) GTEST_SKIP() << dir << " is not there";
+  for (const int64_t index : {25, 30, 190}) {
+    FrameSelector which;
+    which.index = index;
+    const DatasetFrame f = load_dataset_frame(dir, which);
+    BuildConfig c;
+    c.camera.intrinsics = *f.intrinsics;
+    c.camera.intrinsics_from_user = true;
+    c.connect.agent_radius = 0.05;
+    c.connect.agent_height = 1.0;
+    c.connect.step_height = 0.05;
+    const BuildResult r = build_from_depth(f.depth, c);  // camera frame
+    double walkable = 0, farthest = 0;
+    for (const NavPolygon& q : r.navmesh.polygons) walkable += q.walkable ? q.area : 0;
+    for (const Vec3f& v : r.navmesh.vertices) farthest = std::max(farthest, double(v.norm()));
+    EXPECT_LT(walkable, 4.0) << "frame " << index;
+    EXPECT_LT(farthest, 5.0) << "frame " << index << " (its depths reach 3.6 m)";
+  }
 }
