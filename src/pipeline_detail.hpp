@@ -38,4 +38,17 @@ inline int64_t count_valid_depths(const DepthImage& depth) {
   return valid;
 }
 
+// The frame with readings outside [min_depth, max_depth] (0: none) removed, in `masked` when
+// there is a limit; returns the frame to use (`depth` itself when there is none).
+inline const DepthImage* depth_in_range(const DepthImage& depth, double min_depth, double max_depth,
+                                        DepthImage& masked) {
+  if (min_depth <= 0 && max_depth <= 0) return &depth;
+  masked = depth;
+  const double hi = max_depth > 0 ? max_depth : INFINITY;
+  for (float& z : masked.depth) {
+    if (z < min_depth || z > hi) z = 0;
+  }
+  return &masked;
+}
+
 }  // namespace depthnav::detail

@@ -241,14 +241,7 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
     st.skipped = "no valid pixel (all depths are 0)";
     return st;
   }
-  if (range.min_depth > 0 || range.max_depth > 0) {
-    masked = depth_in;
-    const double hi = range.max_depth > 0 ? range.max_depth : INFINITY;
-    for (float& z : masked.depth) {
-      if (z < range.min_depth || z > hi) z = 0;
-    }
-    depth = &masked;
-  }
+  depth = detail::depth_in_range(depth_in, range.min_depth, range.max_depth, masked);
   const Eigen::Matrix3d R = pose.block<3, 3>(0, 0);
   const Vec3d t = pose.block<3, 1>(0, 3);
   const Vec3d up_camera = R.transpose() * up;
@@ -496,15 +489,18 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
     // none near or behind the camera): nothing to test.
     {
       bool left = true, right = true, above = true, below = true;
-      for (const auto& [ci, cj] : {std::pair{mp.seen_i0, mp.seen_j0}, {mp.seen_i1 + 1, mp.seen_j0},
-                                   {mp.seen_i0, mp.seen_j1 + 1}, {mp.seen_i1 + 1, mp.seen_j1 + 1}}) {
+      for (const auto& [ci, cj] : {std::pair{mp.seen_i0, mp.seen_j0},
+                                   {mp.seen_i1 + 1, mp.seen_j0},
+                                   {mp.seen_i0, mp.seen_j1 + 1},
+                                   {mp.seen_i1 + 1, mp.seen_j1 + 1}}) {
         const Vec3d q = Rt * (detail::lift_to_plane(mp, ci * cell, cj * cell) - t);
         if (q.z() < 0.3) {
           left = right = above = below = false;
           break;
         }
         const double u = k.fx * q.x() / q.z() + k.cx, v = k.fy * q.y() / q.z() + k.cy;
-        left = left && u < 0, right = right && u >= w, above = above && v < 0, below = below && v >= h;
+        left = left && u < 0, right = right && u >= w, above = above && v < 0,
+        below = below && v >= h;
       }
       if (left || right || above || below) continue;
     }

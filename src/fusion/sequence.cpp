@@ -107,6 +107,16 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
   int64_t since_update = 0;
   std::unique_ptr<FrameTracker> tracker;
   bool first_frame = true;
+  // A frame left out: said in the notes and to on_frame, never merged.
+  auto skip = [&](int64_t f, const std::string& why) {
+    FrameFusionStats st;
+    st.frame = f;
+    st.skipped = why;
+    out.frames.push_back(st);
+    out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + why);
+    ++out.skipped;
+    if (sc.on_frame) sc.on_frame(st, nullptr);
+  };
   for (int64_t f = sc.first; f <= last; f += sc.every) {
     DatasetFrame frame;
     try {
@@ -114,13 +124,7 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
       which.index = f;
       frame = load_dataset_frame(sc.input, which, sc.depth_scale, sc.encoding);
     } catch (const Error& e) {
-      FrameFusionStats st;
-      st.frame = f;
-      st.skipped = e.what();
-      out.frames.push_back(st);
-      out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + e.what());
-      ++out.skipped;
-      if (sc.on_frame) sc.on_frame(st, nullptr);
+      skip(f, e.what());
       continue;
     }
     if (first_frame) {
@@ -145,26 +149,14 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
         t.failure = e.what();
       }
       if (!t.ok) {
-        FrameFusionStats st;
-        st.frame = f;
-        st.skipped = "did not register: " + t.failure;
-        out.frames.push_back(st);
-        out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + st.skipped);
-        ++out.skipped;
         ++out.unregistered;
-        if (sc.on_frame) sc.on_frame(st, nullptr);
+        skip(f, "did not register: " + t.failure);
         continue;
       }
       frame.camera_to_world = t.camera_to_world;
     }
     if (!frame.camera_to_world) {
-      FrameFusionStats st;
-      st.frame = f;
-      st.skipped = "no pose (the dataset has none for it)";
-      out.frames.push_back(st);
-      out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + st.skipped);
-      ++out.skipped;
-      if (sc.on_frame) sc.on_frame(st, nullptr);
+      skip(f, "no pose (the dataset has none for it; --track estimates them)");
       continue;
     }
     const Mat4d& pose = *frame.camera_to_world;
@@ -181,13 +173,7 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
         source = UpSource::kEstimated;
       }
       if (!up) {
-        FrameFusionStats st;
-        st.frame = f;
-        st.skipped = "no up vector: no plane faces up in the first frame (give --up)";
-        out.frames.push_back(st);
-        out.notes.push_back("frame " + std::to_string(f) + ": skipped: " + st.skipped);
-        ++out.skipped;
-        if (sc.on_frame) sc.on_frame(st, nullptr);
+        skip(f, "no up vector: no plane faces up in the first frame (give --up)");
         continue;
       }
       out.up = up->normalized();

@@ -62,16 +62,9 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
   r.up_confidence = 0;
   r.up_note.clear();
   r.stats.valid_pixels = detail::count_valid_depths(depth_in);
-  const DepthImage* depth = &depth_in;
   const TriangulateConfig& range = config.triangulate;
-  if (range.min_depth > 0 || range.max_depth > 0) {
-    masked = depth_in;
-    const double hi = range.max_depth > 0 ? range.max_depth : INFINITY;
-    for (float& z : masked.depth) {
-      if (z < range.min_depth || z > hi) z = 0;
-    }
-    depth = &masked;
-  }
+  const DepthImage* depth =
+      detail::depth_in_range(depth_in, range.min_depth, range.max_depth, masked);
   auto t = Clock::now();
   // 1. Cells.
   compute_cells(*depth, k, config.planes, range, cells);

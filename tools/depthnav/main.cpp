@@ -435,13 +435,23 @@ void print_summary(const dn::BuildResult& r, const dn::BuildConfig& c, double wr
 }
 
 // Serialises and writes the requested outputs all-or-nothing; returns the write time [ms].
+// `json`, when given, is written as -o instead of the build's JSON (a fused navmesh's), and
+// `more` are further (path, text) files.
 double write_outputs(const dn::BuildResult& r, const dn::BuildConfig& c, const dn::InputInfo& in,
-                     const BuildArgs& a) {
+                     const BuildArgs& a, const std::string* json = nullptr,
+                     const std::vector<std::pair<std::string, std::string>>& more = {}) {
   const auto t = Clock::now();
   std::vector<dn::OutputFile> files;
   files.push_back({a.output, [&](const dn::TextSink& sink) {
-                     dn::write_navmesh_json(sink, r, c, in, !a.reproducible);
+                     if (json) {
+                       sink(*json);
+                     } else {
+                       dn::write_navmesh_json(sink, r, c, in, !a.reproducible);
+                     }
                    }});
+  for (const auto& [path, text] : more) {
+    files.push_back({path, [&text = text](const dn::TextSink& sink) { sink(text); }});
+  }
   auto add = [&](const std::string& path, auto produce) {
     if (!path.empty()) files.push_back({path, produce});
   };
@@ -466,7 +476,8 @@ double write_outputs(const dn::BuildResult& r, const dn::BuildConfig& c, const d
   return ms_since(t);
 }
 
-int run_build(const BuildArgs& a, dn::BuildConfig c) {
+// Every output of build (and fuse) can be created, before any work.
+void check_outputs(const BuildArgs& a) {
   check_writable(a.output, "-o");
   check_writable(a.obj, "--obj");
   check_writable(a.adjacency, "--adjacency");
@@ -475,6 +486,10 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
   check_writable(a.graphml, "--graphml");
   check_writable(a.dot, "--dot");
   check_writable(a.gltf, "--gltf");
+}
+
+int run_build(const BuildArgs& a, dn::BuildConfig c) {
+  check_outputs(a);
   dn::require(!a.gltf_surface || !a.gltf.empty(), "--gltf-surface: needs --gltf FILE.glb");
   check_build_args(a);
   const dn::DepthEncoding encoding = dn::parse_depth_encoding(a.depth_encoding);
@@ -824,14 +839,7 @@ dn::SurfaceFusion load_open3d_baseline(const std::string& exe) {
 
 // depthnav fuse: every frame of a dataset folder into one world-frame navmesh.
 int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn::FusionConfig& fc) {
-  check_writable(a.output, "-o");
-  check_writable(a.obj, "--obj");
-  check_writable(a.adjacency, "--adjacency");
-  check_writable(a.detour, "--detour");
-  check_writable(a.ply, "--ply");
-  check_writable(a.graphml, "--graphml");
-  check_writable(a.dot, "--dot");
-  check_writable(a.gltf, "--gltf");
+  check_outputs(a);
   check_writable(f.trajectory, "--trajectory");
   check_build_args(a);
   dn::require(fs::is_directory(a.input),
@@ -910,34 +918,13 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
   dn::BuildResult& res = r.fused.result;
   dn::InputInfo in = r.input;
   in.path = a.input;
-  std::vector<dn::OutputFile> files;
   const std::string json = dn::fused_navmesh_json(r.fused, c, in, r.integrated, !a.reproducible);
-  files.push_back({a.output, [&](const dn::TextSink& sink) { sink(json); }});
-  auto add = [&](const std::string& path, auto produce) {
-    if (!path.empty()) files.push_back({path, produce});
-  };
-  add(a.obj, [&](const dn::TextSink& sink) { dn::write_navmesh_obj(sink, res.navmesh); });
-  add(a.adjacency, [&](const dn::TextSink& sink) { dn::write_adjacency_text(sink, res.graph); });
-  add(a.ply, [&](const dn::TextSink& sink) { dn::write_navmesh_ply(sink, res.navmesh); });
-  add(a.graphml, [&](const dn::TextSink& sink) { dn::write_graphml(sink, res.graph); });
-  add(a.dot, [&](const dn::TextSink& sink) { dn::write_dot(sink, res.graph); });
-  std::string glb, detour, trajectory;
-  if (!a.gltf.empty()) {
-    glb = dn::navmesh_glb(res.navmesh, res.up);
-    add(a.gltf, [&](const dn::TextSink& sink) { sink(glb); });
-  }
-  if (!a.detour.empty()) {
-    detour = dn::detour_navmesh_file(res.navmesh, *res.up, dn::detour_export_config(c.connect));
-    add(a.detour, [&](const dn::TextSink& sink) { sink(detour); });
-  }
+  std::vector<std::pair<std::string, std::string>> more;
   if (!f.trajectory.empty()) {
-    trajectory = dn::trajectory_tum_text(r.poses, r.pose_frames);
-    add(f.trajectory, [&](const dn::TextSink& sink) { sink(trajectory); });
+    more.emplace_back(f.trajectory, dn::trajectory_tum_text(r.poses, r.pose_frames));
   }
-  dn::write_files_atomically(files);
-  for (const std::string& note : r.notes) {
-    (void)note;  // already said frame by frame
-  }
+  c.camera.camera_to_world = dn::Mat4d::Identity();  // the world frame
+  write_outputs(res, c, in, a, &json, more);
   if (res.navmesh.dropped_components > 0) {
     std::fprintf(stderr,
                  "depthnav: note: left out %d disjoint meshes (%d polygons) smaller than "
