@@ -19,6 +19,7 @@
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
 #include "depthnav/path.hpp"
+#include "depthnav/synth.hpp"
 #include "depthnav/view.hpp"
 #include "support.hpp"
 
@@ -445,6 +446,44 @@ TEST(ViewCli, ServesUntilSigtermAndPrintsTheUrl) {
   auto r = c.Get("/navmesh.json");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->body, read_file(files().table));
+  std::string status;
+  EXPECT_EQ(test::run("kill -TERM " + std::to_string(pid) + " && for i in $(seq 100); do kill -0 " +
+                          std::to_string(pid) + " 2>/dev/null || exit 0; sleep 0.05; done; exit 1",
+                      status),
+            0)
+      << "still running after SIGTERM";
+}
+
+// depthnav fuse --view: the page shows the fused navmesh, then it is served until SIGTERM.
+TEST(FuseView, ServesTheFusedNavmeshUntilSigterm) {
+  const std::string dir = test::temp_dir("view_fuse");
+  SequenceConfig seq;
+  seq.frame.scene = SceneKind::kRoom;
+  seq.frame.intrinsics = synth_intrinsics(320, 240);
+  seq.frame.noise = true;
+  seq.frames = 8;
+  write_synth_sequence(dir + "/seq", seq);
+  const std::string log = dir + "/fuse.txt";
+  std::string pid_text;
+  ASSERT_EQ(test::run(kCli + " fuse " + dir + "/seq -o " + dir + "/nav.json --view --port 0 > " +
+                          log + " 2>&1 & echo $!",
+                      pid_text),
+            0);
+  const int pid = std::stoi(pid_text);
+  std::string printed;
+  for (int i = 0; i < 1500 && printed.find("until Ctrl-C") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    printed = read_file(log);
+  }
+  const size_t at = printed.find("view on http://127.0.0.1:");
+  ASSERT_NE(at, std::string::npos) << printed;
+  ASSERT_NE(printed.find("until Ctrl-C"), std::string::npos) << printed;
+  const int port = std::stoi(printed.substr(at + 25));
+  httplib::Client c("127.0.0.1", port);
+  auto r = c.Get("/navmesh.json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->body, read_file(dir + "/nav.json"));  // the written file, as served
+  EXPECT_NE(r->body.find("\"fusion\": {"), std::string::npos);
   std::string status;
   EXPECT_EQ(test::run("kill -TERM " + std::to_string(pid) + " && for i in $(seq 100); do kill -0 " +
                           std::to_string(pid) + " 2>/dev/null || exit 0; sleep 0.05; done; exit 1",

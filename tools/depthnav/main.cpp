@@ -1,6 +1,8 @@
 // depthnav command-line tool: parses arguments, calls libdepthnav, prints. Nothing else.
 // Errors: "depthnav: error: <message>" on stderr, exit code 2 for bad usage or input.
 #include <dlfcn.h>
+#include <pthread.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -766,6 +768,8 @@ struct FuseArgs {
   bool track = false;
   std::string trajectory;  // write the poses used (TUM lines)
   bool verbose = false;
+  bool view = false;  // serve the page and push every update, then serve until Ctrl-C
+  int port = 8765;
 };
 
 // "A:B", "A:", ":B" or "A" (one frame) -> first, last (-1 = the sequence's last).
@@ -884,7 +888,35 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
   }
   sc.intrinsics_given = true;
   const bool progress = !a.quiet && f.verbose;
+  // --view: SIGINT and SIGTERM are blocked before the server's threads start (they inherit the
+  // mask), so that this thread alone takes them: between frames (stop fusing) and at the end.
+  std::unique_ptr<dn::ViewServer> server;
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  if (f.view) {
+    dn::require(f.port >= 0 && f.port <= 65535, "--port: must be in 0..65535");
+    pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+    server = std::make_unique<dn::ViewServer>(dn::load_view_assets());
+    server->start(f.port);
+    std::printf("depthnav fuse: view on %s\n", server->url().c_str());
+    std::fflush(stdout);
+  }
+  int64_t fused_frames = 0;
   sc.on_frame = [&](const dn::FrameFusionStats& st, const dn::FusedNavMesh* nav) {
+    if (server) {
+      const timespec now = {0, 0};
+      if (sigtimedwait(&stop_signals, nullptr, &now) > 0) {
+        throw dn::Error("fuse --view: stopped by a signal at frame " + std::to_string(st.frame) +
+                        " (nothing written)");
+      }
+      fused_frames += st.skipped.empty();
+      if (nav) {
+        dn::InputInfo live_in(a.input, "fuse", 0.0);
+        server->publish(dn::fused_navmesh_json(*nav, c, live_in, fused_frames, true));
+      }
+    }
     if (!st.skipped.empty()) {
       std::fprintf(stderr, "depthnav: note: frame %lld skipped: %s\n",
                    static_cast<long long>(st.frame), st.skipped.c_str());
@@ -976,6 +1008,15 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
         "%.2f; final build %.2f; total %.0f ms\n",
         median(front), median(map), median(update), r.final_build_ms, total_ms);
     std::printf("wrote %s\n", a.output.c_str());
+  }
+  if (server) {
+    server->publish(json);
+    std::printf("depthnav fuse: serving the fused navmesh on %s until Ctrl-C\n",
+                server->url().c_str());
+    std::fflush(stdout);
+    int sig = 0;
+    sigwait(&stop_signals, &sig);
+    server->stop();
   }
   return 0;
 }
@@ -1208,6 +1249,11 @@ int main(int argc, char** argv) {
                    "integrate every N-th pixel each way")
       ->capture_default_str();
   fuse->add_flag("-v,--verbose", fuse_args.verbose, "a line per frame");
+  fuse->add_flag("--view", fuse_args.view,
+                 "serve the 3D page (depthnav view), push every update to it, and serve the "
+                 "result until Ctrl-C");
+  fuse->add_option("--port", fuse_args.port, "--view: port on 127.0.0.1 (0: any free one)")
+      ->capture_default_str();
   add_build_options(fuse, fuse_build_args, fuse_config);
 
   SynthArgs synth_args;
