@@ -77,7 +77,10 @@ struct MapPlane {
   int64_t last_frame = -1;                                       // the last of them
   bool changed = true;  // evidence changed since the last navmesh update
 
-  int64_t cell_count() const { return static_cast<int64_t>(cols) * rows; }
+  size_t grid_bytes() const {  // held by its grids
+    return (surface.capacity() + blocked.capacity()) * sizeof(float) +
+           (stamp.capacity() + block_stamp.capacity()) * sizeof(uint32_t);
+  }
 };
 
 // What one frame did to the map.
@@ -92,7 +95,8 @@ struct FrameFusionStats {
   int64_t hit_cells = 0, missed_cells = 0, blocked_cells = 0;  // cell updates
   double front_ms = 0;                                         // cells, planes, labels of the frame
   double integrate_ms = 0;                                     // association, occupancy
-  size_t map_bytes = 0;  // held by the map's grids after the frame
+  double navmesh_ms = 0;  // the navmesh update after it (polygons + graph); 0: none
+  size_t map_bytes = 0;   // held by the map's grids after the frame
 };
 
 // What one navmesh update did.
@@ -200,7 +204,6 @@ struct FuseSequenceConfig {
 struct FuseSequenceResult {
   FusedNavMesh fused;                    // after the last frame (a full rebuild of every plane)
   std::vector<FrameFusionStats> frames;  // one per frame tried, in order
-  std::vector<double> update_ms;         // each incremental navmesh update (polygons + graph)
   double final_build_ms = 0;             // the last frame's full rebuild of the whole map
   int64_t integrated = 0, skipped = 0;   // frames (skipped: unreadable, no pose, no plane)
   int64_t unregistered = 0;              // of the skipped: tracking failed (never merged)

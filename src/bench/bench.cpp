@@ -20,6 +20,7 @@
 #include <numbers>
 #include <optional>
 
+#include "bench/bench_agent.hpp"
 #include "bench/thesis.hpp"
 #include "depthnav/dataset.hpp"
 #include "depthnav/error.hpp"
@@ -72,12 +73,7 @@ struct Input {
 };
 
 BuildConfig agent_config(const BenchConfig& b) {
-  BuildConfig c;
-  c.connect.max_slope = b.max_slope;
-  c.connect.agent_radius = b.agent_radius;
-  c.connect.agent_height = b.agent_height;
-  c.connect.step_height = b.agent_climb;
-  return c;
+  return detail::agent_build_config(b.max_slope, b.agent_radius, b.agent_height, b.agent_climb);
 }
 
 RecastConfig recast_config(const BenchConfig& b) {

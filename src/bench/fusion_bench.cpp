@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 
+#include "bench/bench_agent.hpp"
 #include "depthnav/bench.hpp"
 #include "depthnav/dataset.hpp"
 #include "depthnav/error.hpp"
@@ -43,11 +44,8 @@ std::string fmt(const char* f, double a, double b = 0, double c = 0, double d = 
 std::string run_fusion_bench(const FusionBenchConfig& cfg, const SurfaceFusion* baseline,
                              const std::function<void(const std::string&)>& log) {
   require(std::isfinite(cfg.recast_cell) && cfg.recast_cell > 0, "--cell-size: must be > 0");
-  BuildConfig build;
-  build.connect.max_slope = cfg.max_slope;
-  build.connect.agent_radius = cfg.agent_radius;
-  build.connect.agent_height = cfg.agent_height;
-  build.connect.step_height = cfg.agent_climb;
+  const BuildConfig build = detail::agent_build_config(cfg.max_slope, cfg.agent_radius,
+                                                       cfg.agent_height, cfg.agent_climb);
   FusionConfig fusion;
   fusion.grid_cell = cfg.grid_cell;
   FuseSequenceConfig sc;
@@ -62,11 +60,13 @@ std::string run_fusion_bench(const FusionBenchConfig& cfg, const SurfaceFusion* 
   const FuseSequenceResult r = fuse_sequence(build, fusion, sc);
   const NavMesh& nm = r.fused.result.navmesh;
   // depthnav's figures.
-  std::vector<double> front, map, update = r.update_ms, per_frame;
+  std::vector<double> front, map, update, per_frame;
   for (const FrameFusionStats& st : r.frames) {
     if (!st.skipped.empty()) continue;
     front.push_back(st.front_ms);
     map.push_back(st.integrate_ms);
+    if (st.navmesh_ms > 0) update.push_back(st.navmesh_ms);
+    per_frame.push_back(st.integrate_ms + st.navmesh_ms);
   }
   // Memory grows with the mapped area, not with the frames: the grids after each quarter.
   std::vector<double> grid_mb;
@@ -78,9 +78,6 @@ std::string run_fusion_bench(const FusionBenchConfig& cfg, const SurfaceFusion* 
     for (int q = 1; q <= 4 && !bytes.empty(); ++q) {
       grid_mb.push_back(bytes[std::min(bytes.size() - 1, bytes.size() * q / 4)] / 1e6);
     }
-  }
-  for (size_t i = 0; i < map.size(); ++i) {
-    per_frame.push_back(map[i] + (i < update.size() ? update[i] : 0.0));
   }
   const double cell_area = fusion.grid_cell * fusion.grid_cell;
   const std::vector<int64_t> fused_cells = walkable_cells(nm, r.up, fusion.grid_cell);

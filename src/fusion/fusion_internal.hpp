@@ -54,8 +54,9 @@ struct MapFuser::Impl {
   PlaneSet frame_planes;
   std::vector<PlaneClass> classes;
   LabelImage labels;
-  std::vector<int32_t> assoc;                     // frame plane -> map plane index, -1: none
-  std::vector<std::vector<int32_t>> plane_cells;  // frame plane -> its cells
+  std::vector<int32_t> assoc;                        // frame plane -> map plane index, -1: none
+  std::vector<std::vector<int32_t>> plane_cells;     // frame plane -> its cells
+  std::vector<std::vector<int32_t>> clearance_bins;  // walkable planes per 0.5 m ground bin
   // The map.
   std::vector<MapPlane> map;
   std::vector<detail::PlanePiece> pieces;  // parallel to map

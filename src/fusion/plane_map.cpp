@@ -166,10 +166,7 @@ int64_t MapFuser::frames() const {
 
 size_t MapFuser::memory_bytes() const {
   size_t bytes = 0;
-  for (const MapPlane& m : impl_->map) {
-    bytes += m.surface.capacity() * sizeof(float) + m.blocked.capacity() * sizeof(float) +
-             (m.stamp.capacity() + m.block_stamp.capacity()) * sizeof(uint32_t);
-  }
+  for (const MapPlane& m : impl_->map) bytes += m.grid_bytes();
   for (const detail::PlanePiece& p : impl_->pieces) {
     bytes += p.mask.capacity() + p.navmesh.vertices.capacity() * sizeof(Vec3f) +
              p.navmesh.polygons.capacity() * sizeof(NavPolygon) +
@@ -432,9 +429,10 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
       boxes.push_back(b);
     }
     const int64_t nbx = boxes.empty() ? 0 : bx1 - bx0 + 1, nby = boxes.empty() ? 0 : by1 - by0 + 1;
-    std::vector<std::vector<int32_t>> bins(
-        static_cast<size_t>(std::min<int64_t>(nbx * nby, 1 << 22)));
     const bool binned = nbx * nby <= (1 << 22);
+    std::vector<std::vector<int32_t>>& bins = clearance_bins;  // kept: no allocation per frame
+    if (binned && bins.size() < static_cast<size_t>(nbx * nby)) bins.resize(nbx * nby);
+    for (auto& bin : bins) bin.clear();
     if (binned) {
       for (const Box& b : boxes) {
         for (int64_t y = b.y0; y <= b.y1; ++y) {
@@ -544,10 +542,7 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
     }
   }
   st.integrate_ms = detail::ms_since(t0);
-  for (const MapPlane& m : map) {
-    st.map_bytes += m.surface.capacity() * sizeof(float) + m.blocked.capacity() * sizeof(float) +
-                    (m.stamp.capacity() + m.block_stamp.capacity()) * sizeof(uint32_t);
-  }
+  for (const MapPlane& m : map) st.map_bytes += m.grid_bytes();
   return st;
 }
 

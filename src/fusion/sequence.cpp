@@ -202,7 +202,7 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
       since_update = 0;
       try {
         updated = &fuser->update_navmesh();
-        out.update_ms.push_back(updated->stats.polygons_ms + updated->stats.graph_ms);
+        st.navmesh_ms = updated->stats.polygons_ms + updated->stats.graph_ms;
       } catch (const Error&) {
         updated = nullptr;  // nothing walkable yet
       }
@@ -307,7 +307,7 @@ StreamFuser::Step StreamFuser::add(const DepthImage& depth, const std::optional<
   if (!st.skipped.empty()) return skip(st.skipped);
   try {
     step.navmesh = &map_->update_navmesh();
-  } catch (const Error& e) {
+  } catch (const Error&) {
     step.navmesh = nullptr;  // nothing walkable yet
   }
   step.navmesh_ms = detail::lap_ms(t);

@@ -101,6 +101,14 @@ class Builder {
         stats_(stats) {}
 
   void run() {
+    // Per plane, the depth its vertices may reach (on_plane): its points' mean + 3 sd + 0.25 m.
+    z_max_.resize(planes_.planes.size());
+    for (size_t p = 0; p < planes_.planes.size(); ++p) {
+      const PointSums& s = planes_.planes[p].sums;
+      const double mean_z = s.n > 0 ? s.z / s.n : 1.0;
+      const double var_z = s.n > 0 ? std::max(0.0, s.zz / s.n - mean_z * mean_z) : 0.0;
+      z_max_[p] = mean_z + 3 * std::sqrt(var_z) + 0.25;
+    }
     find_chains();
     find_steps();
     decide_modes();
@@ -120,6 +128,7 @@ class Builder {
   PlanarPolygons& out_;
   PolygonStats& stats_;
 
+  std::vector<double> z_max_;  // per plane [m]: see run()
   std::vector<Chain> chains_;
   std::vector<int32_t> cv_;       // chain vertices (lattice ids)
   std::vector<uint8_t> keep_[2];  // per chain vertex, per side (shared chains: side 0 for both)
@@ -142,10 +151,7 @@ class Builder {
   // the plane point nearest the ray's point at that depth instead.
   Vec3d on_plane(int32_t v, int32_t p) const {
     const Vec3d r = ray(v);
-    const PointSums& s = planes_.planes[p].sums;
-    const double mean_z = s.n > 0 ? s.z / s.n : 1.0;
-    const double var_z = s.n > 0 ? std::max(0.0, s.zz / s.n - mean_z * mean_z) : 0.0;
-    const double z_max = mean_z + 3 * std::sqrt(var_z) + 0.25;
+    const double z_max = z_max_[p];
     const auto x = ray_plane(r, plane(p));
     if (x && x->z() <= z_max) return *x;
     // r has z = 1: r * z_max is the ray's point at that depth.

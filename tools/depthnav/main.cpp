@@ -134,6 +134,13 @@ struct BuildArgs {
 };
 
 // The agent, as build, live and bench take it.
+// --view [--port P], as live and fuse take them: `what` says what is pushed to the page.
+void add_view_options(CLI::App* cmd, bool& view, int& port, const std::string& what) {
+  cmd->add_flag("--view", view,
+                "serve the 3D page of depthnav view on 127.0.0.1 and push " + what + " to it");
+  cmd->add_option("--port", port, "--view: port (0 = any free port)")->capture_default_str();
+}
+
 void add_agent_options(CLI::App* cmd, double& max_slope, double& radius, double& height,
                        double& step) {
   cmd->add_option(
@@ -880,9 +887,7 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
       c.camera.intrinsics = *probe.intrinsics;
       c.camera.intrinsics_from_user = true;
     }
-    BuildArgs camera_args = a;
-    camera_args.pose.clear();
-    finish_config(camera_args, c, probe.depth.width, probe.depth.height);
+    finish_config(a, c, probe.depth.width, probe.depth.height);  // (--pose was refused above)
     if (!a.up.empty()) sc.up = c.connect.up;
     c.connect.up.reset();
   }
@@ -980,11 +985,12 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
                  static_cast<long long>(r.skipped + r.integrated));
   }
   if (!a.quiet) {
-    std::vector<double> front, map, update = r.update_ms;
+    std::vector<double> front, map, update;
     for (const dn::FrameFusionStats& st : r.frames) {
       if (!st.skipped.empty()) continue;
       front.push_back(st.front_ms);
       map.push_back(st.integrate_ms);
+      if (st.navmesh_ms > 0) update.push_back(st.navmesh_ms);
     }
     auto median = [](std::vector<double> v) {
       if (v.empty()) return 0.0;
@@ -1249,11 +1255,8 @@ int main(int argc, char** argv) {
                    "integrate every N-th pixel each way")
       ->capture_default_str();
   fuse->add_flag("-v,--verbose", fuse_args.verbose, "a line per frame");
-  fuse->add_flag("--view", fuse_args.view,
-                 "serve the 3D page (depthnav view), push every update to it, and serve the "
-                 "result until Ctrl-C");
-  fuse->add_option("--port", fuse_args.port, "--view: port on 127.0.0.1 (0: any free one)")
-      ->capture_default_str();
+  add_view_options(fuse, fuse_args.view, fuse_args.port,
+                   "every update (then serve the result until Ctrl-C)");
   add_build_options(fuse, fuse_build_args, fuse_config);
 
   SynthArgs synth_args;
@@ -1412,10 +1415,7 @@ int main(int argc, char** argv) {
                  "OUTPUT_DIR/fused.json after each frame and pushed to --view");
   bool live_view = false;
   int live_port = 8765;
-  live->add_flag("--view", live_view,
-                 "serve the 3D view on 127.0.0.1 (see depthnav view); each navmesh is pushed to "
-                 "the open pages");
-  live->add_option("--port", live_port, "--view: port (0 = any free port)")->capture_default_str();
+  add_view_options(live, live_view, live_port, "each frame's navmesh");
 
   RenderArgs render_args;
   CLI::App* render_cmd = app.add_subcommand(
