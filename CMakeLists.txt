@@ -87,6 +87,7 @@ add_library(depthnav
   src/planes/polygons.cpp
   src/planes/partition_navmesh.cpp
   src/fusion/plane_map.cpp
+  src/fusion/map_surfaces.cpp
   src/fusion/map_navmesh.cpp
   src/fusion/sequence.cpp
   src/planes/frame_builder.cpp

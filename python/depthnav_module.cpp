@@ -998,8 +998,9 @@ PYBIND11_MODULE(depthnav, m) {
         const py::object j = py::module_::import("json").attr("loads")(out->loaded_text);
         if (j.contains("frame")) out->frame = py::str(j["frame"]).cast<std::string>();
         const py::object source = j.attr("get")("up_source", "none");
-        for (const dn::UpSource s : {dn::UpSource::kGiven, dn::UpSource::kPose,
-                                     dn::UpSource::kEstimated, dn::UpSource::kNone}) {
+        for (const dn::UpSource s :
+             {dn::UpSource::kGiven, dn::UpSource::kPose, dn::UpSource::kEstimated,
+              dn::UpSource::kGravityFile, dn::UpSource::kAccelerometer, dn::UpSource::kNone}) {
           if (py::str(source).cast<std::string>() == dn::up_source_name(s)) {
             out->result.up_source = s;
           }

@@ -24,7 +24,8 @@ bool finite_at_least(double v, double lo) {
 // The up vector known before polygonisation: given (--up), else the world +Z of a posed frame.
 std::optional<std::pair<Vec3f, UpSource>> known_up(const BuildConfig& config) {
   if (config.connect.up) {
-    return std::pair{Vec3f(config.connect.up->normalized().cast<float>()), UpSource::kGiven};
+    return std::pair{Vec3f(config.connect.up->normalized().cast<float>()),
+                     config.connect.up_source};
   }
   if (config.camera.camera_to_world) return std::pair{Vec3f(Vec3f::UnitZ()), UpSource::kPose};
   return std::nullopt;

@@ -105,7 +105,9 @@ TEST(Datasets, TumFolderWithInterpolatedGroundTruth) {
             0)
       << out;
   EXPECT_NE(out.find("tum frame 1 of 2"), std::string::npos) << out;
-  EXPECT_NE(out.find("up (0.0000, 0.0000, 1.0000), pose"), std::string::npos) << out;
+  // A dataset's world axes say nothing of gravity: up is the planes' (this world is Z-up).
+  EXPECT_NE(out.find("up (0.000"), std::string::npos) << out;
+  EXPECT_NE(out.find(", 1.0000), estimated"), std::string::npos) << out;
   std::ifstream in(dir / "nav.json");
   const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(json.find("\"input_kind\":\"tum\""), std::string::npos);

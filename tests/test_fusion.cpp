@@ -169,26 +169,21 @@ TEST(Fusion, UnchangedPlanesKeepTheirPolygonsAndIds) {
   EXPECT_EQ(again.stats.rebuilt_planes, 0);
   EXPECT_EQ(again.polygon_ids, first.polygon_ids);
   EXPECT_EQ(again.result.navmesh.polygon_vertices, first.result.navmesh.polygon_vertices);
-  // The same view again: the planes it leaves alone (not redone) keep their polygons and ids.
+  // The same view again: its cells seen once before cross the evidence threshold, so the planes
+  // it sees are redone. Once more: nothing crosses, every plane is left alone and keeps its
+  // polygons and ids.
   const SynthFrame f7 = render_sequence_frame(seq, 7);
   fuser.integrate(f7.depth, f7.camera_to_world);
+  const FusedNavMesh redone = fuser.update_navmesh();
+  EXPECT_GT(redone.stats.rebuilt_planes, 0);
+  fuser.integrate(f7.depth, f7.camera_to_world);
   const FusedNavMesh settled = fuser.update_navmesh();
+  EXPECT_EQ(settled.stats.rebuilt_planes, 0);
   EXPECT_GT(settled.stats.kept_planes, 0);
-  auto ids_of = [](const FusedNavMesh& m, int64_t plane) {
-    std::vector<int64_t> ids;
-    for (size_t p = 0; p < m.polygon_ids.size(); ++p) {
-      if (m.polygon_plane[p] == plane) ids.push_back(m.polygon_ids[p]);
-    }
-    return ids;
-  };
-  int64_t kept = 0;
-  for (const MapPlane& m : fuser.planes()) {
-    const auto& redone = settled.stats.rebuilt;
-    if (std::find(redone.begin(), redone.end(), m.id) != redone.end()) continue;
-    EXPECT_EQ(ids_of(settled, m.id), ids_of(first, m.id)) << "plane " << m.id;
-    kept += !ids_of(first, m.id).empty();
-  }
-  EXPECT_GT(kept, 0);
+  EXPECT_EQ(settled.polygon_ids, redone.polygon_ids);
+  EXPECT_EQ(settled.result.navmesh.polygon_vertices, redone.result.navmesh.polygon_vertices);
+  // Redone planes keep the ids of the polygons that came out the same.
+  EXPECT_GT(redone.stats.kept_ids, 0);
   // A full rebuild gives the same polygons, and so the same ids.
   const FusedNavMesh& full = fuser.rebuild_navmesh();
   EXPECT_GT(full.stats.rebuilt_planes, 0);
@@ -229,7 +224,6 @@ TEST(Fusion, AChangedPlaneIsRedoneTheOthersKeepTheirIds) {
   }
   const FusedNavMesh& after = fuser.update_navmesh();
   EXPECT_GT(after.stats.rebuilt_planes, 0);
-  EXPECT_GT(after.stats.kept_planes, 0);
   EXPECT_TRUE(ids_at(after, 0.25, 0.35).empty()) << "the box is gone from the navmesh";
   // Where the box stood is walkable floor now.
   const PathIndex index = build_path_index(after.result.navmesh, Vec3f::UnitZ());
@@ -452,6 +446,223 @@ TEST(FusionReal, RedkitchenFloorCoversTheFramesFloorAndConnectsDistantPlaces) {
   EXPECT_GE(d["path"]["to_first_seen"].get<int64_t>() - d["path"]["from_first_seen"].get<int64_t>(),
             100);
   EXPECT_TRUE(d["path"]["found"].get<bool>());
+}
+
+// ---- Up, measured ----
+
+// Rewrites a sequence folder's poses into another world: pose' = world * pose.
+void move_world(const std::string& dir, const Mat4d& world) {
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() < 9 || name.substr(name.size() - 9) != ".pose.txt") continue;
+    const Mat4d pose = world * load_pose(e.path().string());
+    std::ofstream out(e.path(), std::ios::trunc);
+    out.precision(17);
+    for (int r = 0; r < 4; ++r) {
+      out << pose(r, 0) << ' ' << pose(r, 1) << ' ' << pose(r, 2) << ' ' << pose(r, 3) << '\n';
+    }
+  }
+}
+
+double degrees_between(const Vec3d& a, const Vec3d& b) {
+  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+TEST(FusionUp, AYUpWorldWhoseFirstPoseIsNotTheIdentityIsMeasured) {
+  // The room's world turned Y-up (z -> y) and moved; no gravity file: up is the planes', in the
+  // world, whatever the axes.
+  const std::string dir = room_folder("fuse_yup", 8, 0.3);
+  Mat4d world = Mat4d::Identity();
+  world.block<3, 3>(0, 0) << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // +Z to +Y
+  world.block<3, 1>(0, 3) = Vec3d(3.0, 1.0, -2.0);
+  move_world(dir, world);
+  std::filesystem::remove(dir + "/gravity-direction.txt");
+  ASSERT_GT((load_pose(dir + "/frame-000000.pose.txt") - Mat4d::Identity()).norm(), 1.0);
+  FuseSequenceConfig sc;
+  sc.input = dir;
+  const FuseSequenceResult r = fuse_sequence(BuildConfig{}, FusionConfig{}, sc);
+  EXPECT_EQ(r.up_source, UpSource::kEstimated);
+  EXPECT_LT(degrees_between(r.up, Vec3d::UnitY()), 5.0) << r.up.transpose();
+  double walkable = 0;
+  for (const NavPolygon& q : r.fused.result.navmesh.polygons) walkable += q.walkable ? q.area : 0;
+  EXPECT_GT(walkable, 2.0) << "the floor is walkable (not upside down)";
+  // A gravity file is taken where the planes agree ...
+  std::ofstream(dir + "/gravity-direction.txt") << "0 -1 0\n";
+  const FuseSequenceResult g = fuse_sequence(BuildConfig{}, FusionConfig{}, sc);
+  EXPECT_EQ(g.up_source, UpSource::kGravityFile);
+  EXPECT_LT(degrees_between(g.up, Vec3d::UnitY()), 1e-6);
+  // ... and overruled, with a remark, where it points 90 degrees away from their floor.
+  std::ofstream(dir + "/gravity-direction.txt", std::ios::trunc) << "0 0 -1\n";
+  const FuseSequenceResult w = fuse_sequence(BuildConfig{}, FusionConfig{}, sc);
+  EXPECT_EQ(w.up_source, UpSource::kEstimated);
+  EXPECT_LT(degrees_between(w.up, Vec3d::UnitY()), 5.0);
+  ASSERT_FALSE(w.remarks.empty());
+  EXPECT_NE(w.remarks.front().find("gravity file"), std::string::npos) << w.remarks.front();
+  // The rule itself.
+  const SequenceUp none = sequence_up({}, std::nullopt);
+  EXPECT_FALSE(none.up.has_value());
+  const SequenceUp only = sequence_up({}, std::pair{Vec3d(0, 0, 2), UpSource::kAccelerometer});
+  EXPECT_EQ(only.source, UpSource::kAccelerometer);
+  EXPECT_NEAR(only.up->z(), 1.0, 1e-12);
+}
+
+// ---- Dataset folders by what they hold ----
+
+TEST(FusionDatasets, ASliceOfARecordingWithAGapIsASequence) {
+  const std::string whole = room_folder("fuse_whole", 12);
+  const std::string dir = test::temp_dir("fuse_slice");
+  // Frames 3..10 as a user copies them out of a longer recording, frame 6 missing.
+  for (int i = 3; i <= 10; ++i) {
+    if (i == 6) continue;
+    char name[32];
+    std::snprintf(name, sizeof name, "frame-%06d", i);
+    for (const char* ext : {".depth.png", ".pose.txt"}) {
+      std::filesystem::copy_file(whole + "/" + name + ext, dir + "/" + name + ext);
+    }
+  }
+  std::filesystem::copy_file(whole + "/camera-intrinsics.txt", dir + "/camera-intrinsics.txt");
+  std::filesystem::copy_file(whole + "/gravity-direction.txt", dir + "/gravity-direction.txt");
+  EXPECT_EQ(detect_dataset(dir), DatasetKind::k3DMatch);
+  EXPECT_EQ(dataset_frame_numbers(dir), (std::vector<int64_t>{3, 4, 5, 7, 8, 9, 10}));
+  FrameSelector first;
+  first.index = 0;
+  const DatasetFrame f = load_dataset_frame(dir, first);
+  EXPECT_EQ(f.number, 3);
+  EXPECT_EQ(f.frame_count, 7);
+  EXPECT_NE(f.depth_file.find("frame-000003.depth.png"), std::string::npos);
+  FuseSequenceConfig sc;
+  sc.input = dir;
+  const FuseSequenceResult r = fuse_sequence(BuildConfig{}, FusionConfig{}, sc);
+  EXPECT_EQ(r.integrated, 7);
+  ASSERT_FALSE(r.remarks.empty());
+  EXPECT_NE(r.remarks.front().find("frame 6 is missing"), std::string::npos) << r.remarks.front();
+  // --frames counts positions; a range in the folder's own numbers says so.
+  sc.first = 8;
+  try {
+    fuse_sequence(BuildConfig{}, FusionConfig{}, sc);
+    ADD_FAILURE() << "--frames 8: out of range";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("numbered 3..10"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(numbering_gaps({0, 1, 2}), "");
+  EXPECT_EQ(numbering_gaps({0, 4, 5, 7}), "frames 1..3 and 6 are missing from the numbering");
+}
+
+// ---- Walkable surfaces: planes joined within the step height ----
+
+// The steps scene from a circle round it: the floor, a 0.10 m platform and a 0.30 m one.
+FuseSequenceResult fuse_steps(double step_height) {
+  const std::string dir = test::temp_dir("fuse_steps");
+  SequenceConfig seq;
+  seq.frame.scene = SceneKind::kSteps;
+  seq.frame.intrinsics = synth_intrinsics(320, 240);
+  seq.frames = 12;
+  seq.radius = 1.4;
+  seq.height = 1.4;
+  seq.pitch_deg = 45;
+  write_synth_sequence(dir, seq);
+  BuildConfig build;
+  build.connect.agent_radius = 0.04;
+  build.connect.agent_height = 1.0;
+  build.connect.step_height = step_height;
+  FuseSequenceConfig sc;
+  sc.input = dir;
+  return fuse_sequence(build, FusionConfig{}, sc);
+}
+
+// The disjoint mesh of the walkable polygon over (x, y) at height z (+-2 cm), or -1.
+int32_t mesh_at(const NavMesh& m, double x, double y, double z) {
+  const PathIndex index = build_path_index(m, Vec3f::UnitZ());
+  Vec3f on;
+  const int32_t p = locate_polygon(
+      index, Vec3f(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)), 0.02, &on);
+  if (p < 0 || std::abs(on.z() - z) > 0.02) return -1;
+  return m.polygons[p].component;
+}
+
+TEST(FusionSurfaces, AClimbableStepJoinsTwoPlanesATallOneDoesNot) {
+  const FuseSequenceResult climb = fuse_steps(0.15);
+  const NavMesh& m = climb.fused.result.navmesh;
+  const int32_t floor = mesh_at(m, -0.9, 0.0, 0.0), low = mesh_at(m, -0.3, 0.0, 0.10);
+  const int32_t high = mesh_at(m, 0.3, 0.1, 0.30);
+  ASSERT_GE(floor, 0);
+  ASSERT_GE(low, 0);
+  ASSERT_GE(high, 0);
+  EXPECT_EQ(floor, low) << "the 0.10 m step joins the platform to the floor";
+  EXPECT_NE(floor, high) << "the 0.30 m one does not";
+  EXPECT_GT(climb.fused.stats.steps, 0);
+  // A path climbs onto the platform from the floor.
+  const PathIndex index = build_path_index(m, Vec3f::UnitZ());
+  PathQuery q;
+  q.from = Vec3f(-0.9f, 0.0f, 0.0f);
+  q.to = Vec3f(-0.3f, 0.0f, 0.10f);
+  q.snap = 0.02;
+  const PathResult path = find_path(index, q);
+  EXPECT_TRUE(path.found);
+  // Every polygon convex and planar within 5 mm.
+  for (int32_t p = 0; p < static_cast<int32_t>(m.polygons.size()); ++p) {
+    const Vec3d n = m.polygons[p].normal.cast<double>();
+    const auto ids = m.vertices_of(p);
+    const Vec3d o = m.vertices[ids[0]].cast<double>();
+    for (const int32_t v : ids)
+      EXPECT_LT(std::abs((m.vertices[v].cast<double>() - o).dot(n)), 0.005);
+  }
+  const std::string text = fused_navmesh_json(climb.fused, BuildConfig{}, climb.input, 12, false);
+  const std::vector<std::string> problems = validate_navmesh_json(text);
+  EXPECT_TRUE(problems.empty()) << problems.front();
+  // Read back (portals from shared edges), the path is the same.
+  const std::string file = test::temp_dir("fuse_steps_json") + "/steps.json";
+  std::ofstream(file) << text;
+  const LoadedNavMesh back = load_navmesh_json(file);
+  EXPECT_TRUE(find_path(build_path_index(back.navmesh, back.up), q).found);
+  // With a 5 cm climb the platform is a mesh of its own.
+  const FuseSequenceResult tall = fuse_steps(0.05);
+  const NavMesh& t = tall.fused.result.navmesh;
+  const int32_t f2 = mesh_at(t, -0.9, 0.0, 0.0), l2 = mesh_at(t, -0.3, 0.0, 0.10);
+  ASSERT_GE(f2, 0);
+  ASSERT_GE(l2, 0);
+  EXPECT_NE(f2, l2);
+}
+
+TEST(FusionSurfaces, AnObjectRemovesOnlyItsFootprintGrownByTheRadius) {
+  // The room's box (0.3..0.7 m square on the floor), seen all round: the floor stays walkable up
+  // to the radius (plus a cell) from its sides, and not within it.
+  const std::string dir = test::temp_dir("fuse_footprint");
+  SequenceConfig seq = room_sequence(24, -1, 320, 240);
+  write_synth_sequence(dir, seq);
+  BuildConfig build;
+  build.connect.agent_radius = 0.05;
+  build.connect.agent_height = 1.0;
+  build.connect.step_height = 0.05;
+  FuseSequenceConfig sc;
+  sc.input = dir;
+  const FuseSequenceResult r = fuse_sequence(build, FusionConfig{}, sc);
+  const double cell = 0.02;
+  std::vector<float> heights;
+  const std::vector<int64_t> cells =
+      walkable_cells(r.fused.result.navmesh, Vec3d::UnitZ(), cell, &heights);
+  const Vec3d ax = Vec3d::UnitZ().unitOrthogonal(), ay = Vec3d::UnitZ().cross(ax);
+  int64_t near = 0, near_walkable = 0, inside_walkable = 0;
+  for (double x = 0.0; x <= 1.0; x += cell) {
+    for (double y = 0.0; y <= 1.0; y += cell) {
+      // Distance from the box's footprint [0.3, 0.7]^2.
+      const double dx = std::max({0.3 - x, 0.0, x - 0.7}), dy = std::max({0.3 - y, 0.0, y - 0.7});
+      const double d = std::hypot(dx, dy);
+      const Vec3d p(x, y, 0);
+      const int64_t i = static_cast<int64_t>(std::floor(p.dot(ax) / cell));
+      const int64_t j = static_cast<int64_t>(std::floor(p.dot(ay) / cell));
+      const int64_t key = (i << 32) | static_cast<int64_t>(static_cast<uint32_t>(j));
+      // Walkable floor (the box's own top, 0.3 m up, is walkable too, and not floor).
+      const auto it = std::lower_bound(cells.begin(), cells.end(), key);
+      const bool walkable = it != cells.end() && *it == key && heights[it - cells.begin()] < 0.1f;
+      if (d < 0.05 - cell) inside_walkable += walkable;
+      if (d > 0.05 + 2 * cell && d < 0.25) ++near, near_walkable += walkable;
+    }
+  }
+  EXPECT_EQ(inside_walkable, 0) << "no walkable floor within the radius of the box";
+  ASSERT_GT(near, 0);
+  EXPECT_GT(static_cast<double>(near_walkable) / near, 0.9)
+      << near_walkable << " of " << near << " floor cells beyond the radius are walkable";
 }
 
 }  // namespace

@@ -52,8 +52,9 @@ struct ConnectConfig {
   ComponentRule rule = ComponentRule::kRegion;
   // Disjoint meshes smaller than this are dropped (sensor specks, slivers spanning silhouettes),
   // like Recast's minRegionArea. 0 keeps everything (the thesis' counts).
-  double min_component_area = 0.001;  // [m^2] [Limit: >= 0]
-  std::optional<Vec3d> up;            // world up; enables walkability (slope limit)
+  double min_component_area = 0.001;      // [m^2] [Limit: >= 0]
+  std::optional<Vec3d> up;                // world up; enables walkability (slope limit)
+  UpSource up_source = UpSource::kGiven;  // where `up` came from (reported in the output)
   double max_slope = 45.0;  // [deg] walkable when the angle between normal and up is at most this
   // Clearance (--method regions or planes, with an up vector): no walkable surface where observed
   // geometry lies between 5 cm and agent_height above it (under a low shelf or a table). 0 = off.

@@ -13,15 +13,17 @@ namespace depthnav {
 
 enum class DatasetKind {
   kTum,          // depth.txt (+ groundtruth.txt), depth/*.png at 5000 units per metre
-  kSevenScenes,  // frame-NNNNNN.depth.png (mm) + frame-NNNNNN.pose.txt (camera-to-world 4x4)
+  kSevenScenes,  // frame-NNNNNN.depth.png (mm) + frame-NNNNNN.pose.txt (camera-to-world 4x4),
+                 // numbered from any first number (a slice of a longer recording)
   kFakenect,     // INDEX.txt + d-*.pgm (raw 11-bit disparity, little-endian) + a-*.dump
   k3DMatch,      // 3DMatch / SUN3D sequence: the 7-Scenes frame files + camera-intrinsics.txt
                  // (3x3 K); depth in mm, plain (3DMatch's release) or sun3d (SUN3D raw)
 };
 const char* dataset_kind_name(DatasetKind kind);
 
-// Which frame of a sequence: the index (0-based, in the dataset's order) or the depth frame
-// nearest a timestamp [s] (TUM and fakenect). Neither: frame 0.
+// Which frame of a sequence: the index (0-based position in the dataset's order, whatever the
+// files' own numbers) or the depth frame nearest a timestamp [s] (TUM and fakenect). Neither:
+// the first frame.
 struct FrameSelector {
   std::optional<int64_t> index;
   std::optional<double> timestamp;
@@ -32,22 +34,33 @@ struct DatasetFrame {
   DepthImage depth;         // [m], 0 = no reading
   std::string depth_file;   // the file it came from
   double timestamp = 0;     // [s] (TUM, fakenect); the frame index for 7-Scenes
-  int64_t index = 0;        // which frame of the sequence
+  int64_t index = 0;        // which frame of the sequence (0-based position)
+  int64_t number = 0;       // its own number: NNNNNN of frame-NNNNNN (7-Scenes, 3DMatch), else
+                            // the index
   int64_t frame_count = 0;  // frames in the sequence
   double depth_scale = 0;   // units per metre of the PNG, 0 for raw disparity
   DepthEncoding encoding = DepthEncoding::kPlain;  // how its samples became metres
   std::optional<Mat4d> camera_to_world;            // TUM ground truth (interpolated), 7-Scenes pose
-  std::optional<Vec3d> up;  // world up when the dataset says (7-Scenes gravity file; fakenect
-                            // accelerometer, in the camera frame)
+  std::optional<Vec3d> up;  // up when the dataset measures it: a gravity file (world frame) or
+                            // the fakenect accelerometer (camera frame); never an axis guess
+  UpSource up_source = UpSource::kNone;  // kGravityFile or kAccelerometer with `up`
   std::optional<Intrinsics> intrinsics;  // the dataset's own (7-Scenes, 3DMatch's
                                          // camera-intrinsics.txt; kinect-depth for fakenect)
   std::string note;                      // what was assumed, one line (empty if nothing)
 };
 
-// Recognises the folder's layout: depth.txt (TUM), INDEX.txt (fakenect), frame-000000.depth.png
-// with camera-intrinsics.txt (3DMatch) or without (7-Scenes); throws Error naming the folder if
-// it is none of them.
+// Recognises the folder's layout by what it holds: depth.txt (TUM), INDEX.txt (fakenect), any
+// frame-N.depth.png with camera-intrinsics.txt (3DMatch) or without (7-Scenes); throws Error
+// naming the folder if it is none of them.
 DatasetKind detect_dataset(const std::string& dir);
+
+// The frames' own numbers in the dataset's order: N of every frame-N.depth.png (7-Scenes,
+// 3DMatch; ascending, gaps possible), else 0, 1, ... (TUM list entries, fakenect depth frames).
+// Position k of this list is FrameSelector::index k.
+std::vector<int64_t> dataset_frame_numbers(const std::string& dir);
+
+// Gaps in numbers (ascending): "frames 12..14 and 20 are missing from the numbering", or empty.
+std::string numbering_gaps(const std::vector<int64_t>& numbers);
 
 // Loads one depth frame with its pose and up vector where the dataset has them. TUM poses are
 // interpolated to the depth timestamp (linear translation, slerp rotation; ground truth lines are

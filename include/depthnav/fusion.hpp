@@ -56,7 +56,8 @@ struct FusionConfig {
 // Throws Error naming the option (--grid-cell, ...) when a field is out of its limits.
 void validate(const FusionConfig& config);
 
-// A plane of the map, in the world frame.
+// A walkable plane of the map, in the world frame (obstacles are evidence in its `blocked` grid,
+// not planes of their own).
 struct MapPlane {
   int64_t id = 0;  // stable: creation order, never reused
   Plane plane;     // normal: up's side for walkable planes, else towards the first camera
@@ -85,13 +86,14 @@ struct MapPlane {
 
 // What one frame did to the map.
 struct FrameFusionStats {
-  int64_t frame = 0;          // index of the frame (0, 1, ... in integrate order)
-  std::string skipped;        // why the frame changed nothing (no reading, no plane); else empty
-  int64_t frame_planes = 0;   // planes found in the frame
-  int64_t associated = 0;     // joined an existing map plane
-  int64_t new_planes = 0;     // started a new map plane
-  int64_t merged_planes = 0;  // map planes merged into another (one frame plane matched both)
-  int64_t small_planes = 0;   // frame planes under min_cells grid cells: not integrated
+  int64_t frame = 0;            // index of the frame (0, 1, ... in integrate order)
+  std::string skipped;          // why the frame changed nothing (no reading, no plane); else empty
+  int64_t frame_planes = 0;     // planes found in the frame
+  int64_t associated = 0;       // joined an existing map plane
+  int64_t new_planes = 0;       // started a new map plane
+  int64_t merged_planes = 0;    // map planes merged into another (one frame plane matched both)
+  int64_t small_planes = 0;     // frame planes under min_cells grid cells: not integrated
+  int64_t obstacle_planes = 0;  // frame planes that are not walkable: obstacle evidence only
   int64_t hit_cells = 0, missed_cells = 0, blocked_cells = 0;  // cell updates
   double front_ms = 0;                                         // cells, planes, labels of the frame
   double integrate_ms = 0;                                     // association, occupancy
@@ -102,13 +104,15 @@ struct FrameFusionStats {
 // What one navmesh update did.
 struct MapNavMeshStats {
   int64_t planes = 0;            // map planes
-  int64_t rebuilt_planes = 0;    // polygonised again (their walkable cells changed)
+  int64_t surfaces = 0;          // walkable surfaces: planes whose cells meet within the step
+  int64_t steps = 0;             // step polygons joining two planes of a surface
+  int64_t rebuilt_planes = 0;    // polygonised again (a plane of their surface changed)
   std::vector<int64_t> rebuilt;  // their MapPlane ids
   int64_t kept_planes = 0;       // unchanged: their polygons and ids kept
   int64_t polygons = 0;          // in the navmesh
   int64_t new_ids = 0;           // polygons that got a new id this update
   int64_t kept_ids = 0;          // polygons of rebuilt planes that kept their id (same place)
-  int64_t restored_rings = 0;    // rings whose simplification made them touch: left unsimplified
+  int64_t restored_rings = 0;    // simplified edges that made rings touch: left unsimplified
   int64_t failed_polygons = 0;   // refused by the convex partition (left out; a bug)
   int64_t dropped_pieces = 0;    // walkable pieces under min_cells, left out
   double eroded_area = 0;        // [m^2] removed by agent_radius
@@ -151,6 +155,8 @@ class MapFuser {
 
   const std::vector<MapPlane>& planes() const;
   int64_t frames() const;
+  const Vec3d& up() const;  // world up, unit
+  UpSource up_source() const;
   size_t memory_bytes() const;  // grids and caches held by the map
 
  private:
@@ -162,6 +168,27 @@ class MapFuser {
 // turned into the world by the pose; nullopt when the frame has no plane facing up.
 std::optional<Vec3d> estimate_world_up(const DepthImage& depth, const BuildConfig& build,
                                        const Mat4d& camera_to_world);
+
+// Up for a build of one dataset frame, unless build.connect.up is given: the dataset's measured
+// gravity (gravity file, accelerometer), else for a posed frame the planes' estimate moved into
+// the world (a dataset's world axes say nothing of gravity). Sets build.connect.up and
+// up_source; returns a one-line note when a posed frame has neither (its world +Z is then up).
+std::string apply_dataset_up(const DatasetFrame& frame, BuildConfig& build);
+
+// The up vector of a sequence, measured, never an axis convention. `planes`: the planes'
+// estimates of its first frames in the world (estimate_world_up; empty when none faced up);
+// `measured`: the dataset's own gravity in the world (a gravity file, or the accelerometer moved
+// by the pose) with its source. The planes' mean (of the estimates within 15 degrees of the
+// first) is checked against the measured gravity: within 30 degrees the measurement is taken;
+// beyond, the planes' (a floor below the camera) is, and `note` says so. Without a measurement,
+// the planes' estimate (kEstimated); without either, nullopt.
+struct SequenceUp {
+  std::optional<Vec3d> up;  // unit
+  UpSource source = UpSource::kNone;
+  std::string note;  // one line when the measurement was overruled, else empty
+};
+SequenceUp sequence_up(const std::vector<Vec3d>& planes,
+                       const std::optional<std::pair<Vec3d, UpSource>>& measured);
 
 // The fused navmesh as navmesh JSON (formats.md; frame "world"), with "id" and "plane" per
 // polygon and a "fusion" block (frames, planes, stats of the last update).
@@ -187,9 +214,10 @@ struct FuseSequenceConfig {
   double depth_scale = 0;  // 0: the dataset's
   DepthEncoding encoding = DepthEncoding::kPlain;
   bool intrinsics_given = false;  // build.camera.intrinsics are the user's (else the dataset's)
-  std::optional<Vec3d> up;        // world up; else the dataset's gravity, else estimated from
-                                  // the first frame's planes and kept through the sequence
-  int64_t update_every = 1;       // navmesh update every N integrated frames; 0 = at the end
+  // World up; else measured (sequence_up): the first frames' planes, checked against the
+  // dataset's gravity file or accelerometer where it has one; kept through the sequence.
+  std::optional<Vec3d> up;
+  int64_t update_every = 1;  // navmesh update every N integrated frames; 0 = at the end
   // Poses by tracking (track.hpp) instead of the dataset's: the first frame at the dataset's
   // pose (identity when it has none), each next one registered against the model; a frame that
   // does not register is skipped and noted, never merged.
@@ -208,6 +236,7 @@ struct FuseSequenceResult {
   int64_t integrated = 0, skipped = 0;   // frames (skipped: unreadable, no pose, no plane)
   int64_t unregistered = 0;              // of the skipped: tracking failed (never merged)
   std::vector<std::string> notes;        // one line per skipped frame
+  std::vector<std::string> remarks;      // what was measured about the sequence (up, numbering)
   std::vector<Mat4d> poses;              // per integrated frame (tracked with `track`)
   std::vector<int64_t> pose_frames;      // their frame indices
   std::vector<Mat4d> dataset_poses;      // the dataset's pose of each, when every one has one
@@ -247,13 +276,18 @@ class StreamFuser {
   Step add(const DepthImage& depth, const std::optional<Vec3d>& up_camera);
   int64_t fused() const { return fused_; }
   int64_t skipped() const { return skipped_; }
+  // Up of the stream and where it came from, once the first frame is fused; the note says when
+  // the accelerometer was overruled by the planes.
+  std::optional<Vec3d> up() const;
+  UpSource up_source() const;
+  const std::string& up_note() const { return up_note_; }
 
  private:
   BuildConfig build_;
   FusionConfig fusion_;
   FrameTracker tracker_;
   std::unique_ptr<MapFuser> map_;
-  bool started_ = false;
+  std::string up_note_;
   int64_t fused_ = 0, skipped_ = 0;
 };
 

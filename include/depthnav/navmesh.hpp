@@ -38,10 +38,6 @@ NavMesh connect_polygons(const PolygonSet& polygons, const SurfaceMesh& mesh,
 
 namespace depthnav {
 
-// Where the up vector of a build came from.
-enum class UpSource { kNone, kGiven, kPose, kEstimated };
-const char* up_source_name(UpSource source);
-
 struct UpEstimate {
   Vec3f up = Vec3f::UnitZ();  // unit
   double confidence = 0;      // [0, 1]: share of the mesh's area on planes parallel to it

@@ -117,6 +117,14 @@ struct NavMesh {
   }
 };
 
+// Where an up vector came from: given (--up), the world +Z of a --pose file's gravity-aligned
+// world, estimated from the scene's planes, a dataset's gravity file (7-Scenes'
+// gravity-direction.txt) or a Kinect's accelerometer. An axis convention of a dataset alone is
+// never taken as up.
+enum class UpSource { kNone, kGiven, kPose, kEstimated, kGravityFile, kAccelerometer };
+// "none", "given", "pose", "estimated", "gravity file", "accelerometer".
+const char* up_source_name(UpSource source);
+
 // The thesis' "edge as a node" search graph (method.md section 5): one node at the midpoint of
 // every portal; two nodes are linked when they lie on the same polygon. Node n's neighbours are
 // adjacency[offsets[n] .. offsets[n+1]), ascending, without n itself.

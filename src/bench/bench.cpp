@@ -25,6 +25,7 @@
 #include "depthnav/dataset.hpp"
 #include "depthnav/error.hpp"
 #include "depthnav/floor.hpp"
+#include "depthnav/fusion.hpp"
 #include "depthnav/io.hpp"
 #include "depthnav/navmesh.hpp"
 #include "depthnav/path.hpp"
@@ -158,10 +159,11 @@ Input user_input(const BenchConfig& b) {
     if (b.input_frame >= 0) which.index = b.input_frame;
     DatasetFrame f =
         load_dataset_frame(b.input, which, b.input_depth_scale, b.input_depth_encoding);
+    if (b.input_up) in.config.connect.up = b.input_up;
+    apply_dataset_up(f, in.config);  // unless --up is given
     in.depth = std::move(f.depth);
     in.name = b.input + " frame " + std::to_string(f.index);
     if (f.camera_to_world) cam.camera_to_world = f.camera_to_world;
-    if (f.up) in.config.connect.up = f.up;
     if (f.intrinsics) cam.intrinsics = *f.intrinsics, cam.intrinsics_from_user = true;
   } else {
     require(b.input_frame < 0, b.input + ": --frame needs a dataset folder");

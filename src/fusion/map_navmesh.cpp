@@ -1,12 +1,15 @@
-// Fusion, stage 2: the navmesh of the plane map, incrementally. A map plane whose walkable cells
-// changed is polygonised again with the planes back end (erosion on its grid, lattice loops,
-// simplification in metres, exact convex partition); the others keep their polygons, ids and
-// graph. The navmesh and its graph are the planes' pieces put side by side (map planes do not
-// share edges, so no link crosses between pieces).
+// Fusion, stage 2b: the navmesh of the plane map, incrementally. The walkable planes are grouped
+// into surfaces (map_surfaces.cpp: planes whose cells meet within the step height); a surface
+// with a changed plane is polygonised again as a whole with the planes back end (lattice loops,
+// chains simplified once for both sides, exact convex partition), where two of its planes meet
+// within 5 mm they share vertices, and where one is higher (within the climb) a vertical step
+// polygon joins them. Unchanged surfaces keep their polygons, ids and graph. The navmesh and its
+// graph are the surfaces' pieces put side by side.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <numeric>
 
 #include "depthnav/error.hpp"
 #include "depthnav/fusion.hpp"
@@ -23,8 +26,13 @@ namespace depthnav {
 namespace detail {
 namespace {
 
-// Removes pixel-corner pinches (a cell touching another of the mask only diagonally there), so
-// that the lattice loops of the mask are simple: one cell of each such pair is cleared.
+// Two planes of a surface share a vertex where they are within this of each other [m]: each
+// polygon then lies within half of it of its plane.
+constexpr double kShareHeight = 0.005;
+
+// Removes pixel-corner pinches of every plane (a cell touching another of its plane only
+// diagonally there), so that each plane's lattice loops are simple: one cell of each such pair
+// is cleared.
 void remove_pinches(std::vector<int32_t>& label, int w, int h) {
   for (int pass = 0; pass < 8; ++pass) {
     bool any = false;
@@ -32,11 +40,10 @@ void remove_pinches(std::vector<int32_t>& label, int w, int h) {
       for (int x = 0; x + 1 < w; ++x) {
         int32_t* a = &label[static_cast<size_t>(y) * w + x];
         int32_t* c = a + w;
-        const bool p = a[0] >= 0, q = a[1] >= 0, r = c[0] >= 0, s = c[1] >= 0;
-        if (p && s && !q && !r) {
+        if (a[0] >= 0 && a[0] == c[1] && a[1] != a[0] && c[0] != a[0]) {
           c[1] = -1;
           any = true;
-        } else if (q && r && !p && !s) {
+        } else if (a[1] >= 0 && a[1] == c[0] && a[0] != a[1] && c[1] != a[1]) {
           c[0] = -1;
           any = true;
         }
@@ -46,81 +53,24 @@ void remove_pinches(std::vector<int32_t>& label, int w, int h) {
   }
 }
 
-// Fills holes of fewer than `min_cells` cells (4-connected unobserved cells that do not reach the
-// border: single unseen cells in a floor, from noise) and clears islands that small, as a frame's
-// loops do, so that the erosion does not eat a ring round every speck.
-void fill_specks(std::vector<uint8_t>& mask, int w, int h, int64_t min_cells) {
-  std::vector<uint8_t> seen(mask.size(), 0);
-  std::vector<size_t> stack, piece;
-  for (size_t start = 0; start < mask.size(); ++start) {
-    if (seen[start]) continue;
-    const uint8_t value = mask[start];
-    piece.clear();
-    stack.assign(1, start);
-    seen[start] = 1;
-    bool border = false;
-    while (!stack.empty()) {
-      const size_t q = stack.back();
-      stack.pop_back();
-      piece.push_back(q);
-      const int x = static_cast<int>(q % w), y = static_cast<int>(q / w);
-      border = border || x == 0 || y == 0 || x == w - 1 || y == h - 1;
-      const size_t next[4] = {q - 1, q + 1, q - w, q + w};
-      const bool ok[4] = {x > 0, x + 1 < w, y > 0, y + 1 < h};
-      for (int d = 0; d < 4; ++d) {
-        if (ok[d] && !seen[next[d]] && mask[next[d]] == value) {
-          seen[next[d]] = 1;
-          stack.push_back(next[d]);
-        }
-      }
-    }
-    if (static_cast<int64_t>(piece.size()) < min_cells && (value == 1 || !border)) {
-      for (const size_t q : piece) mask[q] = value ? 0 : 1;
-    }
-  }
-}
-
-// Clears every cell within `radius` cells (centre to centre) of a cell outside the mask.
-void erode(std::vector<uint8_t>& mask, int w, int h, double radius) {
-  const int r = static_cast<int>(std::ceil(radius));
-  std::vector<std::pair<int, int>> disk;
-  for (int dy = -r; dy <= r; ++dy) {
-    for (int dx = -r; dx <= r; ++dx) {
-      if (dx * dx + dy * dy < radius * radius) disk.emplace_back(dx, dy);
-    }
-  }
-  const std::vector<uint8_t> in = mask;
-  auto at = [&](int x, int y) {
-    return x >= 0 && y >= 0 && x < w && y < h && in[static_cast<size_t>(y) * w + x];
-  };
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      if (at(x, y)) continue;
-      if (!at(x - 1, y) && !at(x + 1, y) && !at(x, y - 1) && !at(x, y + 1)) continue;
-      for (const auto& [dx, dy] : disk) {
-        const int X = x + dx, Y = y + dy;
-        if (X >= 0 && Y >= 0 && X < w && Y < h) mask[static_cast<size_t>(Y) * w + X] = 0;
-      }
-    }
-  }
-}
-
-// A polygon's shape key: its vertices in its plane's 2D frame (rounded to 0.1 mm), from its
-// smallest one on. The frame never moves, so a refit of the plane that lifts the vertices a
-// little differently does not change the key.
-std::vector<int32_t> shape_key(const NavMesh& nm, int32_t p, const MapPlane& m) {
+// A polygon's shape key: its vertices on the ground lattice (rounded to 0.1 mm), from its
+// smallest one on, and whether it is a step. Ground coordinates never move, so a refit of a
+// plane that lifts the vertices a little differently does not change the key.
+std::vector<int32_t> shape_key(const NavMesh& nm, int32_t p, const Vec3d& ex, const Vec3d& ey,
+                               bool step) {
   const auto ids = nm.vertices_of(p);
   std::vector<std::pair<int32_t, int32_t>> flat;
   flat.reserve(ids.size());
   for (const int32_t v : ids) {
-    const Vec3d d = nm.vertices[v].cast<double>() - m.origin;
-    flat.emplace_back(static_cast<int32_t>(std::lround(d.dot(m.ex) * 1e4)),
-                      static_cast<int32_t>(std::lround(d.dot(m.ey) * 1e4)));
+    const Vec3d d = nm.vertices[v].cast<double>();
+    flat.emplace_back(static_cast<int32_t>(std::lround(d.dot(ex) * 1e4)),
+                      static_cast<int32_t>(std::lround(d.dot(ey) * 1e4)));
   }
   const size_t start =
       static_cast<size_t>(std::min_element(flat.begin(), flat.end()) - flat.begin());
   std::vector<int32_t> key;
-  key.reserve(flat.size() * 2);
+  key.reserve(flat.size() * 2 + 1);
+  key.push_back(step ? 1 : 0);
   for (size_t i = 0; i < flat.size(); ++i) {
     const auto& [a, b] = flat[(start + i) % flat.size()];
     key.push_back(a);
@@ -129,141 +79,363 @@ std::vector<int32_t> shape_key(const NavMesh& nm, int32_t p, const MapPlane& m) 
   return key;
 }
 
-}  // namespace
-
-constexpr double kOutwards = 0.0;
-
-void plane_mask(const MapPlane& m, float min_evidence, bool use_blocked, int pad,
-                std::vector<uint8_t>& mask) {
-  const int w = m.cols + 2 * pad, h = m.rows + 2 * pad;
-  mask.assign(static_cast<size_t>(w) * h, 0);
-  for (int32_t r = 0; r < m.rows; ++r) {
-    for (int32_t c = 0; c < m.cols; ++c) {
-      const size_t k = static_cast<size_t>(r) * m.cols + c;
-      const bool on = m.surface[k] > min_evidence && !(use_blocked && m.blocked[k] > 0);
-      mask[static_cast<size_t>(r + pad) * w + (c + pad)] = on;
-    }
-  }
+// Union-find over (plane, lattice vertex) copies.
+int32_t root_of(std::vector<int32_t>& parent, int32_t x) {
+  while (parent[x] != x) x = parent[x] = parent[parent[x]];
+  return x;
 }
 
-void polygonise_plane(const MapPlane& m, const std::vector<uint8_t>& mask, int32_t i0, int32_t j0,
-                      int32_t cols, int32_t rows, const BuildConfig& build,
-                      const FusionConfig& fusion, const Vec3d& up, int64_t& next_id,
-                      PlanePiece& piece, MapNavMeshStats& stats) {
-  const double cell = fusion.grid_cell;
+// The loops of a surface raster with their chains simplified: per lattice vertex whether it
+// stays. Chains between two planes are simplified once (from the lower plane's side) so that both
+// loops keep the same vertices; chains to nothing one-sided (never outwards: the eroded edge stays
+// clear of what it keeps off). simplify = false keeps every listed vertex.
+std::vector<uint8_t> simplify_loops(const RegionLoops& loops, int lw, double cell, double tol,
+                                    bool simplify) {
+  std::vector<uint8_t> keep(static_cast<size_t>(lw) * (loops.height + 1), 0);
+  std::vector<Vec3f> pts;
+  std::vector<int32_t> chain;
+  std::vector<uint8_t> flags;
+  const Vec3f normal = Vec3f::UnitZ();
+  for (int32_t l = 0; l < loops.loops(); ++l) {
+    const int32_t o = loops.loop_offsets[l], n = loops.loop_offsets[l + 1] - o;
+    const int32_t self = loops.loop_plane[l];
+    auto vertex = [&](int32_t i) { return loops.vertices[o + ((i % n) + n) % n]; };
+    auto across = [&](int32_t i) { return loops.across[o + ((i % n) + n) % n]; };
+    if (!simplify) {
+      for (int32_t i = 0; i < n; ++i) keep[vertex(i)] = 1;
+      continue;
+    }
+    // Runs of edges with one plane across; a loop with one all round is split at its smallest
+    // vertex and the vertex farthest from it.
+    int32_t start = 0;
+    while (start < n && across(start - 1) == across(start)) ++start;
+    const bool closed = start == n;
+    if (closed) {
+      start = 0;
+      for (int32_t i = 1; i < n; ++i) {
+        if (vertex(i) < vertex(start)) start = i;
+      }
+    }
+    auto flat = [&](int32_t id) {
+      return Vec3f(static_cast<float>((id % lw) * cell), static_cast<float>((id / lw) * cell), 0);
+    };
+    std::vector<std::pair<int32_t, int32_t>> runs;  // [first, last] positions from start
+    if (closed) {
+      int32_t far = 0;
+      for (int32_t i = 1; i < n; ++i) {
+        if ((flat(vertex(start + i)) - flat(vertex(start))).squaredNorm() >
+            (flat(vertex(start + far)) - flat(vertex(start))).squaredNorm()) {
+          far = i;
+        }
+      }
+      runs = {{0, far}, {far, n}};
+    } else {
+      for (int32_t i = 0; i < n;) {
+        int32_t j = i + 1;
+        while (j < n && across(start + j) == across(start + i)) ++j;
+        runs.emplace_back(i, j);
+        i = j;
+      }
+    }
+    for (const auto& [first, last] : runs) {
+      const int32_t other = across(start + first);
+      keep[vertex(start + first)] = keep[vertex(start + last)] = 1;
+      if (other >= 0 && other < self) continue;  // the other side simplifies it
+      pts.clear();
+      chain.clear();
+      for (int32_t i = first; i <= last; ++i) {
+        chain.push_back(static_cast<int32_t>(pts.size()));
+        pts.push_back(flat(vertex(start + i)));
+      }
+      flags.assign(chain.size(), 0);
+      const size_t end = chain.size() - 1;
+      if (other >= 0) {
+        // Shared: simplified on the ground the same whichever side walks it.
+        simplify_chain(pts, chain, 0, end, tol, flags);
+      } else {
+        simplify_chain_one_sided(pts, chain, 0, end, tol, 0.0, normal, flags);
+      }
+      for (size_t i = 0; i <= end; ++i) {
+        if (flags[i]) keep[vertex(start + first + static_cast<int32_t>(i))] = 1;
+      }
+    }
+  }
+  return keep;
+}
+
+// A surface's rings, vertices and steps as planar polygons (regions 0..members-1 are the
+// members' planes; steps follow). False when a simplified ring is not simple.
+struct SurfaceBuild {
+  const std::vector<MapPlane>& map;
+  const std::vector<int32_t>& members;
+  const SurfaceRaster& raster;
+  const RegionLoops& loops;
+  Vec3d up, ex, ey;
+  double cell, climb;
+};
+
+// A ring edge that touches or crosses another: loop `loop`, from its kept vertex `edge` to the
+// next.
+struct BadEdge {
+  int32_t loop = -1, edge = -1;
+};
+
+bool surface_polygons(const SurfaceBuild& s, const std::vector<uint8_t>& keep, PlanarPolygons& pp,
+                      int64_t& steps, std::vector<BadEdge>& bad) {
+  const int lw = s.raster.cols + 1;
+  auto ground = [&](int32_t id, double& x, double& y) {
+    x = (s.raster.i0 + id % lw) * s.cell;
+    y = (s.raster.j0 + id / lw) * s.cell;
+  };
+  auto height = [&](int32_t k, int32_t id) {
+    double x, y;
+    ground(id, x, y);
+    return ground_height(s.map[s.members[k]], s.up, x, y);
+  };
+  // Copies (plane, lattice vertex) of the kept ring vertices, merged where planes meet within
+  // kShareHeight.
+  std::map<std::pair<int32_t, int32_t>, int32_t> copy;
+  std::vector<std::pair<int32_t, int32_t>> keys;
+  auto copy_of = [&](int32_t k, int32_t id) {
+    const auto [it, fresh] = copy.emplace(std::pair{k, id}, static_cast<int32_t>(keys.size()));
+    if (fresh) keys.emplace_back(k, id);
+    return it->second;
+  };
+  const int32_t nl = s.loops.loops();
+  for (int32_t l = 0; l < nl; ++l) {
+    for (int32_t i = s.loops.loop_offsets[l]; i < s.loops.loop_offsets[l + 1]; ++i) {
+      if (keep[s.loops.vertices[i]]) copy_of(s.loops.loop_plane[l], s.loops.vertices[i]);
+    }
+  }
+  std::vector<int32_t> parent(keys.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  for (int32_t l = 0; l < nl; ++l) {
+    const int32_t a = s.loops.loop_plane[l];
+    const int32_t o = s.loops.loop_offsets[l], n = s.loops.loop_offsets[l + 1] - o;
+    for (int32_t i = 0; i < n; ++i) {
+      const int32_t b = s.loops.across[o + i];
+      if (b < 0 || b < a) continue;
+      for (const int32_t id : {s.loops.vertices[o + i], s.loops.vertices[o + (i + 1) % n]}) {
+        if (!keep[id] || std::abs(height(a, id) - height(b, id)) > kShareHeight) continue;
+        const auto ca = copy.find({a, id}), cb = copy.find({b, id});
+        if (ca == copy.end() || cb == copy.end()) continue;
+        const int32_t ra = root_of(parent, ca->second), rb = root_of(parent, cb->second);
+        if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+      }
+    }
+  }
+  // One vertex per merged copy: over its lattice point, at the mean height of its planes.
+  std::vector<int32_t> vertex_of(keys.size(), -1);
+  std::vector<double> sum(keys.size(), 0.0);
+  std::vector<int32_t> count(keys.size(), 0);
+  for (size_t q = 0; q < keys.size(); ++q) {
+    const int32_t r = root_of(parent, static_cast<int32_t>(q));
+    sum[r] += height(keys[q].first, keys[q].second);
+    ++count[r];
+  }
+  for (size_t q = 0; q < keys.size(); ++q) {
+    const int32_t r = root_of(parent, static_cast<int32_t>(q));
+    if (vertex_of[r] < 0) {
+      double x, y;
+      ground(keys[q].second, x, y);
+      vertex_of[r] = static_cast<int32_t>(pp.vertices.size());
+      pp.vertices.push_back(x * s.ex + y * s.ey + (sum[r] / count[r]) * s.up);
+    }
+    vertex_of[q] = vertex_of[r];
+  }
+  auto id_of = [&](int32_t k, int32_t lattice) { return vertex_of[copy.at({k, lattice})]; };
+  // The members' rings, each checked simple in its plane's frame along up.
+  for (int32_t k = 0; k < static_cast<int32_t>(s.members.size()); ++k) {
+    PlanarPolygons::Region region;
+    const MapPlane& m = s.map[s.members[k]];
+    region.plane = m.plane;
+    region.kind = PlaneClass::kWalkable;
+    region.source = static_cast<int32_t>(m.id);
+    region.frame_origin = m.origin;
+    pp.regions.push_back(region);
+  }
+  std::vector<std::vector<std::vector<int32_t>>> region_rings(s.members.size());
+  std::vector<std::vector<int32_t>> ring_loop(s.members.size());
+  for (int32_t l = 0; l < nl; ++l) {
+    const int32_t k = s.loops.loop_plane[l];
+    std::vector<int32_t> ring;
+    for (int32_t i = s.loops.loop_offsets[l]; i < s.loops.loop_offsets[l + 1]; ++i) {
+      if (keep[s.loops.vertices[i]]) ring.push_back(id_of(k, s.loops.vertices[i]));
+    }
+    if (ring.size() < 3) continue;
+    region_rings[k].push_back(ring);
+    ring_loop[k].push_back(l);
+    for (const int32_t v : ring) pp.ring_vertices.push_back(v);
+    pp.ring_region.push_back(k);
+    pp.ring_offsets.push_back(static_cast<int32_t>(pp.ring_vertices.size()));
+  }
+  std::vector<IPoint> pts;
+  std::vector<RingDefect> defects;
+  bad.clear();
+  for (size_t k = 0; k < s.members.size(); ++k) {
+    if (region_rings[k].empty()) continue;
+    const Frame2 frame = region_frame(pp.regions[k], s.up, pp.regions[k].frame_origin);
+    pts.clear();
+    std::vector<std::vector<int32_t>> rings = region_rings[k];
+    for (auto& ring : rings) {
+      for (int32_t& v : ring) {
+        pts.push_back(frame(pp.vertices[v]));
+        v = static_cast<int32_t>(pts.size()) - 1;
+      }
+    }
+    if (find_ring_defects(pts, rings, defects)) continue;
+    for (const RingDefect& d : defects) {
+      if (d.ring_a >= 0) bad.push_back({ring_loop[k][d.ring_a], d.edge_a});
+      if (d.ring_b >= 0) bad.push_back({ring_loop[k][d.ring_b], d.edge_b});
+    }
+  }
+  if (!bad.empty()) return false;
+  // Where two members meet: a shared edge connects them; a step between their copies, when the
+  // upper one is no more than the climb above the lower along the whole edge; else a cut.
+  for (int32_t l = 0; l < nl; ++l) {
+    const int32_t a = s.loops.loop_plane[l];
+    const int32_t o = s.loops.loop_offsets[l], n = s.loops.loop_offsets[l + 1] - o;
+    // The kept vertices of this loop, with the plane across the edge that leaves each.
+    std::vector<std::pair<int32_t, int32_t>> kept;  // (lattice id, across)
+    for (int32_t i = 0; i < n; ++i) {
+      if (keep[s.loops.vertices[o + i]]) kept.emplace_back(s.loops.vertices[o + i], -1);
+    }
+    // Across of a kept edge: the plane across its first lattice edge (chains keep their ends).
+    for (int32_t i = 0, q = 0; i < n; ++i) {
+      if (keep[s.loops.vertices[o + i]]) kept[q++].second = s.loops.across[o + i];
+    }
+    for (size_t q = 0; q < kept.size(); ++q) {
+      const int32_t b = kept[q].second;
+      if (b < 0 || b < a) continue;
+      const int32_t v0 = kept[q].first, v1 = kept[(q + 1) % kept.size()].first;
+      const int32_t a0 = id_of(a, v0), a1 = id_of(a, v1), b0 = id_of(b, v0), b1 = id_of(b, v1);
+      if (a0 == b0 && a1 == b1) {
+        pp.connected.emplace_back(a, b);
+        continue;
+      }
+      const double d0 = height(a, v0) - height(b, v0), d1 = height(a, v1) - height(b, v1);
+      if (std::max(std::abs(d0), std::abs(d1)) > s.climb) continue;  // a drop: cut
+      if ((a0 != b0 && a1 != b1) && d0 * d1 < 0) continue;           // they cross: cut
+      // The step's ring: a1 -> a0 (opposite a's edge), a0 -> b0, b0 -> b1 (opposite b's), b1 ->
+      // a1, without the vertices the two planes share.
+      std::vector<int32_t> ring = {a1, a0};
+      if (b0 != a0) ring.push_back(b0);
+      if (b1 != a1) ring.push_back(b1);
+      Vec3d normal = Vec3d::Zero();
+      for (size_t i = 0; i < ring.size(); ++i) {
+        normal += pp.vertices[ring[i]].cross(pp.vertices[ring[(i + 1) % ring.size()]]);
+      }
+      if (normal.norm() < 1e-9) continue;
+      normal.normalize();
+      PlanarPolygons::Region step;
+      step.plane = Plane{normal, -normal.dot(pp.vertices[ring[0]])};
+      step.kind = PlaneClass::kStep;
+      step.frame_origin = pp.vertices[ring[0]];
+      const int32_t r = static_cast<int32_t>(pp.regions.size());
+      pp.regions.push_back(step);
+      for (const int32_t v : ring) pp.ring_vertices.push_back(v);
+      pp.ring_region.push_back(r);
+      pp.ring_offsets.push_back(static_cast<int32_t>(pp.ring_vertices.size()));
+      pp.connected.emplace_back(a, r);
+      pp.connected.emplace_back(b, r);
+      ++steps;
+    }
+  }
+  std::sort(pp.connected.begin(), pp.connected.end());
+  pp.connected.erase(std::unique(pp.connected.begin(), pp.connected.end()), pp.connected.end());
+  pp.ring_across.assign(pp.ring_vertices.size(), -1);
+  return true;
+}
+
+}  // namespace
+
+void polygonise_surface(const std::vector<MapPlane>& map, const std::vector<int32_t>& members,
+                        const SurfaceRaster& raster, const BuildConfig& build,
+                        const FusionConfig& fusion, const Vec3d& up,
+                        const std::map<std::vector<int32_t>, int64_t>& old_shapes, int64_t& next_id,
+                        SurfacePiece& piece, MapNavMeshStats& stats) {
   LabelImage labels;
-  labels.width = cols;
-  labels.height = rows;
-  labels.label.resize(mask.size());
-  for (size_t i = 0; i < mask.size(); ++i) labels.label[i] = mask[i] ? 0 : -1;
-  remove_pinches(labels.label, cols, rows);
+  labels.width = raster.cols;
+  labels.height = raster.rows;
+  labels.label = raster.label;
+  remove_pinches(labels.label, raster.cols, raster.rows);
   RegionLoops loops;
   trace_region_loops(labels, loops);
   piece.dropped_pieces = loops.dropped_islands;
-  // Rings on the plane: lattice corner (x, y) is the grid point (i0 + x, j0 + y).
+  const Vec3d ex = up.unitOrthogonal(), ey = up.cross(ex);
+  const SurfaceBuild s{map,
+                       members,
+                       raster,
+                       loops,
+                       up,
+                       ex,
+                       ey,
+                       fusion.grid_cell,
+                       std::max(build.connect.step_height, kShareHeight)};
+  const int lw = raster.cols + 1;
+  const double tol = build.regions.max_simplification_error;
+  // Simplified rings that touch or cross: the chains of the edges involved are restored (both
+  // sides, since chains are shared), until every ring is simple; after kMaxRestores rounds the
+  // surface keeps its lattice rings.
+  constexpr int kMaxRestores = 16;
+  std::vector<uint8_t> keep = simplify_loops(loops, lw, fusion.grid_cell, tol, true);
+  std::vector<BadEdge> bad;
   PlanarPolygons pp;
-  pp.up = up;
-  PlanarPolygons::Region region;
-  region.plane = m.plane;
-  region.kind = m.kind;
-  region.source = static_cast<int32_t>(m.id);
-  region.frame_origin = m.origin;
-  pp.regions.push_back(region);
-  const int lw = cols + 1;
-  // Loops are simplified in the plane's fixed 2D frame (so a refit of the plane, which lifts
-  // them a little differently, cannot change which vertices stay), then lifted onto the plane.
-  auto flat = [&](int32_t lattice) {
-    const int x = lattice % lw, y = lattice / lw;
-    return Vec3f(static_cast<float>((i0 + x) * cell), static_cast<float>((j0 + y) * cell), 0.0f);
-  };
-  std::vector<std::vector<Vec3f>> raw(loops.loops());
-  std::vector<std::vector<uint8_t>> keep(loops.loops());
-  const bool walkable = m.kind == PlaneClass::kWalkable;
-  const double tol = build.regions.max_simplification_error * (walkable ? 1.0 : 2.0);
-  const Vec3f normal = Vec3f::UnitZ();  // of the 2D frame: ex x ey = axis
-  std::vector<int32_t> chain;
-  for (int32_t l = 0; l < loops.loops(); ++l) {
-    for (int32_t i = loops.loop_offsets[l]; i < loops.loop_offsets[l + 1]; ++i) {
-      raw[l].push_back(flat(loops.vertices[i]));
+  piece.restored_rings = 0;
+  for (int round = 0;; ++round) {
+    pp = PlanarPolygons{};
+    pp.up = up;
+    piece.steps = 0;
+    if (surface_polygons(s, keep, pp, piece.steps, bad)) break;
+    if (round == kMaxRestores) {
+      keep = simplify_loops(loops, lw, fusion.grid_cell, tol, false);
+      pp = PlanarPolygons{};
+      pp.up = up;
+      piece.steps = 0;
+      surface_polygons(s, keep, pp, piece.steps, bad);
+      piece.restored_rings = loops.loops();
+      break;
     }
-    const size_t n = raw[l].size();
-    keep[l].assign(n, 0);
-    // Closed Douglas-Peucker: split at the point farthest from the first, simplify both halves.
-    size_t far = 0;
-    for (size_t i = 1; i < n; ++i) {
-      if ((raw[l][i] - raw[l][0]).squaredNorm() > (raw[l][far] - raw[l][0]).squaredNorm()) far = i;
-    }
-    keep[l][0] = keep[l][far] = 1;
-    chain.resize(n + 1);
-    for (size_t i = 0; i <= n; ++i) chain[i] = static_cast<int32_t>(i % n);
-    std::vector<uint8_t> flags(n + 1, 0);
-    if (walkable) {
-      // Outwards by at most half a cell: the eroded edge stays clear of what it keeps off.
-      simplify_chain_one_sided(raw[l], chain, 0, far, tol, kOutwards * cell, normal, flags);
-      simplify_chain_one_sided(raw[l], chain, far, n, tol, kOutwards * cell, normal, flags);
-    } else {
-      simplify_chain(raw[l], chain, 0, far, tol, flags);
-      simplify_chain(raw[l], chain, far, n, tol, flags);
-    }
-    for (size_t i = 0; i < n; ++i) keep[l][i] = keep[l][i] || flags[i];
-  }
-  // Simplified rings must stay simple and apart; if not, the plane keeps its lattice rings.
-  const Frame2 frame = region_frame(pp.regions[0], pp.up, m.origin);
-  auto make_rings = [&](bool simplified, std::vector<IPoint>& pts,
-                        std::vector<std::vector<int32_t>>& rings) {
-    pts.clear();
-    rings.clear();
-    for (int32_t l = 0; l < loops.loops(); ++l) {
-      std::vector<int32_t> ring;
-      for (size_t i = 0; i < raw[l].size(); ++i) {
-        if (simplified && !keep[l][i]) continue;
-        ring.push_back(static_cast<int32_t>(pts.size()));
-        pts.push_back(frame(lift_to_plane(m, raw[l][i].x(), raw[l][i].y())));
+    for (const BadEdge& e : bad) {
+      // Every listed vertex from kept vertex e.edge of the loop to the next kept one stays.
+      const int32_t o = loops.loop_offsets[e.loop], n = loops.loop_offsets[e.loop + 1] - o;
+      int32_t first = -1;
+      for (int32_t i = 0, q = 0; i < n; ++i) {
+        if (keep[loops.vertices[o + i]] && q++ == e.edge) first = i;
       }
-      if (ring.size() < 3) {
-        pts.resize(pts.size() - ring.size());
-        continue;
+      if (first < 0) continue;
+      for (int32_t i = 1; i < n; ++i) {
+        const int32_t id = loops.vertices[o + (first + i) % n];
+        if (keep[id]) break;
+        keep[id] = 1;
       }
-      rings.push_back(std::move(ring));
     }
-  };
-  std::vector<IPoint> pts;
-  std::vector<std::vector<int32_t>> rings;
-  std::vector<RingDefect> defects;
-  bool simplified = true;
-  make_rings(true, pts, rings);
-  if (!find_ring_defects(pts, rings, defects, 1)) {
-    simplified = false;
-    piece.restored_rings = loops.loops();
-  } else {
-    piece.restored_rings = 0;
+    piece.restored_rings += static_cast<int64_t>(bad.size());
   }
-  for (int32_t l = 0; l < loops.loops(); ++l) {
-    const int32_t first = static_cast<int32_t>(pp.ring_vertices.size());
-    for (size_t i = 0; i < raw[l].size(); ++i) {
-      if (simplified && !keep[l][i]) continue;
-      pp.ring_vertices.push_back(static_cast<int32_t>(pp.vertices.size()));
-      pp.vertices.push_back(lift_to_plane(m, raw[l][i].x(), raw[l][i].y()));
-    }
-    if (static_cast<int32_t>(pp.ring_vertices.size()) - first < 3) {
-      pp.ring_vertices.resize(first);
-      continue;
-    }
-    pp.ring_region.push_back(0);
-    pp.ring_offsets.push_back(static_cast<int32_t>(pp.ring_vertices.size()));
-  }
-  pp.ring_across.assign(pp.ring_vertices.size(), -1);
   PartitionStats ps;
   NavMesh out;
   if (pp.rings() > 0) partition_planar_polygons(pp, build, out, ps);
   piece.failed_polygons = ps.failed;
-  // Ids: a polygon with exactly the vertices of one of the last polygonisation keeps its id.
-  std::map<std::vector<int32_t>, int64_t> by_shape;
+  // Each polygon's plane: the member under its centre (steps are vertical: none).
+  piece.planes.assign(out.polygons.size(), -1);
   piece.ids.assign(out.polygons.size(), -1);
+  std::map<std::vector<int32_t>, int64_t> by_shape;
   for (int32_t p = 0; p < static_cast<int32_t>(out.polygons.size()); ++p) {
-    std::vector<int32_t> key = shape_key(out, p, m);
-    const auto it = piece.by_shape.find(key);
-    if (it != piece.by_shape.end()) {
+    const bool step = std::abs(out.polygons[p].normal.cast<double>().dot(up)) < 0.5;
+    if (!step) {
+      Vec3d c = Vec3d::Zero();
+      for (const int32_t v : out.vertices_of(p)) c += out.vertices[v].cast<double>();
+      c /= static_cast<double>(out.polygons[p].vertex_count);
+      const int32_t i = static_cast<int32_t>(std::floor(c.dot(ex) / fusion.grid_cell)) - raster.i0;
+      const int32_t j = static_cast<int32_t>(std::floor(c.dot(ey) / fusion.grid_cell)) - raster.j0;
+      if (i >= 0 && j >= 0 && i < raster.cols && j < raster.rows) {
+        const int32_t k = raster.label[static_cast<size_t>(j) * raster.cols + i];
+        if (k >= 0) piece.planes[p] = map[members[k]].id;
+      }
+    }
+    std::vector<int32_t> key = shape_key(out, p, ex, ey, step);
+    const auto it = old_shapes.find(key);
+    if (it != old_shapes.end() && !by_shape.count(key)) {
       piece.ids[p] = it->second;
       ++stats.kept_ids;
     } else {
@@ -275,7 +447,8 @@ void polygonise_plane(const MapPlane& m, const std::vector<uint8_t>& mask, int32
   piece.by_shape.swap(by_shape);
   piece.navmesh = std::move(out);
   piece.graph = build_search_graph(piece.navmesh);
-  piece.valid = true;
+  piece.members.clear();
+  for (const int32_t m : members) piece.members.push_back(map[m].id);
 }
 
 }  // namespace detail
@@ -288,46 +461,57 @@ const FusedNavMesh& MapFuser::Impl::update_navmesh() {
   const double cell = fusion.grid_cell;
   const bool use_blocked = build.connect.agent_height > 0;
   const double radius = build.connect.agent_radius / cell;  // [cells]
-  const int pad = static_cast<int>(std::ceil(radius)) + 1;
-  std::vector<uint8_t> mask;
+  const double climb = std::max(build.connect.step_height, detail::kShareHeight);
+  masks.resize(map.size());
   for (size_t m = 0; m < map.size(); ++m) {
-    MapPlane& mp = map[m];
-    detail::PlanePiece& piece = pieces[m];
-    if (!mp.changed && piece.valid) {
-      ++st.kept_planes;
-      continue;
-    }
-    mp.changed = false;
-    if (mp.cols == 0) {
-      piece = detail::PlanePiece{};
-      piece.valid = true;
-      continue;
-    }
-    const bool walkable = mp.kind == PlaneClass::kWalkable;
-    detail::plane_mask(mp, static_cast<float>(fusion.min_evidence), walkable && use_blocked, pad,
-                       mask);
-    const int w = mp.cols + 2 * pad, h = mp.rows + 2 * pad;
-    double eroded = 0;
-    if (walkable && radius > 0) {
-      // (Without erosion the loops drop and fill specks themselves.)
-      detail::fill_specks(mask, w, h, RegionLoops::kMinLoopPixels);
-      const int64_t before = std::count(mask.begin(), mask.end(), 1);
-      detail::erode(mask, w, h, radius);
-      eroded = static_cast<double>(before - std::count(mask.begin(), mask.end(), 1)) * cell * cell;
-    }
-    const int32_t i0 = mp.i0 - pad, j0 = mp.j0 - pad;
-    if (piece.valid && piece.i0 == i0 && piece.j0 == j0 && piece.cols == w && piece.rows == h &&
-        piece.mask == mask) {
-      ++st.kept_planes;
-      continue;
-    }
-    ++st.rebuilt_planes;
-    st.rebuilt.push_back(mp.id);
-    detail::polygonise_plane(mp, mask, i0, j0, w, h, build, fusion, up, next_polygon_id, piece, st);
-    piece.i0 = i0, piece.j0 = j0, piece.cols = w, piece.rows = h;
-    piece.mask = mask;
-    piece.eroded_area = eroded;
+    detail::walkable_mask(map[m], static_cast<float>(fusion.min_evidence), use_blocked, masks[m]);
   }
+  const std::vector<std::vector<int32_t>> groups =
+      detail::walkable_surfaces(map, masks, up, cell, climb, joined);
+  // Last update's surfaces by member, to find what is unchanged and the ids to keep.
+  std::map<int64_t, size_t> old_of;
+  for (size_t g = 0; g < surfaces.size(); ++g) {
+    for (const int64_t id : surfaces[g].members) old_of[id] = g;
+  }
+  std::vector<detail::SurfacePiece> next(groups.size());
+  std::vector<uint8_t> taken(surfaces.size(), 0);
+  for (size_t g = 0; g < groups.size(); ++g) {
+    const std::vector<int32_t>& members = groups[g];
+    std::vector<int64_t> ids;
+    bool changed = false;
+    for (const int32_t m : members) ids.push_back(map[m].id), changed = changed || map[m].changed;
+    const auto found = old_of.find(ids.front());
+    const bool same_members =
+        found != old_of.end() && surfaces[found->second].members == ids && !taken[found->second];
+    if (same_members && !changed) {
+      next[g] = std::move(surfaces[found->second]);
+      taken[found->second] = 1;
+      st.kept_planes += static_cast<int64_t>(members.size());
+      continue;
+    }
+    detail::SurfaceRaster raster;
+    detail::surface_raster(map, masks, members, up, cell, climb, radius, raster);
+    if (same_members && surfaces[found->second].raster == raster) {
+      next[g] = std::move(surfaces[found->second]);
+      taken[found->second] = 1;
+      st.kept_planes += static_cast<int64_t>(members.size());
+      continue;
+    }
+    // Ids to keep: the shapes of every old surface that held one of its planes.
+    std::map<std::vector<int32_t>, int64_t> shapes;
+    for (const int64_t id : ids) {
+      const auto o = old_of.find(id);
+      if (o == old_of.end()) continue;
+      for (const auto& kv : surfaces[o->second].by_shape) shapes.insert(kv);
+    }
+    st.rebuilt_planes += static_cast<int64_t>(members.size());
+    st.rebuilt.insert(st.rebuilt.end(), ids.begin(), ids.end());
+    detail::polygonise_surface(map, members, raster, build, fusion, up, shapes, next_polygon_id,
+                               next[g], st);
+    next[g].raster = std::move(raster);
+  }
+  for (MapPlane& m : map) m.changed = false;
+  surfaces.swap(next);
   st.polygons_ms = detail::lap_ms(t0);
   // Assembly: the pieces side by side; their links, meshes and graphs renumbered.
   FusedNavMesh& f = fused;
@@ -337,8 +521,7 @@ const FusedNavMesh& MapFuser::Impl::update_navmesh() {
   g = SearchGraph{};
   f.polygon_ids.clear();
   f.polygon_plane.clear();
-  for (size_t m = 0; m < map.size(); ++m) {
-    const detail::PlanePiece& piece = pieces[m];
+  for (const detail::SurfacePiece& piece : surfaces) {
     const NavMesh& pm = piece.navmesh;
     const int32_t vbase = static_cast<int32_t>(nm.vertices.size());
     const int32_t pbase = static_cast<int32_t>(nm.polygons.size());
@@ -371,12 +554,14 @@ const FusedNavMesh& MapFuser::Impl::update_navmesh() {
     }
     for (const int32_t a : piece.graph.adjacency) g.adjacency.push_back(a + nbase);
     f.polygon_ids.insert(f.polygon_ids.end(), piece.ids.begin(), piece.ids.end());
-    f.polygon_plane.insert(f.polygon_plane.end(), pm.polygons.size(), map[m].id);
-    st.eroded_area += piece.eroded_area;
+    f.polygon_plane.insert(f.polygon_plane.end(), piece.planes.begin(), piece.planes.end());
+    st.eroded_area += static_cast<double>(piece.raster.eroded_cells) * cell * cell;
     st.dropped_pieces += piece.dropped_pieces;
     st.restored_rings += piece.restored_rings;
     st.failed_polygons += piece.failed_polygons;
+    st.steps += piece.steps;
   }
+  st.surfaces = static_cast<int64_t>(surfaces.size());
   st.polygons = static_cast<int64_t>(nm.polygons.size());
   st.graph_ms = detail::ms_since(t0);
   f.stats = st;
@@ -405,6 +590,8 @@ std::string fused_navmesh_json(const FusedNavMesh& fused, const BuildConfig& con
   nlohmann::ordered_json j;
   j["frames"] = frames;
   j["planes"] = s.planes;
+  j["surfaces"] = s.surfaces;
+  j["steps"] = s.steps;
   j["rebuilt_planes"] = s.rebuilt_planes;
   j["kept_planes"] = s.kept_planes;
   j["new_ids"] = s.new_ids;

@@ -1,8 +1,10 @@
-// Fusion, stage 1: a posed frame into the plane map. The frame's planes (cells, growth, pixel
-// labels of --method planes) are moved into the world, associated with map planes (normal,
+// Fusion, stage 1: a posed frame into the plane map. The frame's walkable planes (cells, growth,
+// pixel labels of --method planes) are moved into the world, associated with map planes (normal,
 // offset, extent), and their pixels update each map plane's occupancy grid: hits where they
 // land, misses where a reading lies beyond a cell the map believes in (the ray passed through
-// it), and obstacles where points lie within the agent's height above a walkable plane.
+// it). Every other point of the frame (walls, clutter, the frame's obstacle planes) is obstacle
+// evidence: where it lies within the agent's height above a walkable plane, it blocks that
+// plane's cell (the blocked grid: the gravity-aligned obstacle map of each walkable plane).
 #include <algorithm>
 #include <chrono>
 #include <climits>
@@ -154,7 +156,7 @@ const FusedNavMesh& MapFuser::update_navmesh() {
 }
 const FusedNavMesh& MapFuser::rebuild_navmesh() {
   for (MapPlane& m : impl_->map) m.changed = true;
-  for (detail::PlanePiece& p : impl_->pieces) p.mask.clear(), p.valid = false;
+  for (detail::SurfacePiece& p : impl_->surfaces) p.raster = detail::SurfaceRaster{};
   return impl_->update_navmesh();
 }
 const std::vector<MapPlane>& MapFuser::planes() const {
@@ -163,18 +165,26 @@ const std::vector<MapPlane>& MapFuser::planes() const {
 int64_t MapFuser::frames() const {
   return impl_->frame_count;
 }
+const Vec3d& MapFuser::up() const {
+  return impl_->up;
+}
+UpSource MapFuser::up_source() const {
+  return impl_->up_source;
+}
 
 size_t MapFuser::memory_bytes() const {
   size_t bytes = 0;
   for (const MapPlane& m : impl_->map) bytes += m.grid_bytes();
-  for (const detail::PlanePiece& p : impl_->pieces) {
-    bytes += p.mask.capacity() + p.navmesh.vertices.capacity() * sizeof(Vec3f) +
+  for (const detail::PlaneMask& m : impl_->masks) bytes += m.on.capacity();
+  for (const detail::SurfacePiece& p : impl_->surfaces) {
+    bytes += p.raster.label.capacity() * sizeof(int32_t) +
+             p.navmesh.vertices.capacity() * sizeof(Vec3f) +
              p.navmesh.polygons.capacity() * sizeof(NavPolygon) +
              (p.navmesh.polygon_vertices.capacity() + p.navmesh.polygon_neighbors.capacity()) *
                  sizeof(int32_t) +
              p.graph.nodes.capacity() * sizeof(GraphNode) +
              (p.graph.adjacency.capacity() + p.graph.offsets.capacity()) * sizeof(int32_t) +
-             p.ids.capacity() * sizeof(int64_t);
+             (p.ids.capacity() + p.planes.capacity()) * sizeof(int64_t);
   }
   return bytes;
 }
@@ -210,7 +220,7 @@ void MapFuser::Impl::merge_into(int32_t keep, int32_t gone) {
   a.last_frame = std::max(a.last_frame, b.last_frame);
   a.changed = true;
   map.erase(map.begin() + gone);
-  pieces.erase(pieces.begin() + gone);
+  if (static_cast<size_t>(gone) < masks.size()) masks.erase(masks.begin() + gone);
 }
 
 FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat4d& pose) {
@@ -277,10 +287,16 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
       ++st.small_planes;
       continue;
     }
-    const PlaneClass kind =
-        classes[f] == PlaneClass::kWalkable ? PlaneClass::kWalkable : PlaneClass::kObstacle;
+    // Only walkable surfaces are map planes. Walls, shelves and clutter are obstacle evidence
+    // (their points, within the agent's height above a walkable plane, block its cells; below)
+    // and nothing else: hundreds of small clutter planes would cost every frame and serve no one.
+    if (classes[f] != PlaneClass::kWalkable) {
+      ++st.obstacle_planes;
+      continue;
+    }
+    const PlaneClass kind = PlaneClass::kWalkable;
     Vec3d n = R * fr.plane.normal;
-    if (kind == PlaneClass::kWalkable && n.dot(up) < 0) n = -n;
+    if (n.dot(up) < 0) n = -n;
     const PointSums ws = detail::transform_sums(fr.sums, R, t);
     const Vec3d mean = ws.mean();
     matches.clear();
@@ -288,7 +304,7 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
       const MapPlane& mp = map[m];
       if (mp.kind != kind) continue;
       const double c = n.dot(mp.plane.normal);
-      if ((kind == PlaneClass::kWalkable ? c : std::abs(c)) < cos_assoc) continue;
+      if (c < cos_assoc) continue;
       if (std::abs(mp.plane.distance(mean)) > fusion.associate_distance) continue;
       // All of it, not only its mean: a tilted or bent piece does not drag the map plane.
       if (mean_squared_distance(ws, mp.plane) > max_ms) continue;
@@ -311,12 +327,13 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
       mp.id = next_plane_id++;
       mp.kind = kind;
       mp.plane = Plane{n, -n.dot(mean)};
-      mp.origin = mean;
-      mp.axis = kind == PlaneClass::kWalkable ? up : n;
+      // On the up axis: every walkable plane's grid lies on one ground lattice (cell (i, j) is
+      // the same column of the world in each), so surfaces compare planes cell by cell.
+      mp.origin = mean.dot(up) * up;
+      mp.axis = up;
       mp.ex = mp.axis.unitOrthogonal();
       mp.ey = mp.axis.cross(mp.ex);
       map.push_back(std::move(mp));
-      pieces.emplace_back();
       target = static_cast<int32_t>(map.size()) - 1;
       ++st.new_planes;
     } else {
@@ -481,8 +498,26 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
   // beyond it: the ray went through, the surface is not there (any more).
   const Eigen::Matrix3d Rt = R.transpose();
   const double disparity = build.planes.disparity_step;
+  float far = 0;  // the farthest reading of the frame [m]
+  for (const float zq : depth->depth) far = std::max(far, zq);
+  // The view within that depth is the pyramid of the camera centre and the image's four corners
+  // at `far`: its part on a plane lies, along the plane's axis, within their projections.
+  std::vector<Vec3d> view = {t};
+  for (const auto& [u, v] : {std::pair{0, 0}, {w, 0}, {0, h}, {w, h}}) {
+    view.push_back(R * (static_cast<double>(far) * pixel_ray(u, v, k)) + t);
+  }
   for (MapPlane& mp : map) {
     if (mp.seen_i1 < mp.seen_i0) continue;
+    int32_t vi0 = INT32_MAX, vj0 = INT32_MAX, vi1 = INT32_MIN, vj1 = INT32_MIN;
+    for (const Vec3d& q : view) {
+      int32_t i, j;
+      cell_of(mp, q, inv_cell, i, j);
+      vi0 = std::min(vi0, i - 1), vj0 = std::min(vj0, j - 1);
+      vi1 = std::max(vi1, i + 1), vj1 = std::max(vj1, j + 1);
+    }
+    const int32_t mi0 = std::max(mp.seen_i0, vi0), mi1 = std::min(mp.seen_i1, vi1);
+    const int32_t mj0 = std::max(mp.seen_j0, vj0), mj1 = std::min(mp.seen_j1, vj1);
+    if (mi1 < mi0 || mj1 < mj0) continue;
     // Out of view as a whole (its observed extent's corners all beyond one side of the image,
     // none near or behind the camera): nothing to test.
     {
@@ -511,9 +546,9 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
     if (dc < 0) nc = -nc, dc = -dc;
     const double rms =
         std::sqrt(std::max(0.0, mp.sums.n > 0 ? mean_squared_distance(mp.sums, mp.plane) : 0.0));
-    for (int32_t j = mp.seen_j0; j <= mp.seen_j1; ++j) {
+    for (int32_t j = mj0; j <= mj1; ++j) {
       const size_t row = static_cast<size_t>(j - mp.j0) * mp.cols;
-      for (int32_t i = mp.seen_i0; i <= mp.seen_i1; ++i) {
+      for (int32_t i = mi0; i <= mi1; ++i) {
         const size_t c = row + (i - mp.i0);
         if (mp.surface[c] <= 0 || mp.stamp[c] == frame_stamp) continue;
         const Vec3d p = pc + (i - mp.seen_i0) * pi + (j - mp.seen_j0) * pj;

@@ -73,6 +73,119 @@ std::vector<int64_t> walkable_cells(const NavMesh& m, const Vec3d& up_in, double
   return keys;
 }
 
+namespace {
+
+double angle_deg(const Vec3d& a, const Vec3d& b) {
+  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 /
+         3.14159265358979323846;
+}
+
+std::string vec_text(const Vec3d& v) {
+  char s[96];
+  std::snprintf(s, sizeof s, "(%.3f, %.3f, %.3f)", v.x(), v.y(), v.z());
+  return s;
+}
+
+// The up of a sequence from its first frames (at most kUpFrames that read and have a pose: the
+// dataset's, or with tracking only the first frame at its dataset pose or the identity): the
+// planes' estimates and the dataset's own gravity of the first frame that has one.
+constexpr int kUpFrames = 5;
+
+SequenceUp measure_sequence_up(const BuildConfig& build, const FuseSequenceConfig& sc,
+                               int64_t last) {
+  std::vector<Vec3d> planes;
+  std::optional<std::pair<Vec3d, UpSource>> measured;
+  int tried = 0;
+  for (int64_t f = sc.first; f <= last && tried < kUpFrames; f += sc.every) {
+    DatasetFrame frame;
+    try {
+      FrameSelector which;
+      which.index = f;
+      frame = load_dataset_frame(sc.input, which, sc.depth_scale, sc.encoding);
+    } catch (const Error&) {
+      continue;  // said when the frame is fused
+    }
+    std::optional<Mat4d> pose = frame.camera_to_world;
+    if (sc.track) pose = pose.value_or(Mat4d::Identity());
+    if (!pose) continue;
+    ++tried;
+    BuildConfig b = build;
+    if (!sc.intrinsics_given && frame.intrinsics) b.camera.intrinsics = *frame.intrinsics;
+    if (frame.depth.width != b.camera.intrinsics.width ||
+        frame.depth.height != b.camera.intrinsics.height) {
+      continue;  // said when the frame is fused
+    }
+    if (frame.up && !measured) {
+      // Fakenect's accelerometer is in the camera frame; a gravity file in the world.
+      const Vec3d up = frame.up_source == UpSource::kAccelerometer
+                           ? Vec3d(pose->block<3, 3>(0, 0) * *frame.up)
+                           : *frame.up;
+      measured = std::pair{up.normalized(), frame.up_source};
+    }
+    if (const auto e = estimate_world_up(frame.depth, b, *pose)) planes.push_back(*e);
+    if (sc.track) break;  // later poses are not known before tracking
+  }
+  return sequence_up(planes, measured);
+}
+
+}  // namespace
+
+std::string apply_dataset_up(const DatasetFrame& frame, BuildConfig& build) {
+  if (build.connect.up) return {};
+  if (frame.up) {
+    build.connect.up = frame.up;
+    build.connect.up_source = frame.up_source;
+    return {};
+  }
+  if (!frame.camera_to_world) return {};  // estimated in the camera frame by the build itself
+  BuildConfig b = build;
+  if (frame.intrinsics && !b.camera.intrinsics_from_user) b.camera.intrinsics = *frame.intrinsics;
+  if (frame.depth.width == b.camera.intrinsics.width &&
+      frame.depth.height == b.camera.intrinsics.height) {
+    if (const auto up = estimate_world_up(frame.depth, b, *frame.camera_to_world)) {
+      build.connect.up = *up;
+      build.connect.up_source = UpSource::kEstimated;
+      return {};
+    }
+  }
+  return "up: no plane faces up in this frame and the dataset has no gravity: world +Z taken "
+         "(give --up)";
+}
+
+SequenceUp sequence_up(const std::vector<Vec3d>& planes,
+                       const std::optional<std::pair<Vec3d, UpSource>>& measured) {
+  SequenceUp out;
+  std::optional<Vec3d> estimate;
+  if (!planes.empty()) {
+    Vec3d sum = Vec3d::Zero();
+    for (const Vec3d& p : planes) {
+      if (angle_deg(p, planes.front()) <= 15.0) sum += p.normalized();
+    }
+    estimate = sum.normalized();
+  }
+  if (measured) {
+    const Vec3d& g = measured->first;
+    if (estimate && angle_deg(g, *estimate) > 30.0) {
+      out.up = estimate;
+      out.source = UpSource::kEstimated;
+      char line[160];
+      std::snprintf(line, sizeof line, " is %.0f degrees from the planes' up ",
+                    angle_deg(g, *estimate));
+      out.note = std::string("the ") + up_source_name(measured->second) + "'s up " + vec_text(g) +
+                 line + vec_text(*estimate) + " (a floor below the camera): the planes' is taken";
+      return out;
+    }
+    out.up = g.normalized();
+    out.source = measured->second;
+    return out;
+  }
+  if (estimate) {
+    out.up = estimate;
+    out.source = UpSource::kEstimated;
+  }
+  return out;
+}
+
 FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig& fusion,
                                  const FuseSequenceConfig& sc) {
   require(sc.first >= 0, "--frames: the first frame must be >= 0");
@@ -100,10 +213,28 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
     }
   }
   require(count > 0, sc.input + ": no frame of the sequence could be read (" + first_error + ")");
-  require(sc.first < count, "--frames: the sequence has " + std::to_string(count) + " frames (0.." +
-                                std::to_string(count - 1) + ")");
+  if (sc.first >= count) {
+    const std::vector<int64_t> numbers = dataset_frame_numbers(sc.input);
+    std::string hint;
+    if (!numbers.empty() && numbers.front() != 0) {
+      hint = "; --frames counts positions, and this folder's frames are numbered " +
+             std::to_string(numbers.front()) + ".." + std::to_string(numbers.back());
+    }
+    throw Error("--frames: the sequence has " + std::to_string(count) + " frames (0.." +
+                std::to_string(count - 1) + ")" + hint);
+  }
   const int64_t last = sc.last < 0 || sc.last >= count ? count - 1 : sc.last;
   require(last >= sc.first, "--frames: the last frame is before the first");
+  {
+    const std::string gaps = numbering_gaps(dataset_frame_numbers(sc.input));
+    if (!gaps.empty()) out.remarks.push_back(gaps + " (skipped: --frames counts positions)");
+  }
+  // Up, measured before the first frame is fused (the map's grids are laid across it).
+  SequenceUp up;
+  if (!sc.up) {
+    up = measure_sequence_up(build, sc, last);
+    if (!up.note.empty()) out.remarks.push_back("up: " + up.note);
+  }
   int64_t since_update = 0;
   std::unique_ptr<FrameTracker> tracker;
   bool first_frame = true;
@@ -161,24 +292,13 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
     }
     const Mat4d& pose = *frame.camera_to_world;
     if (!fuser) {
-      std::optional<Vec3d> up = sc.up;
-      UpSource source = UpSource::kGiven;
-      if (!up && frame.up) {
-        // Fakenect's accelerometer is in the camera frame; the others' gravity in the world.
-        up = kind == DatasetKind::kFakenect ? Vec3d(pose.block<3, 3>(0, 0) * *frame.up) : *frame.up;
-        source = UpSource::kPose;
-      }
-      if (!up) {
-        up = estimate_world_up(frame.depth, build, pose);
-        source = UpSource::kEstimated;
-      }
-      if (!up) {
-        skip(f, "no up vector: no plane faces up in the first frame (give --up)");
+      if (!sc.up && !up.up) {
+        skip(f, "no up vector: no plane faces up in the first frames (give --up)");
         continue;
       }
-      out.up = up->normalized();
-      out.up_source = source;
-      fuser = std::make_unique<MapFuser>(build, fusion, out.up, source);
+      out.up = sc.up ? sc.up->normalized() : *up.up;
+      out.up_source = sc.up ? UpSource::kGiven : up.source;
+      fuser = std::make_unique<MapFuser>(build, fusion, out.up, out.up_source);
     }
     FrameFusionStats st;
     try {
@@ -249,6 +369,14 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
   return out;
 }
 
+std::optional<Vec3d> StreamFuser::up() const {
+  if (!map_) return std::nullopt;
+  return map_->up();
+}
+UpSource StreamFuser::up_source() const {
+  return map_ ? map_->up_source() : UpSource::kNone;
+}
+
 std::string trajectory_tum_text(const std::vector<Mat4d>& poses,
                                 const std::vector<int64_t>& times) {
   require(poses.size() == times.size(), "trajectory: one time per pose");
@@ -285,12 +413,19 @@ StreamFuser::Step StreamFuser::add(const DepthImage& depth, const std::optional<
   };
   auto t = detail::Clock::now();
   if (!map_) {
-    // The first frame's camera is the world; up from the accelerometer or the planes.
-    std::optional<Vec3d> up = build_.connect.up ? build_.connect.up : up_camera;
-    UpSource source = build_.connect.up ? UpSource::kGiven : UpSource::kPose;
+    // The first frame's camera is the world; up given, else the accelerometer checked against
+    // the planes, else the planes'.
+    std::optional<Vec3d> up = build_.connect.up;
+    UpSource source = UpSource::kGiven;
     if (!up) {
-      up = estimate_world_up(depth, build_, Mat4d::Identity());
-      source = UpSource::kEstimated;
+      std::vector<Vec3d> planes;
+      if (const auto e = estimate_world_up(depth, build_, Mat4d::Identity())) planes.push_back(*e);
+      std::optional<std::pair<Vec3d, UpSource>> measured;
+      if (up_camera) measured = std::pair{up_camera->normalized(), UpSource::kAccelerometer};
+      const SequenceUp s = sequence_up(planes, measured);
+      up = s.up;
+      source = s.source;
+      up_note_ = s.note;
     }
     if (!up) return skip("no up vector yet: no plane faces up (give --up)");
     BuildConfig b = build_;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 #include <vector>
 
 #include "depthnav/dataset.hpp"
@@ -221,18 +222,81 @@ Intrinsics camera_preset(const std::string& name) {
               "' (choose fr1, fr2, fr3, kinect, kinect-depth, 7scenes, nyu)");
 }
 
+namespace {
+
+// N of a file name "frame-N.depth.png" (N: 1 to 9 digits), else -1.
+int64_t frame_file_number(const std::string& name) {
+  constexpr std::string_view kPrefix = "frame-", kSuffix = ".depth.png";
+  if (name.size() <= kPrefix.size() + kSuffix.size() || name.rfind(kPrefix, 0) != 0 ||
+      name.compare(name.size() - kSuffix.size(), kSuffix.size(), kSuffix) != 0) {
+    return -1;
+  }
+  const std::string digits =
+      name.substr(kPrefix.size(), name.size() - kPrefix.size() - kSuffix.size());
+  if (digits.empty() || digits.size() > 9 ||
+      !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+    return -1;
+  }
+  return std::stoll(digits);
+}
+
+// The frame-N.depth.png files of a folder as (N, file name), by N.
+std::vector<std::pair<int64_t, std::string>> numbered_frames(const fs::path& d) {
+  std::vector<std::pair<int64_t, std::string>> out;
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(d, ec)) {
+    const std::string name = e.path().filename().string();
+    const int64_t n = frame_file_number(name);
+    if (n >= 0) out.emplace_back(n, name);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
 DatasetKind detect_dataset(const std::string& dir) {
   const fs::path d(dir);
   require(fs::is_directory(d), dir + ": not a folder");
   if (fs::exists(d / "depth.txt")) return DatasetKind::kTum;
   if (fs::exists(d / "INDEX.txt")) return DatasetKind::kFakenect;
-  if (fs::exists(d / "frame-000000.depth.png")) {
+  if (!numbered_frames(d).empty()) {
     return fs::exists(d / "camera-intrinsics.txt") ? DatasetKind::k3DMatch
                                                    : DatasetKind::kSevenScenes;
   }
   throw Error(dir +
               ": not a dataset folder (expected a TUM depth.txt, a fakenect INDEX.txt or "
-              "7-Scenes / 3DMatch frame-000000.depth.png)");
+              "7-Scenes / 3DMatch frame-NNNNNN.depth.png files)");
+}
+
+std::vector<int64_t> dataset_frame_numbers(const std::string& dir) {
+  const DatasetKind kind = detect_dataset(dir);
+  std::vector<int64_t> out;
+  if (kind == DatasetKind::kSevenScenes || kind == DatasetKind::k3DMatch) {
+    for (const auto& [n, name] : numbered_frames(dir)) out.push_back(n);
+    return out;
+  }
+  const int64_t count = load_dataset_frame(dir, FrameSelector{}).frame_count;
+  for (int64_t i = 0; i < count; ++i) out.push_back(i);
+  return out;
+}
+
+std::string numbering_gaps(const std::vector<int64_t>& numbers) {
+  std::vector<std::string> gaps;
+  for (size_t i = 1; i < numbers.size(); ++i) {
+    const int64_t a = numbers[i - 1] + 1, b = numbers[i] - 1;
+    if (b < a) continue;
+    gaps.push_back(a == b ? std::to_string(a) : std::to_string(a) + ".." + std::to_string(b));
+  }
+  if (gaps.empty()) return {};
+  std::string out =
+      gaps.size() == 1 && gaps[0].find("..") == std::string::npos ? "frame " : "frames ";
+  for (size_t i = 0; i < gaps.size(); ++i) {
+    if (i > 0) out += i + 1 == gaps.size() ? " and " : ", ";
+    out += gaps[i];
+  }
+  return out + (gaps.size() == 1 && gaps[0].find("..") == std::string::npos ? " is" : " are") +
+         " missing from the numbering";
 }
 
 DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& which,
@@ -264,23 +328,26 @@ DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& whi
       }
     }
   } else if (out.kind == DatasetKind::kSevenScenes || out.kind == DatasetKind::k3DMatch) {
-    int64_t count = 0;
-    char name[64];
-    for (;; ++count) {
-      std::snprintf(name, sizeof name, "frame-%06lld.depth.png", static_cast<long long>(count));
-      if (!fs::exists(d / name)) break;
-    }
-    std::vector<double> frames(count);
-    for (int64_t k = 0; k < count; ++k) frames[k] = static_cast<double>(k);
+    const std::vector<std::pair<int64_t, std::string>> files = numbered_frames(d);
+    std::vector<double> frames(files.size());
+    for (size_t k = 0; k < files.size(); ++k) frames[k] = static_cast<double>(files[k].first);
     require(!which.timestamp,
             "--timestamp: 7-Scenes and 3DMatch frames have no timestamps; use "
             "--frame");
+    if (which.index && !files.empty() && files.front().first != 0 &&
+        (*which.index < 0 || *which.index >= static_cast<int64_t>(files.size()))) {
+      throw Error("--frame: " + std::to_string(*which.index) +
+                  " is out of range: it counts positions 0.." + std::to_string(files.size() - 1) +
+                  " in " + dir + ", whose frames are numbered " +
+                  std::to_string(files.front().first) + ".." + std::to_string(files.back().first));
+    }
     const size_t i = pick(which, frames, dir);
     out.index = static_cast<int64_t>(i);
-    out.frame_count = count;
-    out.timestamp = static_cast<double>(i);
-    std::snprintf(name, sizeof name, "frame-%06lld", static_cast<long long>(i));
-    out.depth_file = (d / (std::string(name) + ".depth.png")).string();
+    out.number = files[i].first;
+    out.frame_count = static_cast<int64_t>(files.size());
+    out.timestamp = static_cast<double>(out.number);
+    const std::string name = files[i].second.substr(0, files[i].second.size() - 10);  // .depth.png
+    out.depth_file = (d / files[i].second).string();
     out.depth_scale = depth_scale > 0 ? depth_scale : 1000.0;
     out.depth = load_depth_image(out.depth_file, out.depth_scale, encoding);
     if (encoding == DepthEncoding::kNyu) {
@@ -303,13 +370,13 @@ DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& whi
       std::ifstream in(g);
       Vec3d gravity;
       in >> gravity.x() >> gravity.y() >> gravity.z();
-      require(!in.fail() && gravity.norm() > 1e-6, g.string() + ": not a 3-vector");
+      require(!in.fail() && gravity.allFinite() && gravity.norm() > 1e-6,
+              g.string() + ": not a 3-vector");
       out.up = -gravity.normalized();
-    } else if (out.camera_to_world) {
-      // The world is the first camera's frame (KinectFusion), y down.
-      out.up = -Vec3d::UnitY();
-      out.note = "no gravity-direction.txt: up taken as the first camera's -y";
+      out.up_source = UpSource::kGravityFile;
     }
+    // No gravity file: no up. The world of the poses is whatever the recording chose (often
+    // not the first camera's frame), so no axis of it is taken as up; it is measured.
   } else {
     // fakenect: INDEX.txt lists d-, r- and a- files in recording order.
     std::ifstream in(d / "INDEX.txt");
@@ -366,7 +433,11 @@ DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& whi
       const Vec3d up(a[0], -a[1], -a[2]);
       require(up.norm() > 100, (d / accel).string() + ": accelerometer reads no gravity");
       out.up = up.normalized();
+      out.up_source = UpSource::kAccelerometer;
     }
+  }
+  if (out.kind != DatasetKind::kSevenScenes && out.kind != DatasetKind::k3DMatch) {
+    out.number = out.index;
   }
   return out;
 }

@@ -15,6 +15,10 @@ const char* up_source_name(UpSource source) {
       return "pose";
     case UpSource::kEstimated:
       return "estimated";
+    case UpSource::kGravityFile:
+      return "gravity file";
+    case UpSource::kAccelerometer:
+      return "accelerometer";
     default:
       return "none";
   }

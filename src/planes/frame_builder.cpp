@@ -90,7 +90,7 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
   std::optional<Vec3d> up_camera;
   if (config.connect.up) {
     up_camera = (to_camera * config.connect.up->normalized()).normalized();
-    r.up_source = UpSource::kGiven;
+    r.up_source = config.connect.up_source;
     r.up_confidence = 1;
   } else if (pose) {
     up_camera = (to_camera * Vec3d::UnitZ()).normalized();

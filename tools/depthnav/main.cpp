@@ -520,6 +520,8 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
     dn::require(!(which.index && which.timestamp), "--frame and --timestamp: give one of them");
     dn::DatasetFrame f =
         dn::load_dataset_frame(a.input, which, a.depth_scale_given ? a.depth_scale : 0, encoding);
+    if (!a.up.empty()) c.connect.up = parse_vec3(a.up, "--up");
+    const std::string up_note = dn::apply_dataset_up(f, c);  // unless --up is given
     depth = std::move(f.depth);
     in = dn::InputInfo(a.input, dn::dataset_kind_name(f.kind), f.depth_scale);
     in.depth_encoding = f.encoding;
@@ -527,9 +529,9 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
     in.frame = f.index;
     in.timestamp = f.timestamp;
     if (f.camera_to_world) c.camera.camera_to_world = f.camera_to_world;
-    if (f.up) c.connect.up = f.up;
     if (f.intrinsics) c.camera.intrinsics = *f.intrinsics, c.camera.intrinsics_from_user = true;
     note = f.note;
+    if (!up_note.empty()) note += (note.empty() ? "" : "; ") + up_note;
     if (!a.quiet) {
       std::printf("%s: %s frame %lld of %lld (%s, t = %.6f)%s%s\n", a.input.c_str(),
                   dn::dataset_kind_name(f.kind), static_cast<long long>(f.index),
@@ -951,6 +953,9 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
     throw dn::Error(a.input + ": " + what);
   }
   const double total_ms = ms_since(t0);
+  for (const std::string& remark : r.remarks) {
+    std::fprintf(stderr, "depthnav: note: %s\n", remark.c_str());
+  }
   // Outputs, all or nothing.
   dn::BuildResult& res = r.fused.result;
   dn::InputInfo in = r.input;
