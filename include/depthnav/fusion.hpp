@@ -17,6 +17,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "depthnav/config.hpp"
@@ -74,13 +75,18 @@ struct MapPlane {
   std::vector<uint32_t> stamp;        // per cell: last frame (+1) that hit it (once per frame)
   std::vector<uint32_t> block_stamp;  // per cell: last frame (+1) that saw an obstacle above it
   int32_t seen_i0 = 0, seen_j0 = 0, seen_i1 = -1, seen_j1 = -1;  // observed extent (inclusive)
-  int64_t frames = 0;                                            // frames that saw it
-  int64_t last_frame = -1;                                       // the last of them
-  bool changed = true;  // evidence changed since the last navmesh update
+  // Blocks of kFootprintBlock x kFootprintBlock cells that a hit ever landed in, as keys
+  // (bi << 32 | bj): where points may lie above the plane (the clearance's lookup).
+  static constexpr int32_t kFootprintBlock = 5;
+  std::unordered_set<int64_t> footprint;
+  int64_t frames = 0;       // frames that saw it
+  int64_t last_frame = -1;  // the last of them
+  bool changed = true;      // evidence changed since the last navmesh update
 
   size_t grid_bytes() const {  // held by its grids
     return (surface.capacity() + blocked.capacity()) * sizeof(float) +
-           (stamp.capacity() + block_stamp.capacity()) * sizeof(uint32_t);
+           (stamp.capacity() + block_stamp.capacity()) * sizeof(uint32_t) +
+           footprint.size() * 2 * sizeof(int64_t);
   }
 };
 

@@ -101,9 +101,14 @@ struct MapFuser::Impl {
   PlaneSet frame_planes;
   std::vector<PlaneClass> classes;
   LabelImage labels;
-  std::vector<int32_t> assoc;                        // frame plane -> map plane index, -1: none
-  std::vector<std::vector<int32_t>> plane_cells;     // frame plane -> its cells
-  std::vector<std::vector<int32_t>> clearance_bins;  // walkable planes per 0.5 m ground bin
+  std::vector<int32_t> assoc;                     // frame plane -> map plane index, -1: none
+  std::vector<std::vector<int32_t>> plane_cells;  // frame plane -> its cells
+  // A walkable plane in a 0.5 m ground bin, with its lowest and highest height over it [m].
+  struct ClearanceCandidate {
+    float lowest, highest;
+    int32_t plane;
+  };
+  std::vector<std::vector<ClearanceCandidate>> clearance_bins;  // per 0.5 m ground bin
   // The map.
   std::vector<MapPlane> map;
   std::vector<detail::SurfacePiece> surfaces;  // of the last navmesh update
@@ -117,6 +122,10 @@ struct MapFuser::Impl {
   FrameFusionStats integrate(const DepthImage& depth, const Mat4d& pose);
   const FusedNavMesh& update_navmesh();
   void merge_into(int32_t keep, int32_t gone);
+  // Obstacle evidence: the frame's points (depth z, at twice the pixel stride) within the
+  // agent's height above a walkable plane, other than that plane's own, block its cell.
+  void block_above_walkable(const float* z, const Mat4d& pose, uint32_t frame_stamp,
+                            FrameFusionStats& st);
 };
 
 }  // namespace depthnav

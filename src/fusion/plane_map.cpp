@@ -9,6 +9,7 @@
 #include <chrono>
 #include <climits>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "depthnav/error.hpp"
@@ -97,6 +98,14 @@ namespace {
 // The centre of cell (i, j) of `m`, on its current plane.
 inline Vec3d cell_centre(const MapPlane& m, int32_t i, int32_t j, double cell) {
   return detail::lift_to_plane(m, (i + 0.5) * cell, (j + 0.5) * cell);
+}
+
+// The footprint block of cell (i, j).
+inline int64_t footprint_key(int32_t i, int32_t j) {
+  constexpr int32_t b = MapPlane::kFootprintBlock;
+  const int64_t bi = i >= 0 ? i / b : -((-i + b - 1) / b);
+  const int64_t bj = j >= 0 ? j / b : -((-j + b - 1) / b);
+  return (bi << 32) | static_cast<int64_t>(static_cast<uint32_t>(bj));
 }
 
 void note_seen(MapPlane& m, int32_t i, int32_t j) {
@@ -207,6 +216,16 @@ void MapFuser::Impl::merge_into(int32_t keep, int32_t gone) {
       a.stamp[q] = std::max(a.stamp[q], b.stamp[k]);
       a.block_stamp[q] = std::max(a.block_stamp[q], b.block_stamp[k]);
       if (b.surface[k] > 0) note_seen(a, i, j);
+    }
+  }
+  for (const int64_t key : b.footprint) {
+    // b's blocks in a's grid: the same ground lattice, a's frame origin aside.
+    const int32_t bi = static_cast<int32_t>(key >> 32), bj = static_cast<int32_t>(key);
+    constexpr int32_t kb = MapPlane::kFootprintBlock;
+    int32_t i, j;
+    cell_of(a, cell_centre(b, bi * kb, bj * kb, cell), inv, i, j);
+    for (int32_t dj = 0; dj < kb; dj += kb - 1) {
+      for (int32_t di = 0; di < kb; di += kb - 1) a.footprint.insert(footprint_key(i + di, j + dj));
     }
   }
   a.sums.add(b.sums);
@@ -414,85 +433,14 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
         if ((b > 0) != (mp.blocked[c] > 0)) mp.changed = true;
       }
       note_seen(mp, i, j);
+      mp.footprint.insert(footprint_key(i, j));
       ++st.hit_cells;
     }
   }
 
   // Obstacles above walkable planes (clearance for agent_height): every other point of the frame
   // between max(step_height, 5 cm) and agent_height above one of them, at twice the stride.
-  if (clearance) {
-    const double low = std::max(build.connect.step_height, 0.05);
-    const double top = build.connect.agent_height;
-    // Walkable planes share one ground frame (ex, ey across up): bins of 0.5 m over it list the
-    // planes whose observed extent reaches into them, so that a point meets only those.
-    const Vec3d gx = up.unitOrthogonal(), gy = up.cross(gx);
-    constexpr double kBin = 0.5;
-    int64_t bx0 = INT64_MAX, by0 = INT64_MAX, bx1 = INT64_MIN, by1 = INT64_MIN;
-    struct Box {
-      int32_t plane;
-      int64_t x0, y0, x1, y1;
-    };
-    std::vector<Box> boxes;
-    for (int32_t m = 0; m < static_cast<int32_t>(map.size()); ++m) {
-      const MapPlane& mp = map[m];
-      if (mp.kind != PlaneClass::kWalkable || mp.cols == 0 || mp.seen_i1 < mp.seen_i0) continue;
-      const double ox = mp.origin.dot(gx), oy = mp.origin.dot(gy);
-      Box b{m, static_cast<int64_t>(std::floor((ox + mp.seen_i0 * cell) / kBin)),
-            static_cast<int64_t>(std::floor((oy + mp.seen_j0 * cell) / kBin)),
-            static_cast<int64_t>(std::floor((ox + (mp.seen_i1 + 1) * cell) / kBin)),
-            static_cast<int64_t>(std::floor((oy + (mp.seen_j1 + 1) * cell) / kBin))};
-      bx0 = std::min(bx0, b.x0), by0 = std::min(by0, b.y0);
-      bx1 = std::max(bx1, b.x1), by1 = std::max(by1, b.y1);
-      boxes.push_back(b);
-    }
-    const int64_t nbx = boxes.empty() ? 0 : bx1 - bx0 + 1, nby = boxes.empty() ? 0 : by1 - by0 + 1;
-    const bool binned = nbx * nby <= (1 << 22);
-    std::vector<std::vector<int32_t>>& bins = clearance_bins;  // kept: no allocation per frame
-    if (binned && bins.size() < static_cast<size_t>(nbx * nby)) bins.resize(nbx * nby);
-    for (auto& bin : bins) bin.clear();
-    if (binned) {
-      for (const Box& b : boxes) {
-        for (int64_t y = b.y0; y <= b.y1; ++y) {
-          for (int64_t x = b.x0; x <= b.x1; ++x) {
-            bins[static_cast<size_t>((y - by0) * nbx + (x - bx0))].push_back(b.plane);
-          }
-        }
-      }
-    }
-    std::vector<int32_t> all;
-    for (const Box& b : boxes) all.push_back(b.plane);
-    for (int v = 0; v < h; v += 2 * stride) {
-      for (int u = 0; u < w; u += 2 * stride) {
-        const size_t q = static_cast<size_t>(v) * w + u;
-        if (z[q] <= 0) continue;
-        const int32_t own = label[q] >= 0 ? assoc[label[q]] : -1;
-        const Vec3d p = R * (static_cast<double>(z[q]) * pixel_ray(u, v, k)) + t;
-        const std::vector<int32_t>* near = &all;
-        if (binned) {
-          const int64_t x = static_cast<int64_t>(std::floor(p.dot(gx) / kBin)) - bx0;
-          const int64_t y = static_cast<int64_t>(std::floor(p.dot(gy) / kBin)) - by0;
-          if (x < 0 || y < 0 || x >= nbx || y >= nby) continue;
-          near = &bins[static_cast<size_t>(y * nbx + x)];
-        }
-        for (const int32_t m : *near) {
-          if (m == own) continue;
-          MapPlane& mp = map[m];
-          const double above = mp.plane.distance(p);
-          if (above <= low || above >= top) continue;
-          int32_t i, j;
-          cell_of(mp, p, inv_cell, i, j);
-          if (i < mp.i0 || j < mp.j0 || i >= mp.i0 + mp.cols || j >= mp.j0 + mp.rows) continue;
-          const size_t c = static_cast<size_t>(j - mp.j0) * mp.cols + (i - mp.i0);
-          if (mp.block_stamp[c] == frame_stamp) continue;
-          mp.block_stamp[c] = frame_stamp;
-          const float b = mp.blocked[c];
-          mp.blocked[c] = std::min(b + hit, hi);
-          if ((b > 0) != (mp.blocked[c] > 0)) mp.changed = true;
-          ++st.blocked_cells;
-        }
-      }
-    }
-  }
+  if (clearance) block_above_walkable(depth->depth.data(), pose, frame_stamp, st);
 
   // Misses: a cell believed present, in view and not hit this frame, whose pixel reads well
   // beyond it: the ray went through, the surface is not there (any more).
@@ -579,6 +527,90 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
   st.integrate_ms = detail::ms_since(t0);
   for (const MapPlane& m : map) st.map_bytes += m.grid_bytes();
   return st;
+}
+
+void MapFuser::Impl::block_above_walkable(const float* z, const Mat4d& pose, uint32_t frame_stamp,
+                                          FrameFusionStats& st) {
+  const Intrinsics& k = build.camera.intrinsics;
+  const Eigen::Matrix3d R = pose.block<3, 3>(0, 0);
+  const Vec3d t = pose.block<3, 1>(0, 3);
+  const double cell = fusion.grid_cell, inv_cell = 1.0 / cell;
+  const float hit = static_cast<float>(fusion.hit), hi = static_cast<float>(fusion.clamp_max);
+  const int stride = 2 * fusion.pixel_stride, w = k.width, h = k.height;
+  const double low = std::max(build.connect.step_height, 0.05);
+  const double top = build.connect.agent_height;
+  // Along a plane's normal a height above it is at least cos(slope) of the height along up.
+  const double top_up =
+      top / std::max(0.2, std::cos(build.connect.max_slope * 3.14159265358979 / 180));
+  // Walkable planes share one ground lattice (ex, ey across up): bins of kFootprintBlock cells
+  // over the frame's view list the planes that were ever hit in them, with their lowest and
+  // highest height over the bin, so that a point meets only the few it may lie above.
+  const Vec3d gx = up.unitOrthogonal(), gy = up.cross(gx);
+  constexpr int32_t kb = MapPlane::kFootprintBlock;
+  const double bin = kb * cell;
+  // The view's ground bounds: within those of the camera centre and the image's corners at the
+  // frame's farthest reading (the view pyramid, projected along up).
+  float far = 0;
+  for (int i = 0; i < w * h; ++i) far = std::max(far, z[i]);
+  double vx0 = INFINITY, vy0 = INFINITY, vx1 = -INFINITY, vy1 = -INFINITY;
+  for (const Vec3d& q :
+       {t, Vec3d(R * (far * pixel_ray(0, 0, k)) + t), Vec3d(R * (far * pixel_ray(w, 0, k)) + t),
+        Vec3d(R * (far * pixel_ray(0, h, k)) + t), Vec3d(R * (far * pixel_ray(w, h, k)) + t)}) {
+    vx0 = std::min(vx0, q.dot(gx)), vx1 = std::max(vx1, q.dot(gx));
+    vy0 = std::min(vy0, q.dot(gy)), vy1 = std::max(vy1, q.dot(gy));
+  }
+  const int64_t bx0 = static_cast<int64_t>(std::floor(vx0 / bin));
+  const int64_t by0 = static_cast<int64_t>(std::floor(vy0 / bin));
+  const int64_t nbx = static_cast<int64_t>(std::floor(vx1 / bin)) - bx0 + 1;
+  const int64_t nby = static_cast<int64_t>(std::floor(vy1 / bin)) - by0 + 1;
+  if (nbx * nby > (int64_t{1} << 22)) return;  // a view beyond 40,000 m^2: not a room
+  std::vector<std::vector<ClearanceCandidate>>& bins = clearance_bins;  // kept between frames
+  if (bins.size() < static_cast<size_t>(nbx * nby)) bins.resize(nbx * nby);
+  for (auto& b : bins) b.clear();
+  for (int32_t m = 0; m < static_cast<int32_t>(map.size()); ++m) {
+    const MapPlane& mp = map[m];
+    for (const int64_t key : mp.footprint) {
+      const int64_t x = (key >> 32) - bx0, y = static_cast<int32_t>(key) - by0;
+      if (x < 0 || y < 0 || x >= nbx || y >= nby) continue;
+      // A plane's height is linear over the ground: its extremes are at the bin's corners.
+      float lo_h = INFINITY, hi_h = -INFINITY;
+      for (const auto& [cx, cy] : {std::pair{x, y}, {x + 1, y}, {x, y + 1}, {x + 1, y + 1}}) {
+        const double hc = detail::lift_to_plane(mp, (cx + bx0) * bin, (cy + by0) * bin).dot(up);
+        lo_h = std::min(lo_h, static_cast<float>(hc));
+        hi_h = std::max(hi_h, static_cast<float>(hc));
+      }
+      bins[static_cast<size_t>(y * nbx + x)].push_back({lo_h, hi_h, m});
+    }
+  }
+  const int32_t* label = labels.label.data();
+  for (int v = 0; v < h; v += stride) {
+    for (int u = 0; u < w; u += stride) {
+      const size_t q = static_cast<size_t>(v) * w + u;
+      if (z[q] <= 0) continue;
+      const Vec3d p = R * (static_cast<double>(z[q]) * pixel_ray(u, v, k)) + t;
+      const int64_t x = static_cast<int64_t>(std::floor(p.dot(gx) / bin)) - bx0;
+      const int64_t y = static_cast<int64_t>(std::floor(p.dot(gy) / bin)) - by0;
+      if (x < 0 || y < 0 || x >= nbx || y >= nby) continue;
+      const float hp = static_cast<float>(p.dot(up));
+      const int32_t own = label[q] >= 0 ? assoc[label[q]] : -1;
+      for (const ClearanceCandidate& c : bins[static_cast<size_t>(y * nbx + x)]) {
+        if (!(hp - c.lowest > low && hp - c.highest < top_up) || c.plane == own) continue;
+        MapPlane& mp = map[c.plane];
+        const double above = mp.plane.distance(p);
+        if (above <= low || above >= top) continue;
+        int32_t i, j;
+        cell_of(mp, p, inv_cell, i, j);
+        if (i < mp.i0 || j < mp.j0 || i >= mp.i0 + mp.cols || j >= mp.j0 + mp.rows) continue;
+        const size_t cc = static_cast<size_t>(j - mp.j0) * mp.cols + (i - mp.i0);
+        if (mp.block_stamp[cc] == frame_stamp) continue;
+        mp.block_stamp[cc] = frame_stamp;
+        const float b = mp.blocked[cc];
+        mp.blocked[cc] = std::min(b + hit, hi);
+        if ((b > 0) != (mp.blocked[cc] > 0)) mp.changed = true;
+        ++st.blocked_cells;
+      }
+    }
+  }
 }
 
 std::optional<Vec3d> estimate_world_up(const DepthImage& depth, const BuildConfig& build,
