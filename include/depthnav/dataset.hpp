@@ -69,6 +69,26 @@ DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& whi
 // 582.69103, 313.04476, 238.44390).
 Intrinsics camera_preset(const std::string& name);
 
+// The camera as a user names it: the CLI's --intrinsics, --camera and --fx/--fy/--cx/--cy.
+struct CameraChoice {
+  std::string intrinsics_file;           // intrinsics JSON, or a 3x3 K text (at the frame's size)
+  std::string preset;                    // a camera_preset name
+  std::optional<double> fx, fy, cx, cy;  // [px] each replaces one value of the base
+  bool any_value() const { return fx || fy || cx || cy; }
+  bool given() const { return !intrinsics_file.empty() || !preset.empty() || any_value(); }
+};
+
+// The camera of a width x height frame, by the one rule of build, fuse, live and bench --input.
+// The base is the file, else the preset, else the source's own intrinsics (camera.intrinsics
+// when camera.intrinsics_from_user is already set: a dataset's, a cloud's grid, a live Kinect's),
+// else, when only single values are given, the Kinect v1 defaults (Intrinsics{}) at the frame's
+// size; then fx, fy, cx, cy on top. With nothing given and nothing of the source's, the Kinect v1
+// defaults stay (intrinsics_from_user false) and the frame must be 640x480. Throws Error,
+// naming `input` and the base, when the result is not for width x height, and naming the option
+// (--fx ...) for a value that is not finite (focal lengths: not > 0).
+void resolve_camera(CameraConfig& camera, const CameraChoice& choice, int width, int height,
+                    const std::string& input);
+
 // Raw 11-bit Kinect disparity to metres (0 for no reading).
 float kinect_disparity_to_metres(uint16_t raw);
 

@@ -168,32 +168,12 @@ Input user_input(const BenchConfig& b) {
     in.depth = load_depth_image(b.input, b.input_depth_scale > 0 ? b.input_depth_scale : 1000.0,
                                 b.input_depth_encoding);
   }
-  const bool flags = b.input_fx || b.input_fy || b.input_cx || b.input_cy;
-  if (b.input_intrinsics) {
-    cam.intrinsics = *b.input_intrinsics;
-  } else if (!b.input_intrinsics_file.empty()) {
-    cam.intrinsics = load_intrinsics(b.input_intrinsics_file, in.depth.width, in.depth.height);
-  } else if (flags && !cam.intrinsics_from_user) {
-    cam.intrinsics.width = in.depth.width;
-    cam.intrinsics.height = in.depth.height;
-  }
-  cam.intrinsics_from_user =
-      cam.intrinsics_from_user || b.input_intrinsics || !b.input_intrinsics_file.empty() || flags;
-  if (b.input_fx) cam.intrinsics.fx = *b.input_fx;
-  if (b.input_fy) cam.intrinsics.fy = *b.input_fy;
-  if (b.input_cx) cam.intrinsics.cx = *b.input_cx;
-  if (b.input_cy) cam.intrinsics.cy = *b.input_cy;
-  if (!cam.intrinsics_from_user) {
-    require(in.depth.width == 640 && in.depth.height == 480,
-            b.input + ": image is " + std::to_string(in.depth.width) + "x" +
-                std::to_string(in.depth.height) +
-                " but the default Kinect v1 intrinsics are for 640x480; pass --intrinsics or "
-                "--fx/--fy/--cx/--cy");
-  }
-  require(cam.intrinsics.width == in.depth.width && cam.intrinsics.height == in.depth.height,
-          b.input + ": image is " + std::to_string(in.depth.width) + "x" +
-              std::to_string(in.depth.height) + " but the intrinsics are for " +
-              std::to_string(cam.intrinsics.width) + "x" + std::to_string(cam.intrinsics.height));
+  // An Intrinsics given in the config takes the dataset's place; then build's rule.
+  if (b.input_intrinsics) cam.intrinsics = *b.input_intrinsics, cam.intrinsics_from_user = true;
+  CameraChoice choice;
+  choice.intrinsics_file = b.input_intrinsics_file;
+  choice.fx = b.input_fx, choice.fy = b.input_fy, choice.cx = b.input_cx, choice.cy = b.input_cy;
+  resolve_camera(cam, choice, in.depth.width, in.depth.height, b.input);
   if (b.input_pose) cam.camera_to_world = b.input_pose;
   if (b.input_up) in.config.connect.up = b.input_up;
   validate(in.config);

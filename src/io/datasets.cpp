@@ -221,6 +221,45 @@ Intrinsics camera_preset(const std::string& name) {
               "' (choose fr1, fr2, fr3, kinect, kinect-depth, 7scenes, nyu)");
 }
 
+void resolve_camera(CameraConfig& camera, const CameraChoice& choice, int width, int height,
+                    const std::string& input) {
+  auto check = [](const std::optional<double>& v, const char* option, bool positive) {
+    require(!v || (std::isfinite(*v) && (!positive || *v > 0)),
+            std::string(option) + (positive ? ": must be finite and > 0" : ": must be finite"));
+  };
+  check(choice.fx, "--fx", true);
+  check(choice.fy, "--fy", true);
+  check(choice.cx, "--cx", false);
+  check(choice.cy, "--cy", false);
+  const std::string size = std::to_string(width) + "x" + std::to_string(height);
+  std::string base = "the input's own intrinsics";
+  if (!choice.intrinsics_file.empty()) {
+    camera.intrinsics = load_intrinsics(choice.intrinsics_file, width, height);
+    base = choice.intrinsics_file;
+  } else if (!choice.preset.empty()) {
+    camera.intrinsics = camera_preset(choice.preset);
+    base = "--camera " + choice.preset;
+  } else if (!camera.intrinsics_from_user && choice.any_value()) {
+    camera.intrinsics = Intrinsics{};
+    camera.intrinsics.width = width;
+    camera.intrinsics.height = height;
+  } else if (!camera.intrinsics_from_user) {
+    require(width == 640 && height == 480,
+            input + ": image is " + size +
+                " but the default Kinect v1 intrinsics are for 640x480; pass --intrinsics or "
+                "--fx/--fy/--cx/--cy");
+  }
+  camera.intrinsics_from_user = camera.intrinsics_from_user || choice.given();
+  Intrinsics& k = camera.intrinsics;
+  if (choice.fx) k.fx = *choice.fx;
+  if (choice.fy) k.fy = *choice.fy;
+  if (choice.cx) k.cx = *choice.cx;
+  if (choice.cy) k.cy = *choice.cy;
+  require(k.width == width && k.height == height, input + ": image is " + size + " but " + base +
+                                                      " is for " + std::to_string(k.width) + "x" +
+                                                      std::to_string(k.height));
+}
+
 DatasetKind detect_dataset(const std::string& dir) {
   const fs::path d(dir);
   require(fs::is_directory(d), dir + ": not a folder");

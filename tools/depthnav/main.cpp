@@ -269,41 +269,18 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
   cmd->add_flag("-q,--quiet", a.quiet, "print nothing on success");
 }
 
+dn::CameraChoice camera_choice(const BuildArgs& a) {
+  dn::CameraChoice k;
+  k.intrinsics_file = a.intrinsics;
+  k.preset = a.camera;
+  k.fx = a.fx, k.fy = a.fy, k.cx = a.cx, k.cy = a.cy;
+  return k;
+}
+
 // Turns the parsed flags into the library's config (intrinsics, pose, up, rule).
 void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int image_h) {
   dn::CameraConfig& cam = c.camera;
-  const bool flags = a.fx.has_value() || a.fy.has_value() || a.cx.has_value() || a.cy.has_value();
-  // The base (a file, a preset, the dataset's own, or the Kinect defaults at the image's size
-  // when only --fx/--fy/--cx/--cy are given), then each of those flags on top of it.
-  std::string source = "the dataset's intrinsics";
-  if (!a.intrinsics.empty()) {
-    cam.intrinsics = dn::load_intrinsics(a.intrinsics, image_w, image_h);
-    cam.intrinsics_from_user = true;
-    source = a.intrinsics;
-  } else if (!a.camera.empty()) {
-    cam.intrinsics = dn::camera_preset(a.camera);
-    cam.intrinsics_from_user = true;
-    source = "--camera " + a.camera;
-  } else if (flags && !cam.intrinsics_from_user) {
-    cam.intrinsics.width = image_w;
-    cam.intrinsics.height = image_h;
-    cam.intrinsics_from_user = true;
-  } else if (!cam.intrinsics_from_user) {  // (a dataset may have set its own)
-    dn::require(image_w == 640 && image_h == 480,
-                a.input + ": image is " + std::to_string(image_w) + "x" + std::to_string(image_h) +
-                    " but the default Kinect v1 intrinsics are for 640x480; pass --intrinsics or "
-                    "--fx/--fy/--cx/--cy");
-  }
-  if (a.fx) cam.intrinsics.fx = *a.fx;
-  if (a.fy) cam.intrinsics.fy = *a.fy;
-  if (a.cx) cam.intrinsics.cx = *a.cx;
-  if (a.cy) cam.intrinsics.cy = *a.cy;
-  if (cam.intrinsics.width != image_w || cam.intrinsics.height != image_h) {
-    throw dn::Error(a.input + ": image is " + std::to_string(image_w) + "x" +
-                    std::to_string(image_h) + " but " + source + " is for " +
-                    std::to_string(cam.intrinsics.width) + "x" +
-                    std::to_string(cam.intrinsics.height));
-  }
+  dn::resolve_camera(cam, camera_choice(a), image_w, image_h, a.input);
   if (!a.pose.empty()) cam.camera_to_world = dn::load_pose(a.pose, a.pose_frame.value_or(0));
   if (!a.up.empty()) c.connect.up = parse_vec3(a.up, "--up");
   c.connect.rule = dn::parse_component_rule(a.components);
@@ -871,9 +848,8 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
   sc.encoding = dn::parse_depth_encoding(a.depth_encoding);
   sc.depth_scale = a.depth_scale_given ? a.depth_scale : 0;
   sc.track = f.track;
-  // The camera: the user's (file, preset or flags at the first frame's size) over the dataset's.
-  const bool camera_given =
-      !a.intrinsics.empty() || !a.camera.empty() || a.fx || a.fy || a.cx || a.cy;
+  // The camera: the user's (file, preset or flags at the first frame's size) over the dataset's,
+  // by build's rule.
   {
     dn::FrameSelector which;
     which.index = sc.first;
@@ -883,7 +859,7 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
     } catch (const dn::Error& e) {
       throw dn::Error(std::string(e.what()) + " (the first frame of --frames)");
     }
-    if (probe.intrinsics && !camera_given) {
+    if (probe.intrinsics) {
       c.camera.intrinsics = *probe.intrinsics;
       c.camera.intrinsics_from_user = true;
     }
