@@ -580,8 +580,15 @@ INSTANTIATE_TEST_SUITE_P(
         NumericOptions{"render",
                        "render $D/nav.json --top $D/top.png",
                        {{"--top-width", "10"}, {"--snap", "-1"}}},
-        NumericOptions{
-            "live", "live", {{"--timeout", "0"}, {"--frames", "-1"}, {"--device", "-1"}}},
+        NumericOptions{"live",
+                       "live",
+                       {{"--timeout", "0"},
+                        {"--frames", "-1"},
+                        {"--device", "-1"},
+                        {"--fx", "0"},
+                        {"--fy", "-1"},
+                        {"--cx", ""},
+                        {"--cy", ""}}},
         NumericOptions{"bench",
                        "bench --input $D/t.png --intrinsics $D/k.json --runs 1 --queries 5 "
                        "--no-memory --no-floor --methods planes -o $D/bench.json",

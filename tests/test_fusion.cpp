@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -417,12 +418,23 @@ TEST(FusionSequence, LiveFuseUnderFakenect) {
                       out),
             0)
       << out;
-  ASSERT_EQ(test::run("fakenect " + work + "/dump " + cli + " live --fuse --frames 12 -q -o " +
+  // The replay's end stops it (exit 3); frames that came while one was fused are dropped.
+  ASSERT_EQ(test::run("fakenect " + work + "/dump " + cli + " live --fuse --timeout 1 -q -o " +
                           work + "/out 2>&1",
                       out),
-            0)
+            3)
       << out;
-  EXPECT_NE(out.find("live: 12 frames built"), std::string::npos) << out;
+  long long received = -1, fused = -1, skipped = -1, dropped = -1;
+  const size_t at = out.find("live --fuse: ");
+  ASSERT_NE(at, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + at,
+                        "live --fuse: %lld frames received, %lld fused, %lld skipped, %lld dropped",
+                        &received, &fused, &skipped, &dropped),
+            4)
+      << out;
+  EXPECT_EQ(received, 12) << out;
+  EXPECT_GE(fused, 1) << out;
+  EXPECT_EQ(fused + skipped + dropped, 12) << out;
   std::ifstream in(work + "/out/fused.json");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   ASSERT_FALSE(text.empty());

@@ -902,7 +902,8 @@ Json live_report(const BenchConfig& cfg, const Log& log) {
     return out;
   }
   // 40 distinct frames: fresh Kinect noise and disparity steps each, the camera turning 20
-  // degrees, 1 ms apart (fakenect sleeps for the recorded gaps).
+  // degrees, at a Kinect's 30 fps (fakenect sleeps for the recorded gaps; live drops the frames
+  // that come while one is being built).
   const fs::path dir =
       fs::temp_directory_path() / ("depthnav_bench_live_" + std::to_string(::getpid()));
   fs::remove_all(dir);
@@ -919,16 +920,16 @@ Json live_report(const BenchConfig& cfg, const Log& log) {
     up = f.camera_to_world.block<3, 3>(0, 0).transpose() * Vec3d::UnitZ();
     frames.push_back(f.depth);
   }
-  write_fakenect_dump(dir.string(), frames, up, 0.001);
-  log("\n### depthnav live under fakenect (40 synthetic table frames, Kinect disparity steps, "
-      "agent on)");
-  log("| method | frames | mean build [ms] | frames per second |");
-  log("|---|---|---|---|");
+  write_fakenect_dump(dir.string(), frames, up, 1.0 / 30);
+  log("\n### depthnav live under fakenect (40 synthetic table frames at 30 fps, Kinect disparity "
+      "steps, agent on)");
+  log("| method | frames built | dropped | mean build [ms] | frames per second |");
+  log("|---|---|---|---|---|");
   for (const std::string& m : cfg.methods) {
     if (m == "unify") continue;  // no agent
     report_progress(cfg, "live under fakenect: " + m);
     const std::string cmd = "fakenect '" + dir.string() + "' '" + cfg.cli + "' live --frames " +
-                            std::to_string(n) + " --timeout 5 -q --method " + m +
+                            std::to_string(n) + " --timeout 1 -q --method " + m +
                             format(
                                 " --agent-radius %g --agent-height %g "
                                 "--step-height %g --max-slope %g 2>&1",
@@ -941,19 +942,21 @@ Json live_report(const BenchConfig& cfg, const Log& log) {
       while ((got = std::fread(buf, 1, sizeof buf, pipe)) > 0) text.append(buf, got);
       ::pclose(pipe);
     }
-    long long built = 0, written = 0;
+    long long built = 0, written = 0, received = 0, skipped = 0, dropped = 0;
     double mean = 0, fps = 0;
     const size_t at = text.find("live: ");
     if (at == std::string::npos ||
         std::sscanf(text.c_str() + at,
-                    "live: %lld frames built, %lld navmeshes written, mean build %lf ms, %lf fps",
-                    &built, &written, &mean, &fps) != 4) {
+                    "live: %lld frames built, %lld navmeshes written, mean build %lf ms, %lf fps; "
+                    "%lld received, %lld skipped, %lld dropped",
+                    &built, &written, &mean, &fps, &received, &skipped, &dropped) != 7) {
       out[m] = {{"error", text.substr(0, 300)}};
-      log("| " + m + " | failed | - | - |");
+      log("| " + m + " | failed | - | - | - |");
       continue;
     }
-    out[m] = {{"frames", built}, {"mean_build_ms", mean}, {"fps", fps}};
-    log(format("| %s | %lld | %.2f | %.1f |", m.c_str(), built, mean, fps));
+    out[m] = {{"frames", built},    {"received", received},  {"dropped", dropped},
+              {"skipped", skipped}, {"mean_build_ms", mean}, {"fps", fps}};
+    log(format("| %s | %lld | %lld | %.2f | %.1f |", m.c_str(), built, dropped, mean, fps));
   }
   fs::remove_all(dir);
   return out;

@@ -1048,136 +1048,185 @@ int run_view(const ViewArgs& a) {
       [](const std::string& note) { std::fprintf(stderr, "depthnav: note: %s\n", note.c_str()); });
 }
 
-// depthnav live: one navmesh per Kinect frame. Ends the process itself (see run_kinect: the
-// capture thread may be blocked in libfreenect): 0 after --frames, 3 on a timeout.
-int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const std::string& out_dir,
-             const std::string& up, const std::string& camera, const std::string& method,
-             bool quiet, bool view, int view_port, bool fuse) {
-  if (!out_dir.empty()) {
+struct LiveArgs {
+  std::string out_dir, up, method = "planes";
+  dn::CameraChoice camera;  // over the Kinect's own depth camera (kinect-depth)
+  bool quiet = false, view = false, fuse = false;
+  int port = 8765;
+};
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// ", N dropped before it" when frames were dropped since the previous one, else "".
+std::string dropped_note(const dn::LiveFrame& f) {
+  if (f.dropped_before <= 0) return "";
+  return ", " + std::to_string(f.dropped_before) + " dropped before it";
+}
+
+// depthnav live: one navmesh per Kinect frame, or (--fuse) one of everything seen. Frames that
+// come while one is being handled are dropped (run_kinect): the newest is taken next. Ends the
+// process itself (see run_kinect: the capture thread may be blocked in libfreenect): 0 after
+// --frames, 3 on a timeout.
+int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const LiveArgs& a) {
+  if (!a.out_dir.empty()) {
     std::error_code ec;
-    fs::create_directories(out_dir, ec);
-    dn::require(fs::is_directory(out_dir), out_dir + ": cannot create the output folder");
+    fs::create_directories(a.out_dir, ec);
+    dn::require(fs::is_directory(a.out_dir), a.out_dir + ": cannot create the output folder");
   }
-  c.camera.intrinsics = dn::camera_preset(camera);
+  // The Kinect's depth camera, unless the user says otherwise (build's rule, 640x480 frames).
+  c.camera.intrinsics = dn::camera_preset("kinect-depth");
   c.camera.intrinsics_from_user = true;
-  c.method = dn::parse_method(method);
+  dn::resolve_camera(c.camera, a.camera, 640, 480, "kinect");
+  c.method = dn::parse_method(a.method);
   const std::optional<dn::Vec3d> given_up =
-      up.empty() ? std::nullopt : std::optional<dn::Vec3d>(parse_vec3(up, "--up"));
+      a.up.empty() ? std::nullopt : std::optional<dn::Vec3d>(parse_vec3(a.up, "--up"));
   dn::validate(c);
   // --view: every navmesh is pushed to the open pages (server-sent events).
   std::unique_ptr<dn::ViewServer> server;
-  if (view) {
-    dn::require(view_port >= 0 && view_port <= 65535, "--port: must be in 0..65535");
+  if (a.view) {
+    dn::require(a.port >= 0 && a.port <= 65535, "--port: must be in 0..65535");
     server = std::make_unique<dn::ViewServer>(dn::load_view_assets());
-    server->start(view_port);
+    server->start(a.port);
     std::printf("depthnav live: view on %s\n", server->url().c_str());
     std::fflush(stdout);
   }
-  int64_t built = 0, written = 0;
-  double build_ms_sum = 0;
+  int64_t built = 0, written = 0, skipped = 0;
+  std::vector<double> build_ms, track_ms, map_ms, navmesh_ms;  // per frame built or fused
   dn::FrameBuilder builder;  // one set of buffers for the whole stream
   dn::BuildConfig fc = c;
-  const auto t0 = Clock::now();
+  std::optional<Clock::time_point> first_start;  // the first frame's handling began
+  Clock::time_point last_end;                    // the last frame's handling ended
+  // Frames handled per second, from the first frame's start to the last one's end.
+  auto rate = [&] {
+    const double s =
+        first_start ? std::chrono::duration<double>(last_end - *first_start).count() : 0.0;
+    return s > 0 ? static_cast<double>(built) / s : 0.0;
+  };
   // --fuse: one navmesh of everything seen, the camera tracked; written as fused.json.
   std::unique_ptr<dn::StreamFuser> fuser;
-  if (fuse) {
+  if (a.fuse) {
     dn::BuildConfig b = c;
     b.connect.up = given_up;
     fuser = std::make_unique<dn::StreamFuser>(b, dn::FusionConfig{});
   }
-  const dn::LiveStop why = dn::run_kinect(lc, [&](const dn::LiveFrame& f) {
-    if (fuser) {
-      const auto t = Clock::now();
-      const dn::StreamFuser::Step step = fuser->add(f.depth, f.up);
-      const double ms = ms_since(t);
-      if (!step.fused) {
-        std::fprintf(stderr, "frame %lld: skipped: %s\n", static_cast<long long>(f.index),
-                     step.skipped.c_str());
-        return true;
-      }
-      build_ms_sum += ms;
-      ++built;
-      if (step.navmesh) {
-        dn::InputInfo in("kinect", "live", 0.0);
-        in.frame = f.index;
-        in.timestamp = f.timestamp;
-        const std::string json = dn::fused_navmesh_json(*step.navmesh, c, in, fuser->fused(), true);
-        if (server) server->publish(json);
-        if (!out_dir.empty()) {
-          dn::write_files_atomically({{(fs::path(out_dir) / "fused.json").string(), json}});
-          ++written;
-        }
-      }
-      if (!quiet) {
-        std::printf(
-            "frame %lld: fused (track %.1f ms, map %.1f ms, navmesh %.1f ms), %zu polygons\n",
-            static_cast<long long>(f.index), step.track_ms, step.fuse_ms, step.navmesh_ms,
-            step.navmesh ? step.navmesh->result.navmesh.polygons.size() : size_t{0});
-        std::fflush(stdout);
-      }
-      return true;
+  auto fuse_frame = [&](const dn::LiveFrame& f) {
+    const auto t = Clock::now();
+    const dn::StreamFuser::Step step = fuser->add(f.depth, f.up);
+    const double ms = ms_since(t);
+    if (!step.fused) {
+      ++skipped;
+      std::fprintf(stderr, "frame %lld: skipped: %s%s\n", static_cast<long long>(f.index),
+                   step.skipped.c_str(), dropped_note(f).c_str());
+      return;
     }
+    ++built;
+    build_ms.push_back(ms);
+    track_ms.push_back(step.track_ms);
+    map_ms.push_back(step.fuse_ms);
+    navmesh_ms.push_back(step.navmesh_ms);
+    if (step.navmesh) {
+      dn::InputInfo in("kinect", "live", 0.0);
+      in.frame = f.index;
+      in.timestamp = f.timestamp;
+      const std::string json = dn::fused_navmesh_json(*step.navmesh, c, in, fuser->fused(), true);
+      if (server) server->publish(json);
+      if (!a.out_dir.empty()) {
+        dn::write_files_atomically({{(fs::path(a.out_dir) / "fused.json").string(), json}});
+        ++written;
+      }
+    }
+    if (!a.quiet) {
+      std::fprintf(stderr,
+                   "frame %lld: fused (track %.1f ms, map %.1f ms, navmesh %.1f ms), %zu "
+                   "polygons%s\n",
+                   static_cast<long long>(f.index), step.track_ms, step.fuse_ms, step.navmesh_ms,
+                   step.navmesh ? step.navmesh->result.navmesh.polygons.size() : size_t{0},
+                   dropped_note(f).c_str());
+    }
+  };
+  auto build_frame = [&](const dn::LiveFrame& f) {
     fc.connect.up = given_up ? given_up : f.up;
     const auto t = Clock::now();
     const dn::BuildResult* built_frame = nullptr;
     try {
       built_frame = &builder.build(f.depth, fc);
     } catch (const dn::Error& e) {  // an empty or unusable frame: report, go on
-      std::fprintf(stderr, "frame %lld: skipped: %s\n", static_cast<long long>(f.index), e.what());
-      return true;
+      ++skipped;
+      std::fprintf(stderr, "frame %lld: skipped: %s%s\n", static_cast<long long>(f.index), e.what(),
+                   dropped_note(f).c_str());
+      return;
     }
     const dn::BuildResult& r = *built_frame;
     const double ms = ms_since(t);
-    build_ms_sum += ms;
+    build_ms.push_back(ms);
     ++built;
-    if (server) {
-      dn::InputInfo in("kinect", "live", 0.0);
-      in.frame = f.index;
-      in.timestamp = f.timestamp;
-      server->publish(dn::navmesh_json(r, fc, in, true));
-    }
-    if (!out_dir.empty()) {
+    dn::InputInfo in("kinect", "live", 0.0);
+    in.frame = f.index;
+    in.timestamp = f.timestamp;
+    if (server) server->publish(dn::navmesh_json(r, fc, in, true));
+    if (!a.out_dir.empty()) {
       char name[64];
       std::snprintf(name, sizeof name, "navmesh-%06lld.json", static_cast<long long>(f.index));
-      const std::string path = (fs::path(out_dir) / name).string();
-      dn::InputInfo in("kinect", "live", 0.0);
-      in.frame = f.index;
-      in.timestamp = f.timestamp;
+      const std::string path = (fs::path(a.out_dir) / name).string();
       dn::write_files_atomically({{path, [&](const dn::TextSink& sink) {
                                      dn::write_navmesh_json(sink, r, fc, in, true);
                                    }}});
       ++written;
     }
-    if (!quiet) {
-      const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
-      std::printf("frame %lld: %zu polygons, %d meshes, up %s, build %.1f ms, %.1f fps\n",
-                  static_cast<long long>(f.index), r.navmesh.polygons.size(), r.navmesh.components,
-                  given_up ? "given"
-                  : f.up   ? "accelerometer"
-                           : "estimated",
-                  ms, elapsed > 0 ? static_cast<double>(f.index + 1) / elapsed : 0.0);
-      std::fflush(stdout);
+    if (!a.quiet) {
+      last_end = Clock::now();
+      std::fprintf(stderr,
+                   "frame %lld: %zu polygons, %d meshes, up %s, build %.1f ms, %.1f fps%s\n",
+                   static_cast<long long>(f.index), r.navmesh.polygons.size(), r.navmesh.components,
+                   given_up ? "given"
+                   : f.up   ? "accelerometer"
+                            : "estimated",
+                   ms, rate(), dropped_note(f).c_str());
     }
+  };
+  const dn::LiveRun run = dn::run_kinect(lc, [&](const dn::LiveFrame& f) {
+    if (!first_start) first_start = Clock::now();
+    if (fuser) {
+      fuse_frame(f);
+    } else {
+      build_frame(f);
+    }
+    last_end = Clock::now();
     return true;
   });
-  const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
-  if (fuser && fuser->skipped() > 0) {
-    std::fprintf(stderr,
-                 "depthnav: note: live --fuse: %lld frames skipped (did not register or "
-                 "no plane; see above)\n",
-                 static_cast<long long>(fuser->skipped()));
+  const std::string to = a.out_dir.empty() ? "" : " to " + a.out_dir;
+  const std::string left =
+      run.left > 0 ? ", " + std::to_string(run.left) + " waiting at the stop" : "";
+  if (fuser) {
+    std::printf(
+        "live --fuse: %lld frames received, %lld fused, %lld skipped, %lld dropped (fell behind "
+        "the sensor)%s; %lld navmeshes written%s; per frame [ms, median]: track %.1f, map %.1f, "
+        "navmesh %.1f, total %.1f; %.1f fps\n",
+        static_cast<long long>(run.received), static_cast<long long>(built),
+        static_cast<long long>(skipped), static_cast<long long>(run.dropped), left.c_str(),
+        static_cast<long long>(written), to.c_str(), median_of(track_ms), median_of(map_ms),
+        median_of(navmesh_ms), median_of(build_ms), rate());
+  } else {
+    double sum = 0;
+    for (const double ms : build_ms) sum += ms;
+    std::printf(
+        "live: %lld frames built, %lld navmeshes written%s, mean build %.1f ms, %.1f fps; %lld "
+        "received, %lld skipped, %lld dropped (fell behind the sensor)%s\n",
+        static_cast<long long>(built), static_cast<long long>(written), to.c_str(),
+        built ? sum / static_cast<double>(built) : 0.0, rate(),
+        static_cast<long long>(run.received), static_cast<long long>(skipped),
+        static_cast<long long>(run.dropped), left.c_str());
   }
-  std::printf("live: %lld frames built, %lld navmeshes written%s%s, mean build %.1f ms, %.1f fps\n",
-              static_cast<long long>(built), static_cast<long long>(written),
-              out_dir.empty() ? "" : " to ", out_dir.c_str(),
-              built ? build_ms_sum / static_cast<double>(built) : 0.0,
-              elapsed > 0 ? static_cast<double>(built) / elapsed : 0.0);
   int code = 0;
-  if (why == dn::LiveStop::kTimeout) {
+  if (run.stop == dn::LiveStop::kTimeout) {
     std::fprintf(stderr,
                  "depthnav: live: no frame for %.1f s: stopped after %lld frames (the recording "
                  "ended, or the Kinect stalled)\n",
-                 lc.timeout_s, static_cast<long long>(built));
+                 lc.timeout_s, static_cast<long long>(run.taken));
     code = 3;
   }
   std::fflush(stdout);
@@ -1363,8 +1412,7 @@ int main(int argc, char** argv) {
 
   dn::LiveConfig live_config;
   dn::BuildConfig live_build;
-  std::string live_out, live_up, live_camera = "kinect-depth", live_method = "planes";
-  bool live_quiet = false;
+  LiveArgs live_args;
   CLI::App* live = app.add_subcommand(
       "live",
       "a Kinect via libfreenect (or 'fakenect DUMP_DIR depthnav live'): a navmesh per frame");
@@ -1376,22 +1424,29 @@ int main(int argc, char** argv) {
                    "stop (exit code 3) when no frame arrives for this long [s]")
       ->capture_default_str();
   live->add_option("--record", live_config.record_dir,
-                   "also save the frames as a fakenect dump in this folder");
-  live->add_option("-o,--output-dir", live_out, "write navmesh-NNNNNN.json per frame here");
-  live->add_option("--camera", live_camera, "intrinsics preset (see build --camera)")
-      ->capture_default_str();
-  live->add_option("--up", live_up, "up X,Y,Z in the camera frame (default: the accelerometer)");
-  live->add_option("--method", live_method, "planes, regions or unify")->capture_default_str();
+                   "also save every frame received (dropped ones too) as a fakenect dump here");
+  live->add_option("-o,--output-dir", live_args.out_dir,
+                   "write navmesh-NNNNNN.json per frame (NNNNNN: the sensor's frame number) here");
+  live->add_option("--intrinsics", live_args.camera.intrinsics_file,
+                   "intrinsics JSON file or a 3x3 camera matrix text, for 640x480 (as build)");
+  live->add_option("--camera", live_args.camera.preset,
+                   "intrinsics preset (see build --camera; default: kinect-depth, the Kinect's "
+                   "depth camera)");
+  live->add_option("--fx", live_args.camera.fx, "focal length x [px] over the intrinsics");
+  live->add_option("--fy", live_args.camera.fy, "focal length y [px] over the intrinsics");
+  live->add_option("--cx", live_args.camera.cx, "principal point x [px] over the intrinsics");
+  live->add_option("--cy", live_args.camera.cy, "principal point y [px] over the intrinsics");
+  live->add_option("--up", live_args.up,
+                   "up X,Y,Z in the camera frame (default: the accelerometer)");
+  live->add_option("--method", live_args.method, "planes, regions or unify")->capture_default_str();
   add_agent_options(live, live_build.connect.max_slope, live_build.connect.agent_radius,
                     live_build.connect.agent_height, live_build.connect.step_height);
-  live->add_flag("-q,--quiet", live_quiet, "print only the summary");
-  bool live_fuse = false;
-  live->add_flag("--fuse", live_fuse,
+  live->add_flag("-q,--quiet", live_args.quiet,
+                 "print only the summary (no line per frame on stderr)");
+  live->add_flag("--fuse", live_args.fuse,
                  "one navmesh of everything seen (camera tracked, plane map), written to "
                  "OUTPUT_DIR/fused.json after each frame and pushed to --view");
-  bool live_view = false;
-  int live_port = 8765;
-  add_view_options(live, live_view, live_port, "each frame's navmesh");
+  add_view_options(live, live_args.view, live_args.port, "each frame's navmesh");
 
   RenderArgs render_args;
   CLI::App* render_cmd = app.add_subcommand(
@@ -1444,9 +1499,7 @@ int main(int argc, char** argv) {
     if (*path) return run_path(path_args);
     if (*render_cmd) return run_render(render_args);
     if (*view_cmd) return run_view(view_args);
-    if (*live)
-      return run_live(live_config, live_build, live_out, live_up, live_camera, live_method,
-                      live_quiet, live_view, live_port, live_fuse);
+    if (*live) return run_live(live_config, live_build, live_args);
     if (*bench && bench_fusion) {
       check_writable(bench_output, "-o");
       dn::FusionBenchConfig fb;
