@@ -89,6 +89,7 @@ add_library(depthnav
   src/fusion/plane_map.cpp
   src/fusion/map_navmesh.cpp
   src/fusion/sequence.cpp
+  src/fusion/convert.cpp
   src/planes/frame_builder.cpp
   src/agent/agent.cpp
   src/graph/search_graph.cpp

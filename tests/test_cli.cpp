@@ -196,6 +196,32 @@ TEST_F(Cli, IntrinsicsFlagsOverrideThePreset) {
              "but --camera fr1 is for 640x480");
 }
 
+// depthnav convert's bad inputs: one line, exit 2, no dump.
+TEST_F(Cli, ConvertBadInputs) {
+  fs::create_directories(path("empty"));
+  make_table("t.png");
+  ASSERT_EQ(
+      depthnav("synth room --sequence " + path("small") + " --frames 2 --width 320 --height 240"),
+      0)
+      << output_;
+  fs::create_directories(path("full"));
+  std::ofstream(path("full/notes.txt")) << "mine\n";
+  const std::string dump = " --fakenect " + path("dump");
+  expect_bad("convert " + path("empty") + dump, "not a dataset folder");
+  expect_bad("convert " + path("t.png") + dump, "not a folder");
+  expect_bad("convert " + path("missing") + dump, "missing");
+  expect_bad("convert " + path("small") + dump, "640x480");
+  const std::string data = test::shared_data("sevenscenes_redkitchen_f000000-000199");
+  if (!data.empty()) {
+    expect_bad("convert " + data + dump + " --frames 500:600", "--frames");
+    expect_bad("convert " + data + dump + " --frames 5:2", "--frames");
+    expect_bad("convert " + data + dump + " --frames x:3", "--frames");
+    expect_bad("convert " + data + " --fakenect " + path("full"), "--fakenect");
+    expect_bad("convert " + data + " --fakenect " + data, "--fakenect");
+  }
+  EXPECT_FALSE(fs::exists(path("dump/INDEX.txt")));
+}
+
 TEST_F(Cli, AgentOptionsAreRecorded) {
   make_table("t.png");
   ASSERT_EQ(
@@ -589,6 +615,9 @@ INSTANTIATE_TEST_SUITE_P(
                         {"--fy", "-1"},
                         {"--cx", ""},
                         {"--cy", ""}}},
+        NumericOptions{"convert",
+                       "convert $D/none --fakenect $D/dump",
+                       {{"--every", "0"}, {"--interval", "0"}}},
         NumericOptions{"bench",
                        "bench --input $D/t.png --intrinsics $D/k.json --runs 1 --queries 5 "
                        "--no-memory --no-floor --methods planes -o $D/bench.json",

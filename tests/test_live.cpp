@@ -65,6 +65,21 @@ LiveSummary plain_summary(const std::string& out) {
   return s;
 }
 
+LiveSummary fuse_summary(const std::string& out) {
+  LiveSummary s;
+  const size_t at = line_at(out, "live --fuse: ");
+  if (at == std::string::npos) return s;
+  std::sscanf(out.c_str() + at,
+              "live --fuse: %lld frames received, %lld fused, %lld skipped, %lld dropped",
+              &s.received, &s.built, &s.skipped, &s.dropped);
+  const size_t w = out.find("navmeshes written", at);
+  if (w != std::string::npos) {
+    const size_t semi = out.rfind("; ", w);
+    if (semi != std::string::npos) std::sscanf(out.c_str() + semi, "; %lld", &s.written);
+  }
+  return s;
+}
+
 // The navmesh JSON files of a live -o folder.
 std::vector<fs::path> navmesh_paths(const fs::path& dir) {
   std::vector<fs::path> paths;
@@ -265,4 +280,69 @@ TEST(Live, BadIntrinsicsAreOneLineErrors) {
     EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << flags << "\n" << out;
     EXPECT_NE(out.find(says), std::string::npos) << flags << "\n" << out;
   }
+}
+
+// A recorded 7-Scenes sequence through depthnav convert and fakenect into live --fuse: the dump
+// reads back (depth within a disparity step, the gravity turned into each camera), and the
+// replay fuses, every frame accounted for.
+TEST(Live, ConvertedRedkitchenReplaysIntoFuse) {
+  const std::string data = test::shared_data("sevenscenes_redkitchen_f000000-000199");
+  if (data.empty()) GTEST_SKIP() << "shared data not present";
+  const fs::path dir = test::temp_dir("live_convert");
+  const fs::path dump = dir / "dump";
+  std::string out;
+  ASSERT_EQ(test::run(std::string(DEPTHNAV_CLI) + " convert " + data + " --fakenect " +
+                          dump.string() + " --frames 0:19",
+                      out),
+            0)
+      << out;
+  EXPECT_NE(out.find("20 frames"), std::string::npos) << out;
+  EXPECT_NE(out.find("--cx 320 --cy 240"), std::string::npos) << out;  // its camera, said
+  FrameSelector which;
+  which.index = 3;
+  const DatasetFrame replayed = load_dataset_frame(dump.string(), which);
+  const DatasetFrame original = load_dataset_frame(data, which);
+  EXPECT_EQ(replayed.frame_count, 20);
+  ASSERT_TRUE(replayed.up && original.up && original.camera_to_world);
+  const Vec3d up_camera =
+      (original.camera_to_world->block<3, 3>(0, 0).transpose() * *original.up).normalized();
+  EXPECT_GT(replayed.up->dot(up_camera), std::cos(1.0 * 3.14159265358979 / 180));
+  int64_t compared = 0, off = 0;
+  for (size_t k = 0; k < original.depth.depth.size(); ++k) {
+    const float z = original.depth.depth[k];
+    if (!(z > 0.5f && z < 4.0f)) continue;
+    ++compared;
+    off += std::abs(replayed.depth.depth[k] - z) > 0.0031f * z * z;  // one disparity step
+  }
+  EXPECT_GT(compared, 100000);
+  EXPECT_EQ(off, 0);
+  ASSERT_EQ(test::run(std::string(DEPTHNAV_CLI) + " build " + dump.string() + " --frame 3 -q -o " +
+                          (dir / "frame3.json").string(),
+                      out),
+            0)
+      << out;
+  if (!have_fakenect()) GTEST_SKIP() << "fakenect (libfreenect-bin) not installed";
+  const int rc =
+      test::run("fakenect " + dump.string() + " " + DEPTHNAV_CLI +
+                    " live --fuse --timeout 2 --cx 320 --cy 240 -o " + (dir / "out").string(),
+                out);
+  EXPECT_EQ(rc, 3) << out;  // the replay's end
+  const LiveSummary s = fuse_summary(out);
+  EXPECT_EQ(s.received, 20) << out;
+  EXPECT_GE(s.built, 1) << out;
+  EXPECT_GE(s.dropped, 0) << out;
+  EXPECT_EQ(s.built + s.skipped + s.dropped, 20) << out;
+  EXPECT_GE(s.written, 1) << out;  // a navmesh after each fused frame that has one
+  EXPECT_LE(s.written, s.built) << out;
+  EXPECT_NE(out.find("fused (track "), std::string::npos) << out;
+  EXPECT_NE(out.find("fps"), std::string::npos) << out;
+  const std::string fused = (dir / "out" / "fused.json").string();
+  ASSERT_TRUE(fs::exists(fused)) << out;
+  std::ifstream in(fused);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_TRUE(validate_navmesh_json(text).empty());
+  const LoadedNavMesh m = load_navmesh_json(fused);
+  ASSERT_TRUE(m.intrinsics.has_value());
+  EXPECT_EQ(m.intrinsics->cx, 320.0);
+  EXPECT_EQ(m.intrinsics->fx, 585.0);
 }

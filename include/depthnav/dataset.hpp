@@ -96,6 +96,28 @@ float kinect_disparity_to_metres(uint16_t raw);
 // steps of about 0.0031 z^2 m); 2047 (no reading) for 0 and depths outside 0.35..10 m.
 uint16_t kinect_metres_to_disparity(float z);
 
+// A libfreenect record dump written frame by frame (fakenect replays it, load_dataset_frame
+// reads it): per frame an optional accelerometer sample (a-*.dump, freenect_raw_tilt_state
+// counts, 819 per g) and a d-*.pgm of raw disparity (little-endian), `interval_s` apart; the
+// INDEX.txt that lists them is written by finish(), last, so an unfinished dump is never read.
+class FakenectDumpWriter {
+ public:
+  // Creates `dir`. Throws Error naming it when it cannot, or for an interval not > 0.
+  FakenectDumpWriter(std::string dir, double interval_s);
+  // Appends a 640x480 frame [m], quantised to Kinect disparity (kinect_metres_to_disparity),
+  // with a sample of `up_camera` (the camera frame, as the Kinect's accelerometer measures it;
+  // any length > 0) or none. Throws Error naming the folder for another size or a failed write.
+  void add(const DepthImage& depth, const std::optional<Vec3d>& up_camera);
+  void finish();  // writes INDEX.txt
+  int64_t frames() const { return frames_; }
+
+ private:
+  std::string dir_;
+  double interval_s_;
+  std::string index_;  // INDEX.txt's lines so far
+  int64_t frames_ = 0;
+};
+
 // Writes a libfreenect record dump that fakenect replays and load_dataset_frame reads: per frame
 // an accelerometer sample from `up` (the camera frame, as the Kinect's accelerometer measures it)
 // and a d-*.pgm of raw disparity (little-endian), `interval` seconds apart, listed in INDEX.txt.

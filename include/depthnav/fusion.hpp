@@ -257,6 +257,38 @@ class StreamFuser {
   int64_t fused_ = 0, skipped_ = 0;
 };
 
+// A dataset folder as a libfreenect dump (depthnav convert), so that a recorded sequence can be
+// replayed through fakenect into depthnav live. Depth is quantised to Kinect disparity (what a
+// Kinect delivers); each frame's accelerometer sample is the dataset's up in that frame's camera:
+// its gravity (or, with a pose and no gravity, the world +Z that build assumes) turned by its
+// pose; a fakenect dump's own accelerometer as it is; else the up the frame's planes estimate
+// (estimate_world_up with an identity pose); else none (a replay keeps the previous sample).
+struct FakenectConvertConfig {
+  std::string input;             // TUM, 7-Scenes, 3DMatch folder or fakenect dump
+  std::string output;            // the dump folder (created; empty or an earlier dump)
+  int64_t first = 0;             // first frame (0-based) [Limit: >= 0, < the sequence's length]
+  int64_t last = -1;             // last frame (inclusive); -1 = the sequence's last
+  int64_t every = 1;             // every N-th frame [Limit: >= 1]
+  double interval_s = 1.0 / 30;  // [s] between the dump's frames (fakenect's pace) [Limit: > 0]
+};
+
+// Where the frames' accelerometer samples came from, and what was assumed.
+struct FakenectConvertResult {
+  std::string kind;             // dataset_kind_name of the input
+  int64_t frames = 0;           // written
+  int64_t first = 0, last = 0;  // the frames taken (inclusive)
+  int64_t up_from_pose = 0;     // the dataset's up turned into the camera by the frame's pose
+  int64_t up_from_sensor = 0;   // the dump's own accelerometer
+  int64_t up_estimated = 0;     // the planes' estimate in the frame
+  std::vector<int64_t> no_up;   // frames given no sample (no pose, no accelerometer, no plane)
+  std::optional<Intrinsics> intrinsics;  // the dataset's camera, when it has its own
+  std::vector<std::string> notes;        // what was assumed, one line each (deduplicated)
+};
+
+// Throws Error naming the folder or option for bad options, a folder that is no dataset, a range
+// outside the sequence, an unreadable frame or one that is not 640x480.
+FakenectConvertResult convert_to_fakenect(const FakenectConvertConfig& config);
+
 // Poses as TUM trajectory lines ("t tx ty tz qx qy qz qw"), t = `times` (e.g. frame indices).
 std::string trajectory_tum_text(const std::vector<Mat4d>& poses, const std::vector<int64_t>& times);
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
 #include <vector>
 
 #include "depthnav/dataset.hpp"
@@ -162,44 +163,59 @@ uint16_t kinect_metres_to_disparity(float z) {
   return raw > 0 && raw < 2047 ? static_cast<uint16_t>(raw) : 2047;
 }
 
+FakenectDumpWriter::FakenectDumpWriter(std::string dir, double interval_s)
+    : dir_(std::move(dir)), interval_s_(interval_s) {
+  require(std::isfinite(interval_s) && interval_s > 0, "fakenect dump: interval must be > 0");
+  std::error_code ec;
+  std::filesystem::create_directories(dir_, ec);
+  require(std::filesystem::is_directory(dir_), dir_ + ": cannot create the dump folder");
+}
+
+void FakenectDumpWriter::add(const DepthImage& depth, const std::optional<Vec3d>& up_camera) {
+  require(depth.width == 640 && depth.height == 480 && depth.depth.size() == 640u * 480u,
+          dir_ + ": fakenect dumps hold 640x480 frames");
+  char stamp[64];
+  std::snprintf(stamp, sizeof stamp, "%.6f-%u", 100.0 + static_cast<double>(frames_) * interval_s_,
+                static_cast<unsigned>(1000 + frames_));
+  std::vector<std::pair<std::string, std::string>> files;
+  if (up_camera && up_camera->norm() > 0) {
+    // The accelerometer's axes are the depth camera's with y and z flipped (see
+    // load_dataset_frame); 819 counts per g.
+    const Vec3d u = up_camera->normalized();
+    const int16_t accel[6] = {static_cast<int16_t>(std::lround(819 * u.x())),
+                              static_cast<int16_t>(std::lround(-819 * u.y())),
+                              static_cast<int16_t>(std::lround(-819 * u.z())),
+                              0,
+                              0,
+                              0};
+    const std::string a = std::string("a-") + stamp + ".dump";
+    files.emplace_back((std::filesystem::path(dir_) / a).string(),
+                       std::string(reinterpret_cast<const char*>(accel), sizeof accel));
+    index_ += a + "\n";
+  }
+  const std::string d = std::string("d-") + stamp + ".pgm";
+  std::string pgm = "P5 640 480 65535\n";
+  pgm.reserve(pgm.size() + 2 * depth.depth.size());
+  for (const float z : depth.depth) {
+    const uint16_t raw = kinect_metres_to_disparity(z);
+    pgm.push_back(static_cast<char>(raw & 0xff));
+    pgm.push_back(static_cast<char>(raw >> 8));
+  }
+  files.emplace_back((std::filesystem::path(dir_) / d).string(), std::move(pgm));
+  write_files_atomically(files);
+  index_ += d + "\n";
+  ++frames_;
+}
+
+void FakenectDumpWriter::finish() {
+  write_files_atomically({{(std::filesystem::path(dir_) / "INDEX.txt").string(), index_}});
+}
+
 void write_fakenect_dump(const std::string& dir, const std::vector<DepthImage>& frames,
                          const Vec3d& up, double interval_s) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  require(std::filesystem::is_directory(dir), dir + ": cannot create the dump folder");
-  require(std::isfinite(interval_s) && interval_s > 0, "fakenect dump: interval must be > 0");
-  const Vec3d u = up.normalized();
-  // The accelerometer's axes are the depth camera's with y and z flipped (see load_dataset_frame);
-  // 819 counts per g.
-  const int16_t accel[6] = {static_cast<int16_t>(std::lround(819 * u.x())),
-                            static_cast<int16_t>(std::lround(-819 * u.y())),
-                            static_cast<int16_t>(std::lround(-819 * u.z())),
-                            0,
-                            0,
-                            0};
-  std::string index;
-  for (size_t i = 0; i < frames.size(); ++i) {
-    const DepthImage& f = frames[i];
-    require(f.width == 640 && f.height == 480 && f.depth.size() == 640u * 480u,
-            dir + ": fakenect dumps hold 640x480 frames");
-    char stamp[64];
-    std::snprintf(stamp, sizeof stamp, "%.6f-%u", 100.0 + static_cast<double>(i) * interval_s,
-                  static_cast<unsigned>(1000 + i));
-    const std::string a = std::string("a-") + stamp + ".dump";
-    const std::string d = std::string("d-") + stamp + ".pgm";
-    std::string pgm = "P5 640 480 65535\n";
-    pgm.reserve(pgm.size() + 2 * f.depth.size());
-    for (const float z : f.depth) {
-      const uint16_t raw = kinect_metres_to_disparity(z);
-      pgm.push_back(static_cast<char>(raw & 0xff));
-      pgm.push_back(static_cast<char>(raw >> 8));
-    }
-    write_files_atomically({{(std::filesystem::path(dir) / a).string(),
-                             std::string(reinterpret_cast<const char*>(accel), sizeof accel)},
-                            {(std::filesystem::path(dir) / d).string(), pgm}});
-    index += a + "\n" + d + "\n";
-  }
-  write_files_atomically({{(std::filesystem::path(dir) / "INDEX.txt").string(), index}});
+  FakenectDumpWriter dump(dir, interval_s);
+  for (const DepthImage& f : frames) dump.add(f, up);
+  dump.finish();
 }
 
 float kinect_disparity_to_metres(uint16_t raw) {

@@ -1048,6 +1048,56 @@ int run_view(const ViewArgs& a) {
       [](const std::string& note) { std::fprintf(stderr, "depthnav: note: %s\n", note.c_str()); });
 }
 
+struct ConvertArgs {
+  std::string input, fakenect;
+  std::string frames;  // A:B (inclusive), A: or :B
+  int64_t every = 1;
+  double interval = 1.0 / 30.0;  // [s] between the dump's frames: a Kinect's 30 fps
+  bool quiet = false;
+};
+
+// depthnav convert: a dataset folder as a fakenect dump (to replay it into depthnav live).
+int run_convert(const ConvertArgs& a) {
+  dn::FakenectConvertConfig cc;
+  cc.input = a.input;
+  cc.output = a.fakenect;
+  parse_frame_range(a.frames, cc.first, cc.last);
+  cc.every = a.every;
+  cc.interval_s = a.interval;
+  const dn::FakenectConvertResult r = dn::convert_to_fakenect(cc);
+  for (const std::string& note : r.notes) {
+    std::fprintf(stderr, "depthnav: note: convert: %s\n", note.c_str());
+  }
+  if (r.up_estimated > 0) {
+    std::fprintf(stderr,
+                 "depthnav: note: convert: %lld frames without a pose or accelerometer: their "
+                 "accelerometer sample is the up their planes estimate\n",
+                 static_cast<long long>(r.up_estimated));
+  }
+  if (!r.no_up.empty()) {
+    std::string list;
+    for (size_t i = 0; i < r.no_up.size() && i < 10; ++i) {
+      list += (i ? ", " : "") + std::to_string(r.no_up[i]);
+    }
+    if (r.no_up.size() > 10) list += ", ...";
+    std::fprintf(stderr,
+                 "depthnav: note: convert: %zu frames got no accelerometer sample (no pose, no "
+                 "accelerometer, no plane facing up; a replay keeps the previous one): %s\n",
+                 r.no_up.size(), list.c_str());
+  }
+  if (!a.quiet) {
+    std::printf(
+        "%s: %s frames %lld..%lld every %lld -> %s: %lld frames, %g s apart; accelerometer: %lld "
+        "from the dataset's up and pose, %lld its own, %lld estimated, %zu none\n",
+        a.input.c_str(), r.kind.c_str(), static_cast<long long>(r.first),
+        static_cast<long long>(r.last), static_cast<long long>(a.every), a.fakenect.c_str(),
+        static_cast<long long>(r.frames), a.interval, static_cast<long long>(r.up_from_pose),
+        static_cast<long long>(r.up_from_sensor), static_cast<long long>(r.up_estimated),
+        r.no_up.size());
+  }
+  return 0;
+}
+
 struct LiveArgs {
   std::string out_dir, up, method = "planes";
   dn::CameraChoice camera;  // over the Kinect's own depth camera (kinect-depth)
@@ -1448,6 +1498,25 @@ int main(int argc, char** argv) {
                  "OUTPUT_DIR/fused.json after each frame and pushed to --view");
   add_view_options(live, live_args.view, live_args.port, "each frame's navmesh");
 
+  ConvertArgs convert_args;
+  CLI::App* convert = app.add_subcommand(
+      "convert", "a dataset folder -> a fakenect dump (to replay it into depthnav live)");
+  convert
+      ->add_option("input", convert_args.input,
+                   "TUM, 7-Scenes or 3DMatch folder, or a fakenect dump (640x480 frames)")
+      ->required();
+  convert
+      ->add_option("--fakenect", convert_args.fakenect,
+                   "the dump folder to write (empty, new or an earlier dump)")
+      ->required();
+  convert->add_option("--frames", convert_args.frames,
+                      "frames A:B (0-based, inclusive; A: or :B), default all");
+  convert->add_option("--every", convert_args.every, "every N-th frame")->capture_default_str();
+  convert->add_option("--interval", convert_args.interval,
+                      "seconds between the dump's frames (fakenect replays at this pace; default "
+                      "1/30, a Kinect's rate)");
+  convert->add_flag("-q,--quiet", convert_args.quiet, "print only notes");
+
   RenderArgs render_args;
   CLI::App* render_cmd = app.add_subcommand(
       "render", "pictures of a navmesh: as the camera saw it (over the depth) and top-down");
@@ -1500,6 +1569,7 @@ int main(int argc, char** argv) {
     if (*render_cmd) return run_render(render_args);
     if (*view_cmd) return run_view(view_args);
     if (*live) return run_live(live_config, live_build, live_args);
+    if (*convert) return run_convert(convert_args);
     if (*bench && bench_fusion) {
       check_writable(bench_output, "-o");
       dn::FusionBenchConfig fb;
