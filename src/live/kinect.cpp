@@ -59,7 +59,9 @@ struct Shared {
 };
 
 // Appends a frame to a fakenect-layout dump (INDEX.txt, d-*.pgm little-endian, a-*.dump).
-void record(const std::string& dir, const uint16_t* raw, uint32_t device_ts, double t,
+// `data`: libfreenect's kWidth x kHeight uint16 samples, not necessarily 2-byte aligned (fakenect
+// points into the PGM it read), so they are copied byte-wise.
+void record(const std::string& dir, const void* data, uint32_t device_ts, double t,
             const std::optional<freenect_raw_tilt_state>& tilt) {
   char stamp[64];
   std::snprintf(stamp, sizeof stamp, "%.6f-%u", t, device_ts);
@@ -73,10 +75,13 @@ void record(const std::string& dir, const uint16_t* raw, uint32_t device_ts, dou
   const std::string d = std::string("d-") + stamp + ".pgm";
   std::ofstream pgm(std::filesystem::path(dir) / d, std::ios::binary);
   pgm << "P5 " << kWidth << " " << kHeight << " 65535\n";
+  const auto* in = static_cast<const unsigned char*>(data);
   std::vector<char> bytes(2 * kWidth * kHeight);
   for (int k = 0; k < kWidth * kHeight; ++k) {
-    bytes[2 * k] = static_cast<char>(raw[k] & 0xff);
-    bytes[2 * k + 1] = static_cast<char>(raw[k] >> 8);
+    uint16_t v = 0;
+    std::memcpy(&v, in + 2 * k, sizeof v);
+    bytes[2 * k] = static_cast<char>(v & 0xff);
+    bytes[2 * k + 1] = static_cast<char>(v >> 8);
   }
   pgm.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   require(pgm.good() && index.good(), dir + ": cannot write the recording");
@@ -86,13 +91,12 @@ void record(const std::string& dir, const uint16_t* raw, uint32_t device_ts, dou
 // libfreenect's depth callback (in the capture thread); freenect_set_user gives it the state.
 void on_depth(freenect_device* dev, void* data, uint32_t timestamp) {
   auto* s = static_cast<Shared*>(freenect_get_user(dev));
-  const auto* px = static_cast<const uint16_t*>(data);
   const double t = std::chrono::duration<double>(Clock::now() - s->t0).count();
   std::optional<freenect_raw_tilt_state> tilt;
   if (s->has_tilt) tilt = s->tilt;
   if (!s->record_dir.empty()) {
     try {
-      record(s->record_dir, px, timestamp, t, tilt);
+      record(s->record_dir, data, timestamp, t, tilt);
     } catch (const Error& e) {
       std::lock_guard<std::mutex> lock(s->m);
       if (s->error.empty()) s->error = e.what();
@@ -103,7 +107,8 @@ void on_depth(freenect_device* dev, void* data, uint32_t timestamp) {
   std::lock_guard<std::mutex> lock(s->m);
   if (s->has_waiting) ++s->dropped;  // the caller is still busy: the newest wins
   Captured& c = s->waiting;
-  c.raw.assign(px, px + kWidth * kHeight);
+  c.raw.resize(kWidth * kHeight);  // (a no-op but for the first frames: buffers are reused)
+  std::memcpy(c.raw.data(), data, c.raw.size() * sizeof(uint16_t));  // data may be unaligned
   c.device_timestamp = timestamp;
   c.arrived_s = t;
   c.number = s->received++;
