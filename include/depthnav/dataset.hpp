@@ -82,12 +82,54 @@ DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& whi
 // 582.69103, 313.04476, 238.44390).
 Intrinsics camera_preset(const std::string& name);
 
+// The camera as a user names it: the CLI's --intrinsics, --camera and --fx/--fy/--cx/--cy.
+struct CameraChoice {
+  std::string intrinsics_file;           // intrinsics JSON, or a 3x3 K text (at the frame's size)
+  std::string preset;                    // a camera_preset name
+  std::optional<double> fx, fy, cx, cy;  // [px] each replaces one value of the base
+  bool any_value() const { return fx || fy || cx || cy; }
+  bool given() const { return !intrinsics_file.empty() || !preset.empty() || any_value(); }
+};
+
+// The camera of a width x height frame, by the one rule of build, fuse, live and bench --input.
+// The base is the file, else the preset, else the source's own intrinsics (camera.intrinsics
+// when camera.intrinsics_from_user is already set: a dataset's, a cloud's grid, a live Kinect's),
+// else, when only single values are given, the Kinect v1 defaults (Intrinsics{}) at the frame's
+// size; then fx, fy, cx, cy on top. With nothing given and nothing of the source's, the Kinect v1
+// defaults stay (intrinsics_from_user false) and the frame must be 640x480. Throws Error,
+// naming `input` and the base, when the result is not for width x height, and naming the option
+// (--fx ...) for a value that is not finite (focal lengths: not > 0).
+void resolve_camera(CameraConfig& camera, const CameraChoice& choice, int width, int height,
+                    const std::string& input);
+
 // Raw 11-bit Kinect disparity to metres (0 for no reading).
 float kinect_disparity_to_metres(uint16_t raw);
 
 // Metres to raw 11-bit Kinect disparity, rounded as the sensor reports it (its inverse: depth
 // steps of about 0.0031 z^2 m); 2047 (no reading) for 0 and depths outside 0.35..10 m.
 uint16_t kinect_metres_to_disparity(float z);
+
+// A libfreenect record dump written frame by frame (fakenect replays it, load_dataset_frame
+// reads it): per frame an optional accelerometer sample (a-*.dump, freenect_raw_tilt_state
+// counts, 819 per g) and a d-*.pgm of raw disparity (little-endian), `interval_s` apart; the
+// INDEX.txt that lists them is written by finish(), last, so an unfinished dump is never read.
+class FakenectDumpWriter {
+ public:
+  // Creates `dir`. Throws Error naming it when it cannot, or for an interval not > 0.
+  FakenectDumpWriter(std::string dir, double interval_s);
+  // Appends a 640x480 frame [m], quantised to Kinect disparity (kinect_metres_to_disparity),
+  // with a sample of `up_camera` (the camera frame, as the Kinect's accelerometer measures it;
+  // any length > 0) or none. Throws Error naming the folder for another size or a failed write.
+  void add(const DepthImage& depth, const std::optional<Vec3d>& up_camera);
+  void finish();  // writes INDEX.txt
+  int64_t frames() const { return frames_; }
+
+ private:
+  std::string dir_;
+  double interval_s_;
+  std::string index_;  // INDEX.txt's lines so far
+  int64_t frames_ = 0;
+};
 
 // Writes a libfreenect record dump that fakenect replays and load_dataset_frame reads: per frame
 // an accelerometer sample from `up` (the camera frame, as the Kinect's accelerometer measures it)

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "depthnav/dataset.hpp"
@@ -163,44 +164,59 @@ uint16_t kinect_metres_to_disparity(float z) {
   return raw > 0 && raw < 2047 ? static_cast<uint16_t>(raw) : 2047;
 }
 
+FakenectDumpWriter::FakenectDumpWriter(std::string dir, double interval_s)
+    : dir_(std::move(dir)), interval_s_(interval_s) {
+  require(std::isfinite(interval_s) && interval_s > 0, "fakenect dump: interval must be > 0");
+  std::error_code ec;
+  std::filesystem::create_directories(dir_, ec);
+  require(std::filesystem::is_directory(dir_), dir_ + ": cannot create the dump folder");
+}
+
+void FakenectDumpWriter::add(const DepthImage& depth, const std::optional<Vec3d>& up_camera) {
+  require(depth.width == 640 && depth.height == 480 && depth.depth.size() == 640u * 480u,
+          dir_ + ": fakenect dumps hold 640x480 frames");
+  char stamp[64];
+  std::snprintf(stamp, sizeof stamp, "%.6f-%u", 100.0 + static_cast<double>(frames_) * interval_s_,
+                static_cast<unsigned>(1000 + frames_));
+  std::vector<std::pair<std::string, std::string>> files;
+  if (up_camera && up_camera->norm() > 0) {
+    // The accelerometer's axes are the depth camera's with y and z flipped (see
+    // load_dataset_frame); 819 counts per g.
+    const Vec3d u = up_camera->normalized();
+    const int16_t accel[6] = {static_cast<int16_t>(std::lround(819 * u.x())),
+                              static_cast<int16_t>(std::lround(-819 * u.y())),
+                              static_cast<int16_t>(std::lround(-819 * u.z())),
+                              0,
+                              0,
+                              0};
+    const std::string a = std::string("a-") + stamp + ".dump";
+    files.emplace_back((std::filesystem::path(dir_) / a).string(),
+                       std::string(reinterpret_cast<const char*>(accel), sizeof accel));
+    index_ += a + "\n";
+  }
+  const std::string d = std::string("d-") + stamp + ".pgm";
+  std::string pgm = "P5 640 480 65535\n";
+  pgm.reserve(pgm.size() + 2 * depth.depth.size());
+  for (const float z : depth.depth) {
+    const uint16_t raw = kinect_metres_to_disparity(z);
+    pgm.push_back(static_cast<char>(raw & 0xff));
+    pgm.push_back(static_cast<char>(raw >> 8));
+  }
+  files.emplace_back((std::filesystem::path(dir_) / d).string(), std::move(pgm));
+  write_files_atomically(files);
+  index_ += d + "\n";
+  ++frames_;
+}
+
+void FakenectDumpWriter::finish() {
+  write_files_atomically({{(std::filesystem::path(dir_) / "INDEX.txt").string(), index_}});
+}
+
 void write_fakenect_dump(const std::string& dir, const std::vector<DepthImage>& frames,
                          const Vec3d& up, double interval_s) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  require(std::filesystem::is_directory(dir), dir + ": cannot create the dump folder");
-  require(std::isfinite(interval_s) && interval_s > 0, "fakenect dump: interval must be > 0");
-  const Vec3d u = up.normalized();
-  // The accelerometer's axes are the depth camera's with y and z flipped (see load_dataset_frame);
-  // 819 counts per g.
-  const int16_t accel[6] = {static_cast<int16_t>(std::lround(819 * u.x())),
-                            static_cast<int16_t>(std::lround(-819 * u.y())),
-                            static_cast<int16_t>(std::lround(-819 * u.z())),
-                            0,
-                            0,
-                            0};
-  std::string index;
-  for (size_t i = 0; i < frames.size(); ++i) {
-    const DepthImage& f = frames[i];
-    require(f.width == 640 && f.height == 480 && f.depth.size() == 640u * 480u,
-            dir + ": fakenect dumps hold 640x480 frames");
-    char stamp[64];
-    std::snprintf(stamp, sizeof stamp, "%.6f-%u", 100.0 + static_cast<double>(i) * interval_s,
-                  static_cast<unsigned>(1000 + i));
-    const std::string a = std::string("a-") + stamp + ".dump";
-    const std::string d = std::string("d-") + stamp + ".pgm";
-    std::string pgm = "P5 640 480 65535\n";
-    pgm.reserve(pgm.size() + 2 * f.depth.size());
-    for (const float z : f.depth) {
-      const uint16_t raw = kinect_metres_to_disparity(z);
-      pgm.push_back(static_cast<char>(raw & 0xff));
-      pgm.push_back(static_cast<char>(raw >> 8));
-    }
-    write_files_atomically({{(std::filesystem::path(dir) / a).string(),
-                             std::string(reinterpret_cast<const char*>(accel), sizeof accel)},
-                            {(std::filesystem::path(dir) / d).string(), pgm}});
-    index += a + "\n" + d + "\n";
-  }
-  write_files_atomically({{(std::filesystem::path(dir) / "INDEX.txt").string(), index}});
+  FakenectDumpWriter dump(dir, interval_s);
+  for (const DepthImage& f : frames) dump.add(f, up);
+  dump.finish();
 }
 
 float kinect_disparity_to_metres(uint16_t raw) {
@@ -220,6 +236,45 @@ Intrinsics camera_preset(const std::string& name) {
   if (name == "nyu") return {640, 480, 582.62448, 582.69103, 313.04476, 238.44390};
   throw Error("--camera: unknown preset '" + name +
               "' (choose fr1, fr2, fr3, kinect, kinect-depth, 7scenes, nyu)");
+}
+
+void resolve_camera(CameraConfig& camera, const CameraChoice& choice, int width, int height,
+                    const std::string& input) {
+  auto check = [](const std::optional<double>& v, const char* option, bool positive) {
+    require(!v || (std::isfinite(*v) && (!positive || *v > 0)),
+            std::string(option) + (positive ? ": must be finite and > 0" : ": must be finite"));
+  };
+  check(choice.fx, "--fx", true);
+  check(choice.fy, "--fy", true);
+  check(choice.cx, "--cx", false);
+  check(choice.cy, "--cy", false);
+  const std::string size = std::to_string(width) + "x" + std::to_string(height);
+  std::string base = "the input's own intrinsics";
+  if (!choice.intrinsics_file.empty()) {
+    camera.intrinsics = load_intrinsics(choice.intrinsics_file, width, height);
+    base = choice.intrinsics_file;
+  } else if (!choice.preset.empty()) {
+    camera.intrinsics = camera_preset(choice.preset);
+    base = "--camera " + choice.preset;
+  } else if (!camera.intrinsics_from_user && choice.any_value()) {
+    camera.intrinsics = Intrinsics{};
+    camera.intrinsics.width = width;
+    camera.intrinsics.height = height;
+  } else if (!camera.intrinsics_from_user) {
+    require(width == 640 && height == 480,
+            input + ": image is " + size +
+                " but the default Kinect v1 intrinsics are for 640x480; pass --intrinsics or "
+                "--fx/--fy/--cx/--cy");
+  }
+  camera.intrinsics_from_user = camera.intrinsics_from_user || choice.given();
+  Intrinsics& k = camera.intrinsics;
+  if (choice.fx) k.fx = *choice.fx;
+  if (choice.fy) k.fy = *choice.fy;
+  if (choice.cx) k.cx = *choice.cx;
+  if (choice.cy) k.cy = *choice.cy;
+  require(k.width == width && k.height == height, input + ": image is " + size + " but " + base +
+                                                      " is for " + std::to_string(k.width) + "x" +
+                                                      std::to_string(k.height));
 }
 
 namespace {
