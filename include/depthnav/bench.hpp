@@ -68,7 +68,7 @@ void validate(const BenchConfig& config);
 std::string run_bench(const BenchConfig& config,
                       const std::function<void(const std::string&)>& log);
 
-// ---- bench --fusion: one posed sequence fused, beside the pipeline a user would pick instead ----
+// ---- bench --fusion: posed sequences fused, beside the pipeline a user would pick instead ----
 
 // The baseline's fused surface (e.g. Open3D's TSDF integration + marching cubes, which
 // libdepthnav does not link: the CLI hands it in): the frames at their camera-to-world poses in,
@@ -87,24 +87,55 @@ using SurfaceFusion =
                                const std::vector<Mat4d>& camera_to_world)>;
 
 struct FusionBenchConfig {
-  std::string input;  // dataset folder with poses (default: the shared 7-Scenes redkitchen)
+  std::string input;  // dataset folder (run_fusion_bench; run_fusion_benches sets it)
   int64_t first = 0, last = -1, every = 1;  // frames first..last (inclusive), every N-th
   // The agent, the same on both sides (as bench: Recast's walkableRadius/Height/Climb).
   double max_slope = 45, agent_radius = 0.05, agent_height = 1.0, agent_climb = 0.05;
   double recast_cell = 0.02;  // [m] Recast's cs on the baseline's mesh (ch = cs / 2)
   double grid_cell = 0.02;    // [m] depthnav's map cells (FusionConfig::grid_cell)
   int64_t update_every = 1;   // depthnav navmesh updates (FuseSequenceConfig::update_every)
-  // depthnav tracks its own poses (fuse --track; the baseline keeps the dataset's), and the
-  // report gives the absolute trajectory error against the dataset's poses.
+  // depthnav tracks its own poses (fuse --track) and the baseline gets the tracked poses; the
+  // report gives the tracker's time per frame and, where the dataset has poses, the absolute
+  // trajectory error against them. run_fusion_benches tracks every sequence without poses.
   bool track = false;
 };
 
-// Runs depthnav fuse (with each frame's own build for the union of per-frame walkable areas and
-// the frame each place was first seen), then `baseline` (when given) + Recast on its mesh, and
-// reports per-frame times (medians; steady state: the frames after the first tenth), the final
-// build, memory, walkable areas, disjoint meshes and a path between the two places of the fused
-// floor first seen furthest apart. Log lines go to `log`; returns the "fusion" JSON block.
+// A sequence bench --fusion runs: a dataset folder (detect_dataset) of at least 2 frames.
+struct FusionSequence {
+  std::string dir;
+  std::string name;    // the folder's name
+  std::string kind;    // dataset_kind_name
+  int64_t frames = 0;  // in the sequence
+  bool posed = false;  // its first frame has the dataset's pose; else it is run with tracking
+  bool given = false;  // the user's (--input): a failure to fuse it is an error, not a note
+};
+
+// The sequence in `dir`. Throws Error naming the folder when it is not a dataset folder, its first
+// frame cannot be read or it has fewer than 2 frames.
+FusionSequence fusion_sequence(const std::string& dir);
+
+// Every sub-folder of data_dir that fusion_sequence accepts, by name (none when data_dir is not
+// a folder); each other sub-folder as "name: why" in `left_out` when given.
+std::vector<FusionSequence> find_fusion_sequences(const std::string& data_dir,
+                                                  std::vector<std::string>* left_out = nullptr);
+
+// One sequence (config.input): depthnav fuse (with each frame's own build for the union of
+// per-frame walkable areas and the frame each place was first seen), then `baseline` (when
+// given) on the same frames and poses + Recast on its mesh. Reports per-frame times as median,
+// p95 and max over the frames after the first tenth (the map's start-up), the final build,
+// memory, walkable areas, disjoint meshes, the fused floor's coverage of the frames' floor and a
+// path between the two places of the fused floor first seen furthest apart. Log lines go to
+// `log`; returns the sequence's JSON object (see the README).
 std::string run_fusion_bench(const FusionBenchConfig& config, const SurfaceFusion* baseline,
                              const std::function<void(const std::string&)>& log);
+
+// run_fusion_bench on each sequence (tracked where it has no poses, or with config.track), then
+// one table of them all on `log`. A sequence that fails is noted and left out of the table
+// (a `given` one throws). Returns the "fusion" JSON block: {"sequences": [one object each], ...}.
+// Throws Error when `sequences` is empty or none could be fused.
+std::string run_fusion_benches(const FusionBenchConfig& config,
+                               const std::vector<FusionSequence>& sequences,
+                               const SurfaceFusion* baseline,
+                               const std::function<void(const std::string&)>& log);
 
 }  // namespace depthnav

@@ -1058,7 +1058,9 @@ Json scaling(const BenchConfig& cfg, const Log& log) {
   return out;
 }
 
-std::string machine_line() {
+}  // namespace
+
+std::string detail::machine_line() {
   std::string model = "unknown CPU";
   std::ifstream cpu("/proc/cpuinfo");
   for (std::string line; std::getline(cpu, line);) {
@@ -1069,8 +1071,6 @@ std::string machine_line() {
   }
   return model + ", " + std::to_string(::sysconf(_SC_NPROCESSORS_ONLN)) + " cores";
 }
-
-}  // namespace
 
 void validate(const BenchConfig& c) {
   require(c.runs >= 1 && c.runs <= 1000, "--runs: must be in 1..1000");
@@ -1118,7 +1118,7 @@ std::string run_bench(const BenchConfig& cfg, const Log& log) {
   Json j;
   j["format"] = "depthnav-bench";
   j["version"] = 2;
-  j["machine"] = machine_line();
+  j["machine"] = detail::machine_line();
   j["runs"] = cfg.runs;
   j["queries"] = cfg.queries;
   j["methods"] = cfg.methods;
@@ -1126,7 +1126,7 @@ std::string run_bench(const BenchConfig& cfg, const Log& log) {
                 {"radius_m", cfg.agent_radius},
                 {"height_m", cfg.agent_height},
                 {"climb_m", cfg.agent_climb}};
-  log("machine: " + machine_line());
+  log("machine: " + detail::machine_line());
   log(
       format("agent: slope %.0f deg, radius %.3f m, height %.2f m, climb %.3f m; %d runs per side, "
              "interleaved; times on one core",

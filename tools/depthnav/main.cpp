@@ -848,6 +848,73 @@ dn::SurfaceFusion load_open3d_baseline(const std::string& exe) {
   return nullptr;
 }
 
+// depthnav bench --fusion: every sequence of the data folder, and the user's --input folder.
+int run_bench_fusion(const dn::BenchConfig& bench, const std::string& fusion_input,
+                     const std::string& frames, int64_t every, bool track, bool no_baseline,
+                     const std::string& output) {
+  check_writable(output, "-o");
+  dn::require(bench.input.empty() || fusion_input.empty() || bench.input == fusion_input,
+              "--fusion-input: the same as --input; give one of them");
+  const std::string input = bench.input.empty() ? fusion_input : bench.input;
+  dn::FusionBenchConfig fb;
+  parse_frame_range(frames, fb.first, fb.last);
+  dn::require(every >= 1, "--every: must be >= 1");
+  fb.every = every;
+  fb.track = track;
+  fb.max_slope = bench.max_slope;
+  fb.agent_radius = bench.agent_radius;
+  fb.agent_height = bench.agent_height;
+  fb.agent_climb = bench.agent_climb;
+  fb.recast_cell = bench.cell_size == 0.01 ? 0.02 : bench.cell_size;
+  std::optional<dn::FusionSequence> given;
+  if (!input.empty()) {
+    try {
+      given = dn::fusion_sequence(input);
+    } catch (const dn::Error& e) {  // a bad folder: exit 2, one line
+      throw dn::Error(std::string("--input: ") + e.what());
+    }
+    given->given = true;
+  }
+  std::vector<dn::FusionSequence> sequences;
+  std::vector<std::string> left_out;
+  for (const dn::FusionSequence& s : dn::find_fusion_sequences(bench.data_dir, &left_out)) {
+    std::error_code ec;  // the --input folder is run once, as the user's
+    if (!given || !fs::equivalent(s.dir, given->dir, ec)) sequences.push_back(s);
+  }
+  if (given) sequences.push_back(*given);
+  dn::require(!sequences.empty(),
+              "bench --fusion: no sequence in " + bench.data_dir + " (--data) and no --input DIR");
+  for (const dn::FusionSequence& s : sequences) {
+    std::printf("bench --fusion: %s (%s, %lld frames, %s)\n", s.dir.c_str(), s.kind.c_str(),
+                static_cast<long long>(s.frames),
+                s.posed && !track ? "the dataset's poses" : "poses tracked");
+  }
+  std::string names;  // of the folders of --data that are not sequences
+  for (const std::string& why : left_out) {
+    names += (names.empty() ? "" : ", ") + why.substr(0, why.find(':'));
+  }
+  if (!names.empty()) std::printf("bench --fusion: not sequences: %s\n", names.c_str());
+  std::error_code ec;
+  const std::string exe = fs::read_symlink("/proc/self/exe", ec).string();
+  const dn::SurfaceFusion baseline = load_open3d_baseline(exe);
+  const bool with_baseline = !no_baseline && baseline != nullptr;
+  if (!no_baseline && !baseline) {
+    std::fprintf(stderr,
+                 "depthnav: note: bench --fusion: the Open3D baseline is not available (%s); "
+                 "depthnav only\n",
+                 open3d_baseline_error().c_str());
+  }
+  const std::string json =
+      dn::run_fusion_benches(fb, sequences, with_baseline ? &baseline : nullptr,
+                             [](const std::string& line) { std::printf("%s\n", line.c_str()); });
+  if (!output.empty()) {
+    dn::write_files_atomically(
+        {{output, "{\"format\": \"depthnav-bench\", \"fusion\": " + json + "}\n"}});
+    std::printf("wrote %s\n", output.c_str());
+  }
+  return 0;
+}
+
 // depthnav fuse: every frame of a dataset folder into one world-frame navmesh.
 int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn::FusionConfig& fc) {
   check_outputs(a);
@@ -1343,7 +1410,8 @@ int main(int argc, char** argv) {
   bench->add_option("--methods", bench_methods,
                     "comma-separated depthnav methods side by side (default planes,regions,unify)");
   bench->add_option("--input", bench_config.input,
-                    "your own frame (depth PNG or dataset folder) instead of --inputs");
+                    "your own frame (depth PNG or dataset folder) instead of --inputs; with "
+                    "--fusion: a sequence folder, run after those of --data");
   bench->add_option("--frame", bench_frame, "--input folder: which frame");
   bench->add_option("--depth-scale", bench_config.input_depth_scale,
                     "--input PNG units per metre (default 1000)");
@@ -1373,17 +1441,16 @@ int main(int argc, char** argv) {
   std::string bench_fusion_input, bench_frames;
   int64_t bench_every = 1;
   bench->add_flag("--fusion", bench_fusion,
-                  "instead: fuse a posed sequence (depthnav fuse) beside Open3D's TSDF "
-                  "integration at 2 cm + Recast on its mesh");
-  bench->add_option("--fusion-input", bench_fusion_input,
-                    "--fusion: dataset folder with poses (default: DATA/sevenscenes_redkitchen_"
-                    "f000000-000199)");
+                  "instead: fuse every sequence of --data (and --input DIR) beside Open3D's TSDF "
+                  "integration at 2 cm + Recast on its mesh; sequences without poses tracked");
+  bench->add_option("--fusion-input", bench_fusion_input, "--fusion: the same as --input DIR");
   bench->add_option("--frames", bench_frames, "--fusion: frames A:B (inclusive)");
   bench->add_option("--every", bench_every, "--fusion: every N-th frame")->capture_default_str();
   bench->add_flag("--no-baseline", bench_no_baseline, "--fusion: depthnav only");
   bool bench_track = false;
   bench->add_flag("--track", bench_track,
-                  "--fusion: depthnav tracks its poses; report the trajectory error");
+                  "--fusion: depthnav tracks the poses of every sequence; report the trajectory "
+                  "error");
 
   dn::LiveConfig live_config;
   dn::BuildConfig live_build;
@@ -1472,41 +1539,8 @@ int main(int argc, char** argv) {
       return run_live(live_config, live_build, live_out, live_up, live_camera, live_method,
                       live_quiet, live_view, live_port, live_fuse);
     if (*bench && bench_fusion) {
-      check_writable(bench_output, "-o");
-      dn::FusionBenchConfig fb;
-      fb.input =
-          bench_fusion_input.empty()
-              ? (fs::path(bench_config.data_dir) / "sevenscenes_redkitchen_f000000-000199").string()
-              : bench_fusion_input;
-      dn::require(fs::is_directory(fb.input), fb.input + ": no such folder (--fusion-input)");
-      parse_frame_range(bench_frames, fb.first, fb.last);
-      dn::require(bench_every >= 1, "--every: must be >= 1");
-      fb.every = bench_every;
-      fb.track = bench_track;
-      fb.max_slope = bench_config.max_slope;
-      fb.agent_radius = bench_config.agent_radius;
-      fb.agent_height = bench_config.agent_height;
-      fb.agent_climb = bench_config.agent_climb;
-      fb.recast_cell = bench_config.cell_size == 0.01 ? 0.02 : bench_config.cell_size;
-      std::error_code ec;
-      const std::string exe = fs::read_symlink("/proc/self/exe", ec).string();
-      const dn::SurfaceFusion baseline = load_open3d_baseline(exe);
-      const bool with_baseline = !bench_no_baseline && baseline != nullptr;
-      if (!bench_no_baseline && !baseline) {
-        std::fprintf(stderr,
-                     "depthnav: note: bench --fusion: the Open3D baseline is not available (%s); "
-                     "depthnav only\n",
-                     open3d_baseline_error().c_str());
-      }
-      const std::string json =
-          dn::run_fusion_bench(fb, with_baseline ? &baseline : nullptr,
-                               [](const std::string& line) { std::printf("%s\n", line.c_str()); });
-      if (!bench_output.empty()) {
-        dn::write_files_atomically(
-            {{bench_output, "{\"format\": \"depthnav-bench\", \"fusion\": " + json + "}\n"}});
-        std::printf("wrote %s\n", bench_output.c_str());
-      }
-      return 0;
+      return run_bench_fusion(bench_config, bench_fusion_input, bench_frames, bench_every,
+                              bench_track, bench_no_baseline, bench_output);
     }
     if (*bench) {
       check_writable(bench_output, "-o");
