@@ -1397,7 +1397,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bench->add_option("--inputs", bench_inputs,
                     "comma-separated: table, table-noisy, flat, steps, real (default: all)");
-  bench->add_option("--data", bench_config.data_dir, "shared data folder for the real frames")
+  bench
+      ->add_option("--data", bench_config.data_dir,
+                   "shared data folder for the real frames (--fusion: its sequences)")
       ->capture_default_str();
   bench->add_option("--cell-size", bench_config.cell_size, "Recast cell size [m] (ch = cs / 2)")
       ->capture_default_str();
