@@ -20,7 +20,8 @@ PointSums transform_sums(const PointSums& s, const Eigen::Matrix3d& R, const Vec
 // use_blocked nothing blocks them), over its grid, with their bounds (global cells, inclusive;
 // i1 < i0 when none).
 struct PlaneMask {
-  std::vector<uint8_t> on;  // per cell of the plane's grid
+  std::vector<uint8_t> on;                         // per cell of the plane's grid
+  std::vector<std::pair<int32_t, int32_t>> cells;  // the global cells (i, j) that are on
   int32_t i0 = 0, j0 = 0, i1 = -1, j1 = -1;
   int32_t grid_i0 = 0, grid_j0 = 0, grid_cols = -1, grid_rows = -1;  // the grid it is over
   bool fresh = true;  // computed in this update (else kept: the plane did not change)

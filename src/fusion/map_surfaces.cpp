@@ -23,6 +23,7 @@ void walkable_mask(const MapPlane& m, float min_evidence, bool use_blocked, Plan
   out.fresh = true;
   out.grid_i0 = m.i0, out.grid_j0 = m.j0, out.grid_cols = m.cols, out.grid_rows = m.rows;
   out.on.assign(m.surface.size(), 0);
+  out.cells.clear();
   out.i0 = out.j0 = 0, out.i1 = out.j1 = -1;
   bool any = false;
   for (int32_t r = 0; r < m.rows; ++r) {
@@ -31,6 +32,7 @@ void walkable_mask(const MapPlane& m, float min_evidence, bool use_blocked, Plan
       if (!(m.surface[k] > min_evidence) || (use_blocked && m.blocked[k] > 0)) continue;
       out.on[k] = 1;
       const int32_t i = m.i0 + c, j = m.j0 + r;
+      out.cells.emplace_back(i, j);
       if (!any) out.i0 = out.i1 = i, out.j0 = out.j1 = j, any = true;
       out.i0 = std::min(out.i0, i), out.i1 = std::max(out.i1, i);
       out.j0 = std::min(out.j0, j), out.j1 = std::max(out.j1, j);
@@ -63,20 +65,21 @@ namespace {
 // kMinSurfaceContacts places?
 bool planes_meet(const MapPlane& pa, const PlaneMask& ma, const MapPlane& pb, const PlaneMask& mb,
                  const Vec3d& up, double cell, double climb) {
+  // Over the cells of the smaller mask, the other's cells next to or under each.
+  const bool a_small = ma.cells.size() <= mb.cells.size();
+  const MapPlane& ps = a_small ? pa : pb;
+  const MapPlane& pl = a_small ? pb : pa;
+  const PlaneMask& ml = a_small ? mb : ma;
   int64_t meets = 0;
-  const int32_t i0 = std::max(ma.i0, mb.i0 - 1), i1 = std::min(ma.i1, mb.i1 + 1);
-  const int32_t j0 = std::max(ma.j0, mb.j0 - 1), j1 = std::min(ma.j1, mb.j1 + 1);
-  for (int32_t j = j0; j <= j1; ++j) {
-    for (int32_t i = i0; i <= i1; ++i) {
-      if (!on_at(pa, ma, i, j)) continue;
-      constexpr int32_t kNext[5][2] = {{0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-      for (const auto& d : kNext) {
-        if (!on_at(pb, mb, i + d[0], j + d[1])) continue;
-        // Heights at the middle of the shared edge (or the cell's centre).
-        const double x = (i + 0.5 + 0.5 * d[0]) * cell, y = (j + 0.5 + 0.5 * d[1]) * cell;
-        const double dh = ground_height(pa, up, x, y) - ground_height(pb, up, x, y);
-        if (std::abs(dh) <= climb && ++meets >= kMinSurfaceContacts) return true;
-      }
+  for (const auto& [i, j] : (a_small ? ma : mb).cells) {
+    if (i < ml.i0 - 1 || i > ml.i1 + 1 || j < ml.j0 - 1 || j > ml.j1 + 1) continue;
+    constexpr int32_t kNext[5][2] = {{0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+    for (const auto& d : kNext) {
+      if (!on_at(pl, ml, i + d[0], j + d[1])) continue;
+      // Heights at the middle of the shared edge (or the cell's centre).
+      const double x = (i + 0.5 + 0.5 * d[0]) * cell, y = (j + 0.5 + 0.5 * d[1]) * cell;
+      const double dh = ground_height(ps, up, x, y) - ground_height(pl, up, x, y);
+      if (std::abs(dh) <= climb && ++meets >= kMinSurfaceContacts) return true;
     }
   }
   return false;
