@@ -677,5 +677,32 @@ TEST(FusionSurfaces, AnObjectRemovesOnlyItsFootprintGrownByTheRadius) {
       << near_walkable << " of " << near << " floor cells beyond the radius are walkable";
 }
 
+TEST(FusionReal, RedkitchenUpWithoutItsGravityFileIsWithinFiveDegrees) {
+  const std::string data = test::shared_data("sevenscenes_redkitchen_f000000-000199");
+  if (!std::filesystem::exists(data)) GTEST_SKIP() << data << " is not there";
+  // Its first 10 frames and poses, without gravity-direction.txt: up is measured from the
+  // planes, in the dataset's world (not the first camera's: its -y is 25 degrees off).
+  const std::string dir = test::temp_dir("rk_nogravity");
+  for (int i = 0; i < 10; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame-%06d", i);
+    for (const char* ext : {".depth.png", ".pose.txt"}) {
+      std::filesystem::copy_file(data + "/" + name + ext, dir + "/" + name + ext);
+    }
+  }
+  std::filesystem::copy_file(data + "/camera-intrinsics.txt", dir + "/camera-intrinsics.txt");
+  Vec3d gravity;
+  std::ifstream(data + "/gravity-direction.txt") >> gravity.x() >> gravity.y() >> gravity.z();
+  FuseSequenceConfig sc;
+  sc.input = dir;
+  const FuseSequenceResult r = fuse_sequence(BuildConfig{}, FusionConfig{}, sc);
+  EXPECT_EQ(r.up_source, UpSource::kEstimated);
+  EXPECT_LT(degrees_between(r.up, -gravity), 5.0) << r.up.transpose();
+  sc.input = data;
+  sc.last = 9;
+  const FuseSequenceResult g = fuse_sequence(BuildConfig{}, FusionConfig{}, sc);
+  EXPECT_EQ(g.up_source, UpSource::kGravityFile);
+}
+
 }  // namespace
 }  // namespace depthnav

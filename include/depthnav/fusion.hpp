@@ -3,12 +3,14 @@
 // and one navmesh of everything seen, kept up to date incrementally.
 //
 //   posed DepthImage --cells, planes, labels (planes.hpp)--> frame planes + pixel labels
-//     --MapFuser::integrate--> PlaneMap: frame planes associated with map planes (their sums
-//       refine the plane), each map plane with a 2 cm occupancy grid in its own 2D frame
-//       (hits where its pixels land, misses where readings pass through it, obstacles above it)
-//     --MapFuser::update_navmesh--> the navmesh of the map: only planes whose walkable cells
-//       changed are polygonised again (simplification, convex partition); polygons keep stable
-//       ids; the graph is patched plane by plane.
+//     --MapFuser::integrate--> PlaneMap: the frame's walkable planes associated with walkable
+//       map planes (their sums refine the plane), each with a 2 cm occupancy grid on one
+//       gravity-aligned ground lattice (hits where its pixels land, misses where readings pass
+//       through it) and a blocked grid (every other point within the agent's height above it)
+//     --MapFuser::update_navmesh--> the navmesh of the map: walkable planes whose cells meet
+//       within the step height are one surface; only surfaces with a changed plane are
+//       polygonised again (one raster, erosion, shared chains, step polygons, convex
+//       partition); polygons keep stable ids; the graph is patched surface by surface.
 //
 // World frame: the camera_to_world poses given to integrate (metres). `up` is world up.
 #pragma once
@@ -63,7 +65,7 @@ struct MapPlane {
   int64_t id = 0;  // stable: creation order, never reused
   Plane plane;     // normal: up's side for walkable planes, else towards the first camera
   PointSums sums;  // of every frame's points on it (world frame)
-  PlaneClass kind = PlaneClass::kObstacle;  // kWalkable or kObstacle
+  PlaneClass kind = PlaneClass::kWalkable;  // always kWalkable: obstacles are not map planes
   // Its 2D frame: grid cell (i, j) covers origin + [i, i+1) cell ex + [j, j+1) cell ey, lifted
   // onto the plane along `axis` = ex x ey: up for walkable planes (a gravity-aligned grid, as a
   // heightfield), the normal at creation for the others. The frame never moves, the plane

@@ -307,13 +307,12 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
       continue;
     }
     // Only walkable surfaces are map planes. Walls, shelves and clutter are obstacle evidence
-    // (their points, within the agent's height above a walkable plane, block its cells; below)
-    // and nothing else: hundreds of small clutter planes would cost every frame and serve no one.
+    // (their points, within the agent's height above a walkable plane, block its cells) and
+    // nothing else: hundreds of small clutter planes would cost every frame and serve no one.
     if (classes[f] != PlaneClass::kWalkable) {
       ++st.obstacle_planes;
       continue;
     }
-    const PlaneClass kind = PlaneClass::kWalkable;
     Vec3d n = R * fr.plane.normal;
     if (n.dot(up) < 0) n = -n;
     const PointSums ws = detail::transform_sums(fr.sums, R, t);
@@ -321,7 +320,6 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
     matches.clear();
     for (int32_t m = 0; m < static_cast<int32_t>(map.size()); ++m) {
       const MapPlane& mp = map[m];
-      if (mp.kind != kind) continue;
       const double c = n.dot(mp.plane.normal);
       if (c < cos_assoc) continue;
       if (std::abs(mp.plane.distance(mean)) > fusion.associate_distance) continue;
@@ -344,7 +342,7 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
     if (matches.empty()) {
       MapPlane mp;
       mp.id = next_plane_id++;
-      mp.kind = kind;
+      mp.kind = PlaneClass::kWalkable;
       mp.plane = Plane{n, -n.dot(mean)};
       // On the up axis: every walkable plane's grid lies on one ground lattice (cell (i, j) is
       // the same column of the world in each), so surfaces compare planes cell by cell.

@@ -132,10 +132,10 @@ struct ViewServer::Impl {
   }
 
   void routes() {
-    server.Get("/", [this](const httplib::Request&, httplib::Response& res) {
+    server.Get("/", [](const httplib::Request&, httplib::Response& res) {
       res.set_content(view_page_html(), "text/html; charset=utf-8");
     });
-    server.Get("/index.html", [this](const httplib::Request&, httplib::Response& res) {
+    server.Get("/index.html", [](const httplib::Request&, httplib::Response& res) {
       res.set_content(view_page_html(), "text/html; charset=utf-8");
     });
     server.Get("/three.min.js", [this](const httplib::Request&, httplib::Response& res) {

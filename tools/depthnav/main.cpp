@@ -1245,7 +1245,12 @@ int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const LiveArgs& a) {
                    step.skipped.c_str(), dropped_note(f).c_str());
       return;
     }
-    ++built;
+    if (++built == 1) {
+      const std::optional<dn::Vec3d> up = fuser->up();
+      std::fprintf(stderr, "live --fuse: up (%.4f, %.4f, %.4f), %s%s%s\n", up->x(), up->y(),
+                   up->z(), dn::up_source_name(fuser->up_source()),
+                   fuser->up_note().empty() ? "" : "; ", fuser->up_note().c_str());
+    }
     build_ms.push_back(ms);
     track_ms.push_back(step.track_ms);
     map_ms.push_back(step.fuse_ms);
