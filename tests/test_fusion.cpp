@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -702,6 +703,57 @@ TEST(FusionReal, RedkitchenUpWithoutItsGravityFileIsWithinFiveDegrees) {
   sc.last = 9;
   const FuseSequenceResult g = fuse_sequence(BuildConfig{}, FusionConfig{}, sc);
   EXPECT_EQ(g.up_source, UpSource::kGravityFile);
+}
+
+TEST(FusionSurfaces, OnlyTheDirtyTilesArePartitionedAgainAndTheOthersKeepTheirIds) {
+  // The room seen twice all round (its evidence settled), then the box taken away: only the
+  // floor's tile that held the box changes; the polygons of the tile across the room keep their
+  // ids and their vertices on the ground (lifted onto the refit floor, within a millimetre).
+  SequenceConfig seq = room_sequence(24, -1, 320, 240);
+  const BuildConfig build = room_build(seq.frame.intrinsics);
+  MapFuser fuser(build, FusionConfig{}, Vec3d::UnitZ());
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int i = 0; i < 24; ++i) {
+      const SynthFrame f = render_sequence_frame(seq, i);
+      fuser.integrate(f.depth, f.camera_to_world);
+    }
+  }
+  const FusedNavMesh before = fuser.update_navmesh();
+  SequenceConfig gone = seq;
+  gone.remove_at = 0;
+  for (int i = 0; i < 24; ++i) {
+    const SynthFrame f = render_sequence_frame(gone, i);
+    fuser.integrate(f.depth, f.camera_to_world);
+  }
+  const FusedNavMesh after = fuser.update_navmesh();
+  EXPECT_GT(after.stats.rebuilt_tiles, 0);
+  EXPECT_GT(after.stats.kept_tiles, 0);
+  // Polygons wholly in the quarter x < 0, y < 0 (a tile of its own, far from the box).
+  auto far_quarter = [](const FusedNavMesh& m) {
+    std::map<int64_t, std::vector<float>> out;
+    const NavMesh& nm = m.result.navmesh;
+    for (int32_t p = 0; p < static_cast<int32_t>(nm.polygons.size()); ++p) {
+      std::vector<float> xyz;
+      bool inside = true;
+      for (const int32_t v : nm.vertices_of(p)) {
+        const Vec3f& q = nm.vertices[v];
+        inside = inside && q.x() < 0.001f && q.y() < 0.001f && q.z() < 0.05f;
+        // Ground position to 0.1 mm, height to 1 mm.
+        xyz.insert(xyz.end(),
+                   {std::round(q.x() * 1e4f), std::round(q.y() * 1e4f), std::round(q.z() * 1e3f)});
+      }
+      if (inside) out[m.polygon_ids[p]] = xyz;
+    }
+    return out;
+  };
+  const auto a = far_quarter(before), b = far_quarter(after);
+  ASSERT_FALSE(a.empty());
+  EXPECT_EQ(a, b) << "the far tile's polygons keep their ids and vertices";
+  // The box is gone and the floor where it stood is walkable.
+  const PathIndex index = build_path_index(after.result.navmesh, Vec3f::UnitZ());
+  Vec3f on;
+  ASSERT_GE(locate_polygon(index, Vec3f(0.5f, 0.5f, 0.0f), 0.02, &on), 0);
+  EXPECT_NEAR(on.z(), 0.0f, 0.03f);
 }
 
 }  // namespace

@@ -117,6 +117,8 @@ struct MapNavMeshStats {
   int64_t rebuilt_planes = 0;    // polygonised again (a plane of their surface changed)
   std::vector<int64_t> rebuilt;  // their MapPlane ids
   int64_t kept_planes = 0;       // unchanged: their polygons and ids kept
+  int64_t rebuilt_tiles = 0;     // ground tiles (kTileSize) of rebuilt surfaces partitioned again
+  int64_t kept_tiles = 0;        // tiles of rebuilt surfaces whose rings were the same: kept
   int64_t polygons = 0;          // in the navmesh
   int64_t new_ids = 0;           // polygons that got a new id this update
   int64_t kept_ids = 0;          // polygons of rebuilt planes that kept their id (same place)

@@ -233,8 +233,10 @@ struct RegionLoops {
 
   int32_t loops() const { return static_cast<int32_t>(loop_plane.size()); }
 };
-// Islands of fewer than kMinLoopPixels pixels are erased from `labels` (set to none).
-void trace_region_loops(LabelImage& labels, RegionLoops& out);
+// Islands of fewer than min_loop_pixels pixels are erased from `labels` (set to none) and holes
+// that small are filled.
+void trace_region_loops(LabelImage& labels, RegionLoops& out,
+                        int64_t min_loop_pixels = RegionLoops::kMinLoopPixels);
 
 // ---- Stage 6: planar polygons ----
 

@@ -53,6 +53,7 @@ struct SurfaceRaster {
   int32_t i0 = 0, j0 = 0, cols = 0, rows = 0;
   std::vector<int32_t> label;
   int64_t eroded_cells = 0;
+  int64_t dropped_islands = 0;  // pieces under RegionLoops::kMinLoopPixels cells left out
   bool operator==(const SurfaceRaster& o) const {
     return i0 == o.i0 && j0 == o.j0 && cols == o.cols && rows == o.rows && label == o.label;
   }
@@ -65,6 +66,20 @@ void surface_raster(const std::vector<MapPlane>& map, const std::vector<PlaneMas
 // (an exact distance transform: O(cells) whatever the radius).
 void erode_cells(std::vector<uint8_t>& free, int w, int h, double radius);
 
+// Polygons never cross the sides of these ground tiles [m]; a tile whose rings did not change
+// keeps its partition (as Recast's tiled navmesh rebuilds only dirty tiles).
+constexpr double kTileSize = 2.0;
+
+// One tile of a surface as last partitioned: its rings on the ground (tile_key: their planes,
+// kinds and vertices' ground coordinates, so a refit of a plane that only lifts them does not
+// make it dirty) and its convex polygons as indices of the tile's vertices (in ring order), with
+// their region. Empty key: not reusable (its partition added vertices).
+struct TilePiece {
+  std::vector<int64_t> key;
+  std::vector<std::vector<int32_t>> polygons;
+  std::vector<int32_t> polygon_region;
+};
+
 // A surface's share of the navmesh, as last polygonised.
 struct SurfacePiece {
   std::vector<int64_t> members;  // MapPlane ids, ascending
@@ -73,7 +88,8 @@ struct SurfacePiece {
   SearchGraph graph;             // their graph
   std::vector<int64_t> ids;      // stable id per polygon
   std::vector<int64_t> planes;   // per polygon: the MapPlane id it lies on (-1: a step)
-  std::map<std::vector<int32_t>, int64_t> by_shape;  // 2D shape (shape_key) -> id
+  std::map<std::vector<int32_t>, int64_t> by_shape;        // 2D shape (shape_key) -> id
+  std::map<std::pair<int64_t, int64_t>, TilePiece> tiles;  // by tile (tx, ty)
   int64_t dropped_pieces = 0, restored_rings = 0, failed_polygons = 0, steps = 0;
 };
 

@@ -6,10 +6,12 @@
 // polygon joins them. Unchanged surfaces keep their polygons, ids and graph. The navmesh and its
 // graph are the surfaces' pieces put side by side.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <tuple>
 
 #include "depthnav/error.hpp"
 #include "depthnav/fusion.hpp"
@@ -169,7 +171,9 @@ struct SurfaceBuild {
   const std::vector<MapPlane>& map;
   const std::vector<int32_t>& members;
   const SurfaceRaster& raster;
-  const RegionLoops& loops;
+  const RegionLoops& loops;           // of the regions: a member's cells within one tile
+  const std::vector<int32_t>& plane;  // per region: its member (index into members)
+  const std::vector<int32_t>& tile;   // per region: its tile
   Vec3d up, ex, ey;
   double cell, climb;
 };
@@ -180,8 +184,10 @@ struct BadEdge {
   int32_t loop = -1, edge = -1;
 };
 
+// Regions 0..regions-1 of `pp` are the loops' regions (a member's plane each); step regions
+// follow, and `pp_tile` gets each pp region's tile (a step's: that of its lower-numbered region).
 bool surface_polygons(const SurfaceBuild& s, const std::vector<uint8_t>& keep, PlanarPolygons& pp,
-                      int64_t& steps, std::vector<BadEdge>& bad) {
+                      std::vector<int32_t>& pp_tile, int64_t& steps, std::vector<BadEdge>& bad) {
   const int lw = s.raster.cols + 1;
   auto ground = [&](int32_t id, double& x, double& y) {
     x = (s.raster.i0 + id % lw) * s.cell;
@@ -190,7 +196,7 @@ bool surface_polygons(const SurfaceBuild& s, const std::vector<uint8_t>& keep, P
   auto height = [&](int32_t k, int32_t id) {
     double x, y;
     ground(id, x, y);
-    return ground_height(s.map[s.members[k]], s.up, x, y);
+    return ground_height(s.map[s.members[s.plane[k]]], s.up, x, y);
   };
   // Copies (plane, lattice vertex) of the kept ring vertices, merged where planes meet within
   // kShareHeight.
@@ -244,18 +250,20 @@ bool surface_polygons(const SurfaceBuild& s, const std::vector<uint8_t>& keep, P
     vertex_of[q] = vertex_of[r];
   }
   auto id_of = [&](int32_t k, int32_t lattice) { return vertex_of[copy.at({k, lattice})]; };
-  // The members' rings, each checked simple in its plane's frame along up.
-  for (int32_t k = 0; k < static_cast<int32_t>(s.members.size()); ++k) {
+  // The regions' rings, each checked simple in its plane's frame along up.
+  const int32_t n_regions = static_cast<int32_t>(s.plane.size());
+  pp_tile = s.tile;
+  for (int32_t k = 0; k < n_regions; ++k) {
     PlanarPolygons::Region region;
-    const MapPlane& m = s.map[s.members[k]];
+    const MapPlane& m = s.map[s.members[s.plane[k]]];
     region.plane = m.plane;
     region.kind = PlaneClass::kWalkable;
     region.source = static_cast<int32_t>(m.id);
     region.frame_origin = m.origin;
     pp.regions.push_back(region);
   }
-  std::vector<std::vector<std::vector<int32_t>>> region_rings(s.members.size());
-  std::vector<std::vector<int32_t>> ring_loop(s.members.size());
+  std::vector<std::vector<std::vector<int32_t>>> region_rings(n_regions);
+  std::vector<std::vector<int32_t>> ring_loop(n_regions);
   for (int32_t l = 0; l < nl; ++l) {
     const int32_t k = s.loops.loop_plane[l];
     std::vector<int32_t> ring;
@@ -272,7 +280,7 @@ bool surface_polygons(const SurfaceBuild& s, const std::vector<uint8_t>& keep, P
   std::vector<IPoint> pts;
   std::vector<RingDefect> defects;
   bad.clear();
-  for (size_t k = 0; k < s.members.size(); ++k) {
+  for (int32_t k = 0; k < n_regions; ++k) {
     if (region_rings[k].empty()) continue;
     const Frame2 frame = region_frame(pp.regions[k], s.up, pp.regions[k].frame_origin);
     pts.clear();
@@ -283,6 +291,7 @@ bool surface_polygons(const SurfaceBuild& s, const std::vector<uint8_t>& keep, P
         v = static_cast<int32_t>(pts.size()) - 1;
       }
     }
+    defects.clear();  // (find_ring_defects appends)
     if (find_ring_defects(pts, rings, defects)) continue;
     for (const RingDefect& d : defects) {
       if (d.ring_a >= 0) bad.push_back({ring_loop[k][d.ring_a], d.edge_a});
@@ -333,6 +342,7 @@ bool surface_polygons(const SurfaceBuild& s, const std::vector<uint8_t>& keep, P
       step.frame_origin = pp.vertices[ring[0]];
       const int32_t r = static_cast<int32_t>(pp.regions.size());
       pp.regions.push_back(step);
+      pp_tile.push_back(s.tile[a]);
       for (const int32_t v : ring) pp.ring_vertices.push_back(v);
       pp.ring_region.push_back(r);
       pp.ring_offsets.push_back(static_cast<int32_t>(pp.ring_vertices.size()));
@@ -347,6 +357,202 @@ bool surface_polygons(const SurfaceBuild& s, const std::vector<uint8_t>& keep, P
   return true;
 }
 
+// The regions of tile t of `pp` (pp_tile per region), their rings and the vertices these use
+// (numbered in order of use), and the connections between them.
+PlanarPolygons tile_polygons(const PlanarPolygons& pp, const std::vector<int32_t>& pp_tile,
+                             int32_t t) {
+  PlanarPolygons out;
+  out.up = pp.up;
+  std::vector<int32_t> region(pp.regions.size(), -1), vertex(pp.vertices.size(), -1);
+  for (size_t r = 0; r < pp.regions.size(); ++r) {
+    if (pp_tile[r] != t) continue;
+    region[r] = static_cast<int32_t>(out.regions.size());
+    out.regions.push_back(pp.regions[r]);
+  }
+  for (int32_t r = 0; r < pp.rings(); ++r) {
+    if (region[pp.ring_region[r]] < 0) continue;
+    for (int32_t i = pp.ring_offsets[r]; i < pp.ring_offsets[r + 1]; ++i) {
+      int32_t& v = vertex[pp.ring_vertices[i]];
+      if (v < 0) {
+        v = static_cast<int32_t>(out.vertices.size());
+        out.vertices.push_back(pp.vertices[pp.ring_vertices[i]]);
+      }
+      out.ring_vertices.push_back(v);
+    }
+    out.ring_region.push_back(region[pp.ring_region[r]]);
+    out.ring_offsets.push_back(static_cast<int32_t>(out.ring_vertices.size()));
+  }
+  for (const auto& [a, b] : pp.connected) {
+    if (region[a] >= 0 && region[b] >= 0) {
+      out.connected.emplace_back(std::min(region[a], region[b]), std::max(region[a], region[b]));
+    }
+  }
+  std::sort(out.connected.begin(), out.connected.end());
+  out.ring_across.assign(out.ring_vertices.size(), -1);
+  return out;
+}
+
+// What a tile's partition depends on, to tell whether it changed: its regions' planes (map
+// plane ids) and kinds, its rings, their vertices and where they lie on the ground (1 um), its
+// connections.
+std::vector<int64_t> tile_key(const PlanarPolygons& t, const Vec3d& ex, const Vec3d& ey) {
+  std::vector<int64_t> key;
+  for (const PlanarPolygons::Region& r : t.regions) {
+    key.insert(key.end(), {r.source, static_cast<int64_t>(r.kind)});
+  }
+  for (int32_t r = 0; r < t.rings(); ++r) {
+    key.insert(key.end(), {-1 - t.ring_region[r], t.ring_offsets[r + 1] - t.ring_offsets[r]});
+    for (int32_t i = t.ring_offsets[r]; i < t.ring_offsets[r + 1]; ++i) {
+      // Its vertex too: which ring points are one vertex (planes within 5 mm share them).
+      const Vec3d& v = t.vertices[t.ring_vertices[i]];
+      key.insert(key.end(), {t.ring_vertices[i], std::llround(v.dot(ex) * 1e6),
+                             std::llround(v.dot(ey) * 1e6)});
+    }
+  }
+  for (const auto& [a, b] : t.connected) key.insert(key.end(), {-1000000 - a, -1000000 - b});
+  return key;
+}
+
+// The convex polygons of a tile's partition as indices of its vertices, with their region;
+// false when the partition made vertices of its own (a repair).
+bool index_polygons(const PlanarPolygons& t, const NavMesh& m, TilePiece& out) {
+  std::map<std::array<float, 3>, int32_t> at;
+  for (size_t v = 0; v < t.vertices.size(); ++v) {
+    const Vec3f x = t.vertices[v].cast<float>();
+    at.emplace(std::array<float, 3>{x.x(), x.y(), x.z()}, static_cast<int32_t>(v));
+  }
+  std::vector<std::vector<int32_t>> regions_of(t.vertices.size());
+  for (int32_t r = 0; r < t.rings(); ++r) {
+    for (int32_t i = t.ring_offsets[r]; i < t.ring_offsets[r + 1]; ++i) {
+      regions_of[t.ring_vertices[i]].push_back(t.ring_region[r]);
+    }
+  }
+  out.polygons.clear();
+  out.polygon_region.clear();
+  for (int32_t p = 0; p < static_cast<int32_t>(m.polygons.size()); ++p) {
+    std::vector<int32_t> ids;
+    for (const int32_t v : m.vertices_of(p)) {
+      const Vec3f& x = m.vertices[v];
+      const auto it = at.find({x.x(), x.y(), x.z()});
+      if (it == at.end()) return false;
+      ids.push_back(it->second);
+    }
+    // Its region: one whose rings hold all its vertices.
+    int32_t region = -1;
+    for (const int32_t r : regions_of[ids[0]]) {
+      bool all = true;
+      for (const int32_t v : ids) {
+        all =
+            all && std::find(regions_of[v].begin(), regions_of[v].end(), r) != regions_of[v].end();
+      }
+      if (all) {
+        region = r;
+        break;
+      }
+    }
+    if (region < 0) return false;
+    out.polygons.push_back(std::move(ids));
+    out.polygon_region.push_back(region);
+  }
+  return true;
+}
+
+// A tile's navmesh from its indexed polygons over its current vertices (their planes refit).
+NavMesh indexed_navmesh(const PlanarPolygons& t, const TilePiece& piece) {
+  NavMesh m;
+  for (const Vec3d& v : t.vertices) m.vertices.push_back(v.cast<float>());
+  for (size_t p = 0; p < piece.polygons.size(); ++p) {
+    const PlanarPolygons::Region& r = t.regions[piece.polygon_region[p]];
+    NavPolygon q;
+    q.first_vertex = static_cast<int32_t>(m.polygon_vertices.size());
+    q.vertex_count = static_cast<int32_t>(piece.polygons[p].size());
+    m.polygon_vertices.insert(m.polygon_vertices.end(), piece.polygons[p].begin(),
+                              piece.polygons[p].end());
+    q.normal = r.plane.normal.cast<float>();
+    q.walkable = r.kind != PlaneClass::kObstacle;
+    Vec3d sum = Vec3d::Zero();
+    const std::vector<int32_t>& ids = piece.polygons[p];
+    for (size_t i = 1; i + 1 < ids.size(); ++i) {
+      sum += (t.vertices[ids[i]] - t.vertices[ids[0]])
+                 .cross(t.vertices[ids[i + 1]] - t.vertices[ids[0]]);
+    }
+    q.area = static_cast<float>(0.5 * std::abs(sum.dot(r.plane.normal)));
+    m.polygons.push_back(q);
+  }
+  return m;
+}
+
+// The tiles' polygons as one navmesh: vertices at the same place welded (tiles share their
+// sides' vertices), every shared edge linked, disjoint meshes numbered by their first polygon,
+// and meshes smaller than min_area left out (counted).
+void join_tiles(const std::vector<const NavMesh*>& parts, double min_area, NavMesh& out) {
+  auto gather = [&](const std::vector<uint8_t>* keep, NavMesh& m) {
+    m = NavMesh{};
+    std::map<std::array<float, 3>, int32_t> at;
+    int32_t index = 0;
+    for (const NavMesh* part : parts) {
+      for (int32_t p = 0; p < static_cast<int32_t>(part->polygons.size()); ++p, ++index) {
+        if (keep && !(*keep)[index]) continue;
+        NavPolygon q = part->polygons[p];
+        q.first_vertex = static_cast<int32_t>(m.polygon_vertices.size());
+        q.first_neighbor = q.neighbor_count = 0;
+        q.component = 0;
+        for (const int32_t v : part->vertices_of(p)) {
+          const Vec3f& x = part->vertices[v];
+          const auto [it, fresh] = at.emplace(std::array<float, 3>{x.x(), x.y(), x.z()},
+                                              static_cast<int32_t>(m.vertices.size()));
+          if (fresh) m.vertices.push_back(x);
+          m.polygon_vertices.push_back(it->second);
+        }
+        m.polygons.push_back(q);
+      }
+    }
+    link_shared_edges(m, [](int32_t, int32_t) { return true; });
+  };
+  NavMesh all;
+  gather(nullptr, all);
+  const int32_t n = static_cast<int32_t>(all.polygons.size());
+  std::vector<int32_t> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (const Portal& portal : all.portals) {
+    const int32_t a = root_of(parent, portal.a), b = root_of(parent, portal.b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+  std::vector<double> area(n, 0.0);
+  for (int32_t p = 0; p < n; ++p) area[root_of(parent, p)] += all.polygons[p].area;
+  std::vector<uint8_t> keep(n, 1);
+  int32_t dropped_components = 0, dropped_polygons = 0;
+  for (int32_t p = 0; p < n; ++p) {
+    if (area[root_of(parent, p)] >= min_area) continue;
+    keep[p] = 0;
+    ++dropped_polygons;
+    dropped_components += root_of(parent, p) == p;
+  }
+  if (dropped_polygons > 0) {
+    gather(&keep, out);
+  } else {
+    out = std::move(all);
+  }
+  // Disjoint meshes of what is left, numbered in polygon order.
+  const int32_t m = static_cast<int32_t>(out.polygons.size());
+  parent.resize(m);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (const Portal& portal : out.portals) {
+    const int32_t a = root_of(parent, portal.a), b = root_of(parent, portal.b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+  std::vector<int32_t> id(m, -1);
+  int32_t components = 0;
+  for (int32_t p = 0; p < m; ++p) {
+    const int32_t r = root_of(parent, p);
+    if (id[r] < 0) id[r] = components++;
+    out.polygons[p].component = id[r];
+  }
+  out.components = components;
+  out.dropped_components = dropped_components;
+  out.dropped_polygons = dropped_polygons;
+}
+
 }  // namespace
 
 void polygonise_surface(const std::vector<MapPlane>& map, const std::vector<int32_t>& members,
@@ -354,19 +560,46 @@ void polygonise_surface(const std::vector<MapPlane>& map, const std::vector<int3
                         const FusionConfig& fusion, const Vec3d& up,
                         const std::map<std::vector<int32_t>, int64_t>& old_shapes, int64_t& next_id,
                         SurfacePiece& piece, MapNavMeshStats& stats) {
+  // Regions: a member's cells within one tile (tiles of kTileSize on the ground lattice), so that
+  // polygons never cross a tile's side and a tile whose rings did not change keeps its
+  // partition. Tiles of one plane meet along shared chains like two planes within 5 mm.
+  const int32_t tile_cells =
+      std::max<int32_t>(8, static_cast<int32_t>(std::lround(kTileSize / fusion.grid_cell)));
+  auto floor_div = [](int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
   LabelImage labels;
   labels.width = raster.cols;
   labels.height = raster.rows;
   labels.label = raster.label;
   remove_pinches(labels.label, raster.cols, raster.rows);
+  std::map<std::tuple<int32_t, int64_t, int64_t>, int32_t> region_of;
+  std::vector<int32_t> region_plane, region_tile;
+  std::map<std::pair<int64_t, int64_t>, int32_t> tile_of;
+  std::vector<std::pair<int64_t, int64_t>> tiles;
+  for (int32_t y = 0; y < raster.rows; ++y) {
+    for (int32_t x = 0; x < raster.cols; ++x) {
+      int32_t& l = labels.label[static_cast<size_t>(y) * raster.cols + x];
+      if (l < 0) continue;
+      const int64_t tx = floor_div(raster.i0 + x, tile_cells);
+      const int64_t ty = floor_div(raster.j0 + y, tile_cells);
+      const auto [t, fresh_tile] =
+          tile_of.emplace(std::pair{tx, ty}, static_cast<int32_t>(tiles.size()));
+      if (fresh_tile) tiles.emplace_back(tx, ty);
+      const auto [r, fresh] =
+          region_of.emplace(std::tuple{l, tx, ty}, static_cast<int32_t>(region_plane.size()));
+      if (fresh) region_plane.push_back(l), region_tile.push_back(t->second);
+      l = r->second;
+    }
+  }
   RegionLoops loops;
-  trace_region_loops(labels, loops);
-  piece.dropped_pieces = loops.dropped_islands;
+  trace_region_loops(labels, loops, 1);  // specks were left out on the whole surface
+  piece.dropped_pieces = raster.dropped_islands;
   const Vec3d ex = up.unitOrthogonal(), ey = up.cross(ex);
   const SurfaceBuild s{map,
                        members,
                        raster,
                        loops,
+                       region_plane,
+                       region_tile,
                        up,
                        ex,
                        ey,
@@ -381,18 +614,19 @@ void polygonise_surface(const std::vector<MapPlane>& map, const std::vector<int3
   std::vector<uint8_t> keep = simplify_loops(loops, lw, fusion.grid_cell, tol, true);
   std::vector<BadEdge> bad;
   PlanarPolygons pp;
+  std::vector<int32_t> pp_tile;
   piece.restored_rings = 0;
   for (int round = 0;; ++round) {
     pp = PlanarPolygons{};
     pp.up = up;
     piece.steps = 0;
-    if (surface_polygons(s, keep, pp, piece.steps, bad)) break;
+    if (surface_polygons(s, keep, pp, pp_tile, piece.steps, bad)) break;
     if (round == kMaxRestores) {
       keep = simplify_loops(loops, lw, fusion.grid_cell, tol, false);
       pp = PlanarPolygons{};
       pp.up = up;
       piece.steps = 0;
-      surface_polygons(s, keep, pp, piece.steps, bad);
+      surface_polygons(s, keep, pp, pp_tile, piece.steps, bad);
       piece.restored_rings = loops.loops();
       break;
     }
@@ -412,10 +646,37 @@ void polygonise_surface(const std::vector<MapPlane>& map, const std::vector<int3
     }
     piece.restored_rings += static_cast<int64_t>(bad.size());
   }
-  PartitionStats ps;
+  // Each tile partitioned on its own, or its last partition kept when its rings are the same.
+  BuildConfig per_tile = build;
+  per_tile.connect.min_component_area = 0;  // meshes are whole only across tiles
+  std::map<std::pair<int64_t, int64_t>, TilePiece> next_tiles;
+  std::vector<NavMesh> tile_meshes(tiles.size());
+  int64_t failed = 0;
+  for (size_t t = 0; t < tiles.size(); ++t) {
+    const PlanarPolygons local = tile_polygons(pp, pp_tile, static_cast<int32_t>(t));
+    TilePiece tp;
+    tp.key = tile_key(local, ex, ey);
+    const auto old = piece.tiles.find(tiles[t]);
+    if (old != piece.tiles.end() && !old->second.key.empty() && old->second.key == tp.key) {
+      tp = std::move(old->second);
+      tile_meshes[t] = indexed_navmesh(local, tp);
+      ++stats.kept_tiles;
+    } else {
+      PartitionStats ps;
+      PlanarPolygons work = local;  // (a repair may add vertices)
+      if (work.rings() > 0) partition_planar_polygons(work, per_tile, tile_meshes[t], ps);
+      failed += ps.failed;
+      if (!index_polygons(local, tile_meshes[t], tp)) tp.key.clear();
+      ++stats.rebuilt_tiles;
+    }
+    next_tiles.emplace(tiles[t], std::move(tp));
+  }
+  std::vector<const NavMesh*> parts;
+  for (const NavMesh& m : tile_meshes) parts.push_back(&m);
+  piece.tiles.swap(next_tiles);
   NavMesh out;
-  if (pp.rings() > 0) partition_planar_polygons(pp, build, out, ps);
-  piece.failed_polygons = ps.failed;
+  join_tiles(parts, build.connect.min_component_area, out);
+  piece.failed_polygons = failed;
   // Each polygon's plane: the member under its centre (steps are vertical: none).
   piece.planes.assign(out.polygons.size(), -1);
   piece.ids.assign(out.polygons.size(), -1);
@@ -506,6 +767,11 @@ const FusedNavMesh& MapFuser::Impl::update_navmesh() {
     }
     st.rebuilt_planes += static_cast<int64_t>(members.size());
     st.rebuilt.insert(st.rebuilt.end(), ids.begin(), ids.end());
+    // Its tiles whose rings come out the same keep their partition.
+    if (found != old_of.end() && !taken[found->second]) {
+      next[g].tiles = std::move(surfaces[found->second].tiles);
+      taken[found->second] = 1;
+    }
     detail::polygonise_surface(map, members, raster, build, fusion, up, shapes, next_polygon_id,
                                next[g], st);
     next[g].raster = std::move(raster);
@@ -593,6 +859,8 @@ std::string fused_navmesh_json(const FusedNavMesh& fused, const BuildConfig& con
   j["surfaces"] = s.surfaces;
   j["steps"] = s.steps;
   j["rebuilt_planes"] = s.rebuilt_planes;
+  j["rebuilt_tiles"] = s.rebuilt_tiles;
+  j["kept_tiles"] = s.kept_tiles;
   j["kept_planes"] = s.kept_planes;
   j["new_ids"] = s.new_ids;
   j["kept_ids"] = s.kept_ids;

@@ -136,8 +136,9 @@ namespace {
 // Fills holes of fewer than `min_cells` cells (4-connected cells of no plane that do not reach
 // the border: single unseen cells in a floor, from noise) with a neighbouring plane, and clears
 // islands that small, as a frame's loops do, so that the erosion does not eat a ring round
-// every speck.
-void fill_specks(std::vector<int32_t>& label, int w, int h, int64_t min_cells) {
+// every speck (holes = false: islands only). Returns the islands cleared.
+int64_t fill_specks(std::vector<int32_t>& label, int w, int h, int64_t min_cells, bool holes) {
+  int64_t dropped = 0;
   std::vector<uint8_t> seen(label.size(), 0);
   std::vector<size_t> stack, piece;
   for (size_t start = 0; start < label.size(); ++start) {
@@ -172,10 +173,12 @@ void fill_specks(std::vector<int32_t>& label, int w, int h, int64_t min_cells) {
     if (static_cast<int64_t>(piece.size()) >= min_cells) continue;
     if (present) {
       for (const size_t q : piece) label[q] = -1;
-    } else if (!border && neighbour >= 0) {
+      ++dropped;
+    } else if (holes && !border && neighbour >= 0) {
       for (const size_t q : piece) label[q] = neighbour;
     }
   }
+  return dropped;
 }
 
 // Squared distance transform (Felzenszwalb and Huttenlocher's lower envelope of parabolas,
@@ -265,7 +268,7 @@ void surface_raster(const std::vector<MapPlane>& map, const std::vector<PlaneMas
       }
     }
   }
-  fill_specks(out.label, w, h, RegionLoops::kMinLoopPixels);
+  fill_specks(out.label, w, h, RegionLoops::kMinLoopPixels, true);
   // Erosion of the surface as a whole: from every cell of no plane, and from both sides of an
   // edge between two of its planes that differ by more than the climb there (a drop).
   std::vector<uint8_t> free(out.label.size());
@@ -294,6 +297,8 @@ void surface_raster(const std::vector<MapPlane>& map, const std::vector<PlaneMas
     if (!free[q]) out.label[q] = -1;
   }
   out.eroded_cells = before - std::count(free.begin(), free.end(), 1);
+  // Pieces the erosion left smaller than a frame's loops keep are left out (counted).
+  out.dropped_islands = fill_specks(out.label, w, h, RegionLoops::kMinLoopPixels, false);
 }
 
 }  // namespace depthnav::detail

@@ -16,7 +16,7 @@ constexpr int kDy[4] = {0, 1, 0, -1};
 namespace {
 
 // One pass over the image; returns the start pixels of the islands it left out.
-std::vector<size_t> trace_once(const LabelImage& labels, RegionLoops& out) {
+std::vector<size_t> trace_once(const LabelImage& labels, RegionLoops& out, int64_t min_pixels) {
   const int w = labels.width, h = labels.height, lw = w + 1;
   out.loop_plane.clear();
   out.loop_offsets.assign(1, 0);
@@ -109,7 +109,7 @@ std::vector<size_t> trace_once(const LabelImage& labels, RegionLoops& out) {
             }
             // Outer loops have positive area here (clockwise in the image), holes negative.
             const int64_t pixels = std::llabs(area2) / 2;
-            if (pixels < RegionLoops::kMinLoopPixels) {
+            if (pixels < min_pixels) {
               if (area2 > 0) {
                 islands.push_back(static_cast<size_t>(v) * w + u);
               } else {
@@ -132,7 +132,7 @@ std::vector<size_t> trace_once(const LabelImage& labels, RegionLoops& out) {
 
 }  // namespace
 
-void trace_region_loops(LabelImage& labels, RegionLoops& out) {
+void trace_region_loops(LabelImage& labels, RegionLoops& out, int64_t min_loop_pixels) {
   out.width = labels.width, out.height = labels.height;
   out.dropped_islands = out.dropped_island_pixels = 0;
   const int w = labels.width, h = labels.height;
@@ -140,7 +140,7 @@ void trace_region_loops(LabelImage& labels, RegionLoops& out) {
   // Islands of fewer than kMinLoopPixels pixels are erased (their neighbours then see none
   // there, and fill the hole) and the loops traced again, until none is left.
   for (;;) {
-    const std::vector<size_t> islands = trace_once(labels, out);
+    const std::vector<size_t> islands = trace_once(labels, out, min_loop_pixels);
     if (islands.empty()) return;
     for (const size_t start : islands) {
       const int32_t x = labels.label[start];

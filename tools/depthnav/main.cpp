@@ -1247,7 +1247,7 @@ int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const LiveArgs& a) {
     }
     if (++built == 1) {
       const std::optional<dn::Vec3d> up = fuser->up();
-      std::fprintf(stderr, "live --fuse: up (%.4f, %.4f, %.4f), %s%s%s\n", up->x(), up->y(),
+      std::fprintf(stderr, "depthnav: world up (%.4f, %.4f, %.4f), %s%s%s\n", up->x(), up->y(),
                    up->z(), dn::up_source_name(fuser->up_source()),
                    fuser->up_note().empty() ? "" : "; ", fuser->up_note().c_str());
     }
