@@ -100,12 +100,15 @@ inline Vec3d cell_centre(const MapPlane& m, int32_t i, int32_t j, double cell) {
   return detail::lift_to_plane(m, (i + 0.5) * cell, (j + 0.5) * cell);
 }
 
+// a / b rounded down (b > 0).
+inline int64_t floor_div(int64_t a, int64_t b) {
+  return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
+
 // The footprint block of cell (i, j).
 inline int64_t footprint_key(int32_t i, int32_t j) {
   constexpr int32_t b = MapPlane::kFootprintBlock;
-  const int64_t bi = i >= 0 ? i / b : -((-i + b - 1) / b);
-  const int64_t bj = j >= 0 ? j / b : -((-j + b - 1) / b);
-  return (bi << 32) | static_cast<int64_t>(static_cast<uint32_t>(bj));
+  return (floor_div(i, b) << 32) | static_cast<int64_t>(static_cast<uint32_t>(floor_div(j, b)));
 }
 
 void note_seen(MapPlane& m, int32_t i, int32_t j) {
@@ -567,6 +570,12 @@ void MapFuser::Impl::block_above_walkable(const float* z, const Mat4d& pose, uin
   for (auto& b : bins) b.clear();
   for (int32_t m = 0; m < static_cast<int32_t>(map.size()); ++m) {
     const MapPlane& mp = map[m];
+    // Its observed extent out of the view's bins: none of its blocks is in them.
+    if (mp.seen_i1 < mp.seen_i0 || floor_div(mp.seen_i1, kb) < bx0 ||
+        floor_div(mp.seen_i0, kb) >= bx0 + nbx || floor_div(mp.seen_j1, kb) < by0 ||
+        floor_div(mp.seen_j0, kb) >= by0 + nby) {
+      continue;
+    }
     for (const int64_t key : mp.footprint) {
       const int64_t x = (key >> 32) - bx0, y = static_cast<int32_t>(key) - by0;
       if (x < 0 || y < 0 || x >= nbx || y >= nby) continue;
