@@ -32,6 +32,11 @@ namespace {
 // polygon then lies within half of it of its plane.
 constexpr double kShareHeight = 0.005;
 
+// An edge to nothing (eroded, or unobserved) may move outwards by at most this when simplified
+// [m], as a frame's eroded outline may (the agent's stage): the lattice's 2 cm steps go, the
+// clearance stays within a few millimetres of the radius.
+constexpr double kOutwards = 0.003;
+
 // Removes pixel-corner pinches of every plane (a cell touching another of its plane only
 // diagonally there), so that each plane's lattice loops are simple: one cell of each such pair
 // is cleared.
@@ -155,7 +160,7 @@ std::vector<uint8_t> simplify_loops(const RegionLoops& loops, int lw, double cel
         // Shared: simplified on the ground the same whichever side walks it.
         simplify_chain(pts, chain, 0, end, tol, flags);
       } else {
-        simplify_chain_one_sided(pts, chain, 0, end, tol, 0.0, normal, flags);
+        simplify_chain_one_sided(pts, chain, 0, end, tol, kOutwards, normal, flags);
       }
       for (size_t i = 0; i <= end; ++i) {
         if (flags[i]) keep[vertex(start + first + static_cast<int32_t>(i))] = 1;
@@ -607,10 +612,10 @@ void polygonise_surface(const std::vector<MapPlane>& map, const std::vector<int3
                        std::max(build.connect.step_height, kShareHeight)};
   const int lw = raster.cols + 1;
   const double tol = build.regions.max_simplification_error;
-  // Simplified rings that touch or cross: the chains of the edges involved are restored (both
-  // sides, since chains are shared), until every ring is simple; after kMaxRestores rounds the
-  // surface keeps its lattice rings.
-  constexpr int kMaxRestores = 16;
+  // Simplified rings that touch or cross: the edges involved get back their farthest lattice
+  // vertex (both sides, since chains are shared), until every ring is simple; after kMaxRestores
+  // rounds the surface keeps its lattice rings.
+  constexpr int kMaxRestores = 32;
   std::vector<uint8_t> keep = simplify_loops(loops, lw, fusion.grid_cell, tol, true);
   std::vector<BadEdge> bad;
   PlanarPolygons pp;
@@ -631,18 +636,30 @@ void polygonise_surface(const std::vector<MapPlane>& map, const std::vector<int3
       break;
     }
     for (const BadEdge& e : bad) {
-      // Every listed vertex from kept vertex e.edge of the loop to the next kept one stays.
+      // The listed vertex farthest from the edge (between kept vertex e.edge of the loop and
+      // the next) stays, as Douglas-Peucker would split there; both sides of a shared chain see
+      // it, since kept vertices are the lattice's.
       const int32_t o = loops.loop_offsets[e.loop], n = loops.loop_offsets[e.loop + 1] - o;
       int32_t first = -1;
       for (int32_t i = 0, q = 0; i < n; ++i) {
         if (keep[loops.vertices[o + i]] && q++ == e.edge) first = i;
       }
       if (first < 0) continue;
-      for (int32_t i = 1; i < n; ++i) {
-        const int32_t id = loops.vertices[o + (first + i) % n];
-        if (keep[id]) break;
-        keep[id] = 1;
+      auto at = [&](int32_t i) {
+        const int32_t id = loops.vertices[o + (i % n)];
+        return Eigen::Vector2d(id % lw, id / lw);
+      };
+      int32_t last = first + 1;
+      while (last < first + n && !keep[loops.vertices[o + (last % n)]]) ++last;
+      const Eigen::Vector2d a = at(first), d = at(last) - a;
+      int32_t far = -1;
+      double far_d = -1;
+      for (int32_t i = first + 1; i < last; ++i) {
+        const Eigen::Vector2d p = at(i) - a;
+        const double dist = std::abs(d.x() * p.y() - d.y() * p.x());
+        if (dist > far_d) far = i, far_d = dist;
       }
+      if (far >= 0) keep[loops.vertices[o + (far % n)]] = 1;
     }
     piece.restored_rings += static_cast<int64_t>(bad.size());
   }
