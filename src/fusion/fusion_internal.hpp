@@ -1,6 +1,7 @@
 // The state of a MapFuser (not public API): the per-frame buffers of the planes front end, the
 // plane map, and per walkable surface the navmesh piece of its last polygonisation.
 #pragma once
+#include <array>
 #include <map>
 #include <vector>
 
@@ -141,8 +142,10 @@ struct MapFuser::Impl {
   void merge_into(int32_t keep, int32_t gone);
   // Obstacle evidence: the frame's points (depth z, at twice the pixel stride) within the
   // agent's height above a walkable plane, other than that plane's own, block its cell.
-  void block_above_walkable(const float* z, const Mat4d& pose, uint32_t frame_stamp,
-                            FrameFusionStats& st);
+  // The camera centre and the image's corners at the frame's farthest reading.
+  using ViewPyramid = std::array<Vec3d, 5>;
+  void block_above_walkable(const float* z, const Mat4d& pose, const ViewPyramid& view,
+                            uint32_t frame_stamp, FrameFusionStats& st);
 };
 
 }  // namespace depthnav

@@ -490,72 +490,27 @@ NavMesh indexed_navmesh(const PlanarPolygons& t, const TilePiece& piece) {
 // The tiles' polygons as one navmesh: vertices at the same place welded (tiles share their
 // sides' vertices), every shared edge linked, disjoint meshes numbered by their first polygon,
 // and meshes smaller than min_area left out (counted).
-void join_tiles(const std::vector<const NavMesh*>& parts, double min_area, NavMesh& out) {
-  auto gather = [&](const std::vector<uint8_t>* keep, NavMesh& m) {
-    m = NavMesh{};
-    std::map<std::array<float, 3>, int32_t> at;
-    int32_t index = 0;
-    for (const NavMesh* part : parts) {
-      for (int32_t p = 0; p < static_cast<int32_t>(part->polygons.size()); ++p, ++index) {
-        if (keep && !(*keep)[index]) continue;
-        NavPolygon q = part->polygons[p];
-        q.first_vertex = static_cast<int32_t>(m.polygon_vertices.size());
-        q.first_neighbor = q.neighbor_count = 0;
-        q.component = 0;
-        for (const int32_t v : part->vertices_of(p)) {
-          const Vec3f& x = part->vertices[v];
-          const auto [it, fresh] = at.emplace(std::array<float, 3>{x.x(), x.y(), x.z()},
-                                              static_cast<int32_t>(m.vertices.size()));
-          if (fresh) m.vertices.push_back(x);
-          m.polygon_vertices.push_back(it->second);
-        }
-        m.polygons.push_back(q);
+void join_tiles(const std::vector<NavMesh>& tiles, double min_area, NavMesh& out) {
+  out = NavMesh{};
+  std::map<std::array<float, 3>, int32_t> at;
+  for (const NavMesh& tile : tiles) {
+    for (int32_t p = 0; p < static_cast<int32_t>(tile.polygons.size()); ++p) {
+      NavPolygon q = tile.polygons[p];
+      q.first_vertex = static_cast<int32_t>(out.polygon_vertices.size());
+      q.first_neighbor = q.neighbor_count = 0;
+      for (const int32_t v : tile.vertices_of(p)) {
+        const Vec3f& x = tile.vertices[v];
+        const auto [it, fresh] = at.emplace(std::array<float, 3>{x.x(), x.y(), x.z()},
+                                            static_cast<int32_t>(out.vertices.size()));
+        if (fresh) out.vertices.push_back(x);
+        out.polygon_vertices.push_back(it->second);
       }
+      out.polygons.push_back(q);
     }
-    link_shared_edges(m, [](int32_t, int32_t) { return true; });
-  };
-  NavMesh all;
-  gather(nullptr, all);
-  const int32_t n = static_cast<int32_t>(all.polygons.size());
-  std::vector<int32_t> parent(n);
-  std::iota(parent.begin(), parent.end(), 0);
-  for (const Portal& portal : all.portals) {
-    const int32_t a = root_of(parent, portal.a), b = root_of(parent, portal.b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }
-  std::vector<double> area(n, 0.0);
-  for (int32_t p = 0; p < n; ++p) area[root_of(parent, p)] += all.polygons[p].area;
-  std::vector<uint8_t> keep(n, 1);
-  int32_t dropped_components = 0, dropped_polygons = 0;
-  for (int32_t p = 0; p < n; ++p) {
-    if (area[root_of(parent, p)] >= min_area) continue;
-    keep[p] = 0;
-    ++dropped_polygons;
-    dropped_components += root_of(parent, p) == p;
-  }
-  if (dropped_polygons > 0) {
-    gather(&keep, out);
-  } else {
-    out = std::move(all);
-  }
-  // Disjoint meshes of what is left, numbered in polygon order.
-  const int32_t m = static_cast<int32_t>(out.polygons.size());
-  parent.resize(m);
-  std::iota(parent.begin(), parent.end(), 0);
-  for (const Portal& portal : out.portals) {
-    const int32_t a = root_of(parent, portal.a), b = root_of(parent, portal.b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-  std::vector<int32_t> id(m, -1);
-  int32_t components = 0;
-  for (int32_t p = 0; p < m; ++p) {
-    const int32_t r = root_of(parent, p);
-    if (id[r] < 0) id[r] = components++;
-    out.polygons[p].component = id[r];
-  }
-  out.components = components;
-  out.dropped_components = dropped_components;
-  out.dropped_polygons = dropped_polygons;
+  const auto any = [](int32_t, int32_t) { return true; };
+  link_shared_edges(out, any);
+  keep_large_components(out, min_area, any);
 }
 
 }  // namespace
@@ -688,11 +643,9 @@ void polygonise_surface(const std::vector<MapPlane>& map, const std::vector<int3
     }
     next_tiles.emplace(tiles[t], std::move(tp));
   }
-  std::vector<const NavMesh*> parts;
-  for (const NavMesh& m : tile_meshes) parts.push_back(&m);
   piece.tiles.swap(next_tiles);
   NavMesh out;
-  join_tiles(parts, build.connect.min_component_area, out);
+  join_tiles(tile_meshes, build.connect.min_component_area, out);
   piece.failed_polygons = failed;
   // Each polygon's plane: the member under its centre (steps are vertical: none).
   piece.planes.assign(out.polygons.size(), -1);

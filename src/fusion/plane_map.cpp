@@ -439,22 +439,24 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
     }
   }
 
+  // The view up to the frame's farthest reading is the pyramid of the camera centre and the
+  // image's four corners at that depth: its part on a plane (or on the ground) lies, along the
+  // plane's axis (along up), within their projections.
+  float far = 0;
+  for (const float zq : depth->depth) far = std::max(far, zq);
+  const ViewPyramid view = {t, R * (static_cast<double>(far) * pixel_ray(0, 0, k)) + t,
+                            R * (static_cast<double>(far) * pixel_ray(w, 0, k)) + t,
+                            R * (static_cast<double>(far) * pixel_ray(0, h, k)) + t,
+                            R * (static_cast<double>(far) * pixel_ray(w, h, k)) + t};
+
   // Obstacles above walkable planes (clearance for agent_height): every other point of the frame
   // between max(step_height, 5 cm) and agent_height above one of them, at twice the stride.
-  if (clearance) block_above_walkable(depth->depth.data(), pose, frame_stamp, st);
+  if (clearance) block_above_walkable(depth->depth.data(), pose, view, frame_stamp, st);
 
   // Misses: a cell believed present, in view and not hit this frame, whose pixel reads well
   // beyond it: the ray went through, the surface is not there (any more).
   const Eigen::Matrix3d Rt = R.transpose();
   const double disparity = build.planes.disparity_step;
-  float far = 0;  // the farthest reading of the frame [m]
-  for (const float zq : depth->depth) far = std::max(far, zq);
-  // The view within that depth is the pyramid of the camera centre and the image's four corners
-  // at `far`: its part on a plane lies, along the plane's axis, within their projections.
-  std::vector<Vec3d> view = {t};
-  for (const auto& [u, v] : {std::pair{0, 0}, {w, 0}, {0, h}, {w, h}}) {
-    view.push_back(R * (static_cast<double>(far) * pixel_ray(u, v, k)) + t);
-  }
   for (MapPlane& mp : map) {
     if (mp.seen_i1 < mp.seen_i0) continue;
     int32_t vi0 = INT32_MAX, vj0 = INT32_MAX, vi1 = INT32_MIN, vj1 = INT32_MIN;
@@ -530,7 +532,8 @@ FrameFusionStats MapFuser::Impl::integrate(const DepthImage& depth_in, const Mat
   return st;
 }
 
-void MapFuser::Impl::block_above_walkable(const float* z, const Mat4d& pose, uint32_t frame_stamp,
+void MapFuser::Impl::block_above_walkable(const float* z, const Mat4d& pose,
+                                          const ViewPyramid& view, uint32_t frame_stamp,
                                           FrameFusionStats& st) {
   const Intrinsics& k = build.camera.intrinsics;
   const Eigen::Matrix3d R = pose.block<3, 3>(0, 0);
@@ -549,14 +552,9 @@ void MapFuser::Impl::block_above_walkable(const float* z, const Mat4d& pose, uin
   const Vec3d gx = up.unitOrthogonal(), gy = up.cross(gx);
   constexpr int32_t kb = MapPlane::kFootprintBlock;
   const double bin = kb * cell;
-  // The view's ground bounds: within those of the camera centre and the image's corners at the
-  // frame's farthest reading (the view pyramid, projected along up).
-  float far = 0;
-  for (int i = 0; i < w * h; ++i) far = std::max(far, z[i]);
+  // The view's ground bounds (its pyramid projected along up).
   double vx0 = INFINITY, vy0 = INFINITY, vx1 = -INFINITY, vy1 = -INFINITY;
-  for (const Vec3d& q :
-       {t, Vec3d(R * (far * pixel_ray(0, 0, k)) + t), Vec3d(R * (far * pixel_ray(w, 0, k)) + t),
-        Vec3d(R * (far * pixel_ray(0, h, k)) + t), Vec3d(R * (far * pixel_ray(w, h, k)) + t)}) {
+  for (const Vec3d& q : view) {
     vx0 = std::min(vx0, q.dot(gx)), vx1 = std::max(vx1, q.dot(gx));
     vy0 = std::min(vy0, q.dot(gy)), vy1 = std::max(vy1, q.dot(gy));
   }

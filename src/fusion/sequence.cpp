@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <unordered_map>
 
 #include "depthnav/error.hpp"
@@ -86,13 +87,14 @@ std::string vec_text(const Vec3d& v) {
   return s;
 }
 
-// The up of a sequence from its first frames (at most kUpFrames that read and have a pose: the
-// dataset's, or with tracking only the first frame at its dataset pose or the identity): the
+// The up of a sequence from its first frames (the first kUpFrames that read; those with a pose:
+// the dataset's, or with tracking only the first frame at its dataset pose or the identity): the
 // planes' estimates and the dataset's own gravity of the first frame that has one.
 constexpr int kUpFrames = 5;
 
-SequenceUp measure_sequence_up(const BuildConfig& build, const FuseSequenceConfig& sc,
-                               int64_t last) {
+// The frames it read are kept in `read` (by index) for the fusion, which reads them once.
+SequenceUp measure_sequence_up(const BuildConfig& build, const FuseSequenceConfig& sc, int64_t last,
+                               std::map<int64_t, DatasetFrame>& read) {
   std::vector<Vec3d> planes;
   std::optional<std::pair<Vec3d, UpSource>> measured;
   int tried = 0;
@@ -105,24 +107,25 @@ SequenceUp measure_sequence_up(const BuildConfig& build, const FuseSequenceConfi
     } catch (const Error&) {
       continue;  // said when the frame is fused
     }
-    std::optional<Mat4d> pose = frame.camera_to_world;
+    ++tried;
+    const DatasetFrame& kept = read.emplace(f, std::move(frame)).first->second;
+    std::optional<Mat4d> pose = kept.camera_to_world;
     if (sc.track) pose = pose.value_or(Mat4d::Identity());
     if (!pose) continue;
-    ++tried;
     BuildConfig b = build;
-    if (!sc.intrinsics_given && frame.intrinsics) b.camera.intrinsics = *frame.intrinsics;
-    if (frame.depth.width != b.camera.intrinsics.width ||
-        frame.depth.height != b.camera.intrinsics.height) {
+    if (!sc.intrinsics_given && kept.intrinsics) b.camera.intrinsics = *kept.intrinsics;
+    if (kept.depth.width != b.camera.intrinsics.width ||
+        kept.depth.height != b.camera.intrinsics.height) {
       continue;  // said when the frame is fused
     }
-    if (frame.up && !measured) {
+    if (kept.up && !measured) {
       // Fakenect's accelerometer is in the camera frame; a gravity file in the world.
-      const Vec3d up = frame.up_source == UpSource::kAccelerometer
-                           ? Vec3d(pose->block<3, 3>(0, 0) * *frame.up)
-                           : *frame.up;
-      measured = std::pair{up.normalized(), frame.up_source};
+      const Vec3d up = kept.up_source == UpSource::kAccelerometer
+                           ? Vec3d(pose->block<3, 3>(0, 0) * *kept.up)
+                           : *kept.up;
+      measured = std::pair{up.normalized(), kept.up_source};
     }
-    if (const auto e = estimate_world_up(frame.depth, b, *pose)) planes.push_back(*e);
+    if (const auto e = estimate_world_up(kept.depth, b, *pose)) planes.push_back(*e);
     if (sc.track) break;  // later poses are not known before tracking
   }
   return sequence_up(planes, measured);
@@ -231,8 +234,9 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
   }
   // Up, measured before the first frame is fused (the map's grids are laid across it).
   SequenceUp up;
+  std::map<int64_t, DatasetFrame> read;  // frames read for the up vector
   if (!sc.up) {
-    up = measure_sequence_up(build, sc, last);
+    up = measure_sequence_up(build, sc, last, read);
     if (!up.note.empty()) out.remarks.push_back("up: " + up.note);
   }
   int64_t since_update = 0;
@@ -251,9 +255,14 @@ FuseSequenceResult fuse_sequence(const BuildConfig& build_in, const FusionConfig
   for (int64_t f = sc.first; f <= last; f += sc.every) {
     DatasetFrame frame;
     try {
-      FrameSelector which;
-      which.index = f;
-      frame = load_dataset_frame(sc.input, which, sc.depth_scale, sc.encoding);
+      if (const auto it = read.find(f); it != read.end()) {
+        frame = std::move(it->second);
+        read.erase(it);
+      } else {
+        FrameSelector which;
+        which.index = f;
+        frame = load_dataset_frame(sc.input, which, sc.depth_scale, sc.encoding);
+      }
     } catch (const Error& e) {
       skip(f, e.what());
       continue;

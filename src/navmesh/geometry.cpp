@@ -159,6 +159,59 @@ void link_shared_edges(NavMesh& m, const std::function<bool(int32_t, int32_t)>& 
   }
 }
 
+void keep_large_components(NavMesh& m, double min_area,
+                           const std::function<bool(int32_t, int32_t)>& connected) {
+  const int32_t n = static_cast<int32_t>(m.polygons.size());
+  std::vector<int32_t> parent(n);
+  for (int32_t i = 0; i < n; ++i) parent[i] = i;
+  auto find = [&](int32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const Portal& portal : m.portals) {
+    const int32_t a = find(portal.a), b = find(portal.b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+  std::vector<double> area(n, 0.0);
+  for (int32_t p = 0; p < n; ++p) area[find(p)] += m.polygons[p].area;
+  std::vector<int32_t> id(n, -1), kept;
+  int32_t components = 0, dropped_components = 0;
+  for (int32_t p = 0; p < n; ++p) {
+    const int32_t root = find(p);
+    if (area[root] < min_area) {
+      dropped_components += root == p;
+      continue;
+    }
+    if (id[root] < 0) id[root] = components++;
+    kept.push_back(p);
+  }
+  if (static_cast<int32_t>(kept.size()) < n) {
+    NavMesh out;
+    std::vector<int32_t> vertex(m.vertices.size(), -1);
+    for (const int32_t p : kept) {
+      NavPolygon q = m.polygons[p];
+      q.first_vertex = static_cast<int32_t>(out.polygon_vertices.size());
+      q.first_neighbor = q.neighbor_count = 0;
+      for (const int32_t v : m.vertices_of(p)) {
+        if (vertex[v] < 0) {
+          vertex[v] = static_cast<int32_t>(out.vertices.size());
+          out.vertices.push_back(m.vertices[v]);
+        }
+        out.polygon_vertices.push_back(vertex[v]);
+      }
+      out.polygons.push_back(q);
+    }
+    link_shared_edges(out, [&](int32_t a, int32_t b) { return connected(kept[a], kept[b]); });
+    out.dropped_components = m.dropped_components;
+    out.dropped_polygons = m.dropped_polygons;
+    m = std::move(out);
+  }
+  for (size_t i = 0; i < kept.size(); ++i) m.polygons[i].component = id[find(kept[i])];
+  m.components = components;
+  m.dropped_components += dropped_components;
+  m.dropped_polygons += n - static_cast<int32_t>(kept.size());
+}
+
 }  // namespace detail
 
 double plane_error(std::span<const Vec3f> points, const Vec3f& normal) {

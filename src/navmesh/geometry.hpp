@@ -48,4 +48,12 @@ Eigen::Matrix3f rotation_to_y_up(const Vec3f& up);
 // several polygons use in the same direction links only its last user, so links stay symmetric.
 void link_shared_edges(NavMesh& mesh, const std::function<bool(int32_t, int32_t)>& connected);
 
+// The disjoint meshes of a linked mesh (its portals), numbered in order of their first polygon;
+// meshes of less than min_area [m^2] are left out and counted (dropped_components,
+// dropped_polygons). Without any left out the mesh only gets its component numbers; else it is
+// compacted (vertices renumbered in order of use) and linked again with `connected`, which takes
+// the polygons' indices before the compaction.
+void keep_large_components(NavMesh& mesh, double min_area,
+                           const std::function<bool(int32_t, int32_t)>& connected);
+
 }  // namespace depthnav::detail

@@ -263,62 +263,16 @@ void partition_planar_polygons(PlanarPolygons& pp, const BuildConfig& config, Na
   }
   // Links between polygons of one region or of connected regions, then disjoint meshes.
   std::vector<int32_t> region_of;
-  auto link = [&](NavMesh& m) {
-    region_of.clear();
-    for (size_t i = 0; i < pieces.size(); ++i) {
-      if (keep[i]) region_of.push_back(pieces[i].region);
-    }
-    detail::link_shared_edges(
-        m, [&](int32_t p, int32_t q) { return pp.are_connected(region_of[p], region_of[q]); });
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    if (keep[i]) region_of.push_back(pieces[i].region);
+  }
+  auto connected = [&](int32_t p, int32_t q) {
+    return pp.are_connected(region_of[p], region_of[q]);
   };
-  NavMesh all;
-  emit(pp, pieces, keep, all);
-  link(all);
-  const int32_t n = static_cast<int32_t>(all.polygons.size());
-  std::vector<int32_t> parent(n);
-  for (int32_t i = 0; i < n; ++i) parent[i] = i;
-  auto find = [&](int32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
-  for (const Portal& portal : all.portals) {
-    const int32_t a = find(portal.a), b = find(portal.b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-  std::vector<double> comp_area(n, 0.0);
-  for (int32_t p = 0; p < n; ++p) comp_area[find(p)] += all.polygons[p].area;
-  std::vector<int32_t> comp_id(n, -1);
-  int32_t kept_components = 0, dropped_components = 0, dropped_polygons = 0;
-  std::vector<uint8_t> keep2 = keep;
-  {
-    int32_t p = 0;
-    for (size_t i = 0; i < pieces.size(); ++i) {
-      if (!keep[i]) continue;
-      const int32_t root = find(p);
-      if (comp_area[root] < config.connect.min_component_area) {
-        keep2[i] = 0;
-        ++dropped_polygons;
-        if (root == p) ++dropped_components;
-      } else if (comp_id[root] < 0) {
-        comp_id[root] = kept_components++;
-      }
-      ++p;
-    }
-  }
-  emit(pp, pieces, keep2, out);
-  {
-    int32_t p = 0, q = 0;
-    for (size_t i = 0; i < pieces.size(); ++i) {
-      if (!keep[i]) continue;
-      if (keep2[i]) out.polygons[q++].component = comp_id[find(p)];
-      ++p;
-    }
-  }
-  std::swap(keep, keep2);
-  link(out);
-  out.components = kept_components;
-  out.dropped_components = dropped_components;
-  out.dropped_polygons = dropped_polygons;
+  emit(pp, pieces, keep, out);
+  detail::link_shared_edges(out, connected);
+  out.dropped_components = out.dropped_polygons = 0;
+  detail::keep_large_components(out, config.connect.min_component_area, connected);
   stats.polygons = static_cast<int64_t>(out.polygons.size());
 }
 
