@@ -756,5 +756,33 @@ TEST(FusionSurfaces, OnlyTheDirtyTilesArePartitionedAgainAndTheOthersKeepTheirId
   EXPECT_NEAR(on.z(), 0.0f, 0.03f);
 }
 
+TEST(FusionUp, ConvertTakesNoAxisOfAPosedWorldWithoutGravityAsUp) {
+  // A Y-up world with no gravity file: each frame's accelerometer sample in the dump is the
+  // planes' up in its camera, not the poses' world +Z.
+  const std::string dir = test::temp_dir("convert_yup");
+  write_synth_sequence(dir, room_sequence(3, -1));
+  Mat4d world = Mat4d::Identity();
+  world.block<3, 3>(0, 0) << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // +Z to +Y
+  move_world(dir, world);
+  std::filesystem::remove(dir + "/gravity-direction.txt");
+  FakenectConvertConfig c;
+  c.input = dir;
+  c.output = test::temp_dir("convert_yup_dump");
+  const FakenectConvertResult r = convert_to_fakenect(c);
+  EXPECT_EQ(r.up_from_pose, 0);
+  EXPECT_EQ(r.up_estimated, 3);
+  for (int i = 0; i < 3; ++i) {
+    FrameSelector which;
+    which.index = i;
+    const DatasetFrame f = load_dataset_frame(c.output, which);
+    FrameSelector original;
+    original.index = i;
+    const Mat4d pose = load_dataset_frame(dir, original).camera_to_world.value();
+    const Vec3d truth = pose.block<3, 3>(0, 0).transpose() * Vec3d::UnitY();
+    ASSERT_TRUE(f.up.has_value());
+    EXPECT_LT(degrees_between(*f.up, truth), 5.0) << "frame " << i;
+  }
+}
+
 }  // namespace
 }  // namespace depthnav

@@ -304,9 +304,10 @@ class StreamFuser {
 // A dataset folder as a libfreenect dump (depthnav convert), so that a recorded sequence can be
 // replayed through fakenect into depthnav live. Depth is quantised to Kinect disparity (what a
 // Kinect delivers); each frame's accelerometer sample is the dataset's up in that frame's camera:
-// its gravity (or, with a pose and no gravity, the world +Z that build assumes) turned by its
-// pose; a fakenect dump's own accelerometer as it is; else the up the frame's planes estimate
-// (estimate_world_up with an identity pose); else none (a replay keeps the previous sample).
+// its gravity (a gravity file) turned by its pose; a fakenect dump's own accelerometer as it
+// is; else (no gravity: a dataset's world axes say nothing of it) the up the frame's planes
+// estimate (estimate_world_up with an identity pose); else none (a replay keeps the previous
+// sample).
 struct FakenectConvertConfig {
   std::string input;             // TUM, 7-Scenes, 3DMatch folder or fakenect dump
   std::string output;            // the dump folder (created; empty or an earlier dump)

@@ -92,14 +92,10 @@ FakenectConvertResult convert_to_fakenect(const FakenectConvertConfig& c) {
     std::optional<Vec3d> up;
     if (kind == DatasetKind::kFakenect) {
       if (frame.up) ++out.up_from_sensor, up = frame.up;  // already in the camera frame
-    } else if (frame.camera_to_world) {
-      if (!frame.up) {
-        add_note(out.notes,
-                 "no gravity in the dataset: up is its poses' world +Z (as build assumes with a "
-                 "pose)");
-      }
-      const Vec3d world_up = frame.up.value_or(Vec3d::UnitZ());
-      up = frame.camera_to_world->block<3, 3>(0, 0).transpose() * world_up;
+    } else if (frame.camera_to_world && frame.up) {
+      // The dataset's gravity (world) into the camera; without it the poses' world says nothing
+      // of gravity, and the planes' estimate below is taken.
+      up = frame.camera_to_world->block<3, 3>(0, 0).transpose() * *frame.up;
       ++out.up_from_pose;
     }
     if (!up) {
