@@ -68,6 +68,8 @@ add_library(depthnav
   src/io/datasets.cpp
   src/io/pcd.cpp
   src/io/mesh_in.cpp
+  src/io/load_input.cpp
+  src/io/frame_range.cpp
   src/live/kinect.cpp
   src/render/render.cpp
   src/surface/filter.cpp
@@ -102,11 +104,13 @@ add_library(depthnav
   src/synth/scenes.cpp
   src/fusion/track.cpp
   src/pipeline.cpp
+  src/build_input.cpp
   src/bench/recast_baseline.cpp
   src/bench/bench.cpp
   src/bench/thesis.cpp
   src/bench/floor_fit.cpp
   src/bench/fusion_bench.cpp
+  src/bench/fusion_setup.cpp
 )
 target_include_directories(depthnav PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
@@ -131,20 +135,37 @@ set_source_files_properties(src/view/page.cpp PROPERTIES
   INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR}/generated
   COMPILE_DEFINITIONS DEPTHNAV_THREE_DIR="${DEPTHNAV_THREE_DIR}")
 set_source_files_properties(src/view/server.cpp PROPERTIES COMPILE_OPTIONS "${HTTPLIB_CFLAGS_OTHER}")
+# Where bench --fusion looks for the Open3D plugin once installed (lib/depthnav or <libdir>/depthnav).
+set_source_files_properties(src/bench/fusion_setup.cpp PROPERTIES
+  COMPILE_DEFINITIONS DEPTHNAV_INSTALL_LIBDIR="${CMAKE_INSTALL_LIBDIR}")
 target_link_libraries(depthnav PUBLIC Eigen3::Eigen ${RECAST_LIBRARY} ${DETOUR_LIBRARY}
                                PRIVATE PNG::PNG nlohmann_json::nlohmann_json liblzf::liblzf
                                        PkgConfig::FREENECT PkgConfig::CAIRO PkgConfig::POLYCLIPPING
                                        ${HTTPLIB_LINK_LIBRARIES} Threads::Threads
-                                       assimp::assimp)
+                                       assimp::assimp ${CMAKE_DL_LIBS})
 target_compile_features(depthnav PUBLIC cxx_std_20)
 target_compile_options(depthnav PRIVATE ${DEPTHNAV_WARNINGS})
 
-add_executable(depthnav_cli tools/depthnav/main.cpp)
+# The CLI: one file per command (tools/depthnav/<command>.cpp), main.cpp only registers them.
+add_executable(depthnav_cli
+  tools/depthnav/main.cpp
+  tools/depthnav/common.cpp
+  tools/depthnav/build_options.cpp
+  tools/depthnav/build_report.cpp
+  tools/depthnav/build.cpp
+  tools/depthnav/fuse.cpp
+  tools/depthnav/synth.cpp
+  tools/depthnav/demo.cpp
+  tools/depthnav/path.cpp
+  tools/depthnav/bench.cpp
+  tools/depthnav/live.cpp
+  tools/depthnav/convert.cpp
+  tools/depthnav/render.cpp
+  tools/depthnav/view.cpp
+  tools/depthnav/validate.cpp)
 set_target_properties(depthnav_cli PROPERTIES OUTPUT_NAME depthnav)
-target_link_libraries(depthnav_cli PRIVATE depthnav CLI11::CLI11 nlohmann_json::nlohmann_json
-                                           ${CMAKE_DL_LIBS})
+target_link_libraries(depthnav_cli PRIVATE depthnav CLI11::CLI11)
 target_compile_options(depthnav_cli PRIVATE ${DEPTHNAV_WARNINGS})
-target_compile_definitions(depthnav_cli PRIVATE CMAKE_INSTALL_LIBDIR_NAME="${CMAKE_INSTALL_LIBDIR}")
 
 # The Open3D baseline of depthnav bench --fusion (TSDF fusion + marching cubes; Debian's
 # libopen3d-dev): its own static library, never linked into libdepthnav. Not in sanitizer or fuzz

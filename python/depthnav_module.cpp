@@ -359,38 +359,30 @@ dn::Intrinsics intrinsics_from_dict(const py::dict& d, int width, int height) {
 }
 
 // The camera of a build: intrinsics (dict, Intrinsics, path of an intrinsics JSON, or None),
-// then the preset, then the defaults; fx/fy/cx/cy override single values, as the CLI's flags do.
+// then the preset, then the defaults; fx/fy/cx/cy override single values: the CLI's rule
+// (resolve_camera), the arguments turned into its CameraChoice.
 void set_camera(dn::BuildConfig& c, const FrameOptions& f, py::handle intrinsics, py::handle pose,
                 int width, int height) {
   dn::CameraConfig& cam = c.camera;
-  const bool flags = f.fx || f.fy || f.cx || f.cy;
+  dn::CameraChoice choice;
   if (!intrinsics.is_none()) {
     if (py::isinstance<dn::Intrinsics>(intrinsics)) {
-      cam.intrinsics = intrinsics.cast<dn::Intrinsics>();
+      choice.intrinsics = intrinsics.cast<dn::Intrinsics>();
     } else if (py::isinstance<py::dict>(intrinsics)) {
-      cam.intrinsics =
+      choice.intrinsics =
           intrinsics_from_dict(py::reinterpret_borrow<py::dict>(intrinsics), width, height);
     } else if (py::isinstance<py::str>(intrinsics) || py::hasattr(intrinsics, "__fspath__")) {
-      cam.intrinsics = dn::load_intrinsics(fspath(intrinsics, "intrinsics"), width, height);
+      choice.intrinsics_file = fspath(intrinsics, "intrinsics");
     } else {
       throw py::type_error(
           "intrinsics: expected a dict (fx, fy, cx, cy[, width, height]), an Intrinsics, the "
           "path of an intrinsics JSON or 3x3 text or None, got " +
           type_name(intrinsics));
     }
-    cam.intrinsics_from_user = true;
-  } else if (f.camera) {
-    cam.intrinsics = dn::camera_preset(*f.camera);
-    cam.intrinsics_from_user = true;
-  } else if (flags) {
-    cam.intrinsics.width = width;
-    cam.intrinsics.height = height;
-    cam.intrinsics_from_user = true;
   }
-  if (f.fx) cam.intrinsics.fx = *f.fx;
-  if (f.fy) cam.intrinsics.fy = *f.fy;
-  if (f.cx) cam.intrinsics.cx = *f.cx;
-  if (f.cy) cam.intrinsics.cy = *f.cy;
+  if (f.camera) choice.preset = *f.camera;
+  choice.fx = f.fx, choice.fy = f.fy, choice.cx = f.cx, choice.cy = f.cy;
+  dn::resolve_camera(cam, choice, width, height, f.input);
   if (pose.is_none()) {
     cam.camera_to_world.reset();
   } else if (py::isinstance<py::str>(pose) || py::hasattr(pose, "__fspath__")) {

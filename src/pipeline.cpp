@@ -170,6 +170,12 @@ void validate(const BuildConfig& c) {
   }
 }
 
+double median_of(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
+}
+
 StageTimes median_stage_times(const std::vector<StageTimes>& runs) {
   StageTimes out;
   if (runs.empty()) return out;

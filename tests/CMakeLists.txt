@@ -17,7 +17,7 @@ target_compile_definitions(depthnav_test_support PUBLIC
   DEPTHNAV_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   DEPTHNAV_CLI="$<TARGET_FILE:depthnav_cli>")
 
-foreach(name geometry thesis_fixture surface io e2e_synth real_data path walkable regions cli bench export datasets pcd live meshes render floor partition planes fusion track view)
+foreach(name geometry thesis_fixture surface io e2e_synth real_data path walkable regions cli bench export datasets pcd live meshes render floor partition planes fusion track view input)
   add_executable(test_${name} test_${name}.cpp)
   target_link_libraries(test_${name} PRIVATE depthnav_test_support GTest::gtest_main)
   target_compile_options(test_${name} PRIVATE ${DEPTHNAV_WARNINGS})
@@ -27,6 +27,7 @@ endforeach()
 add_dependencies(test_cli depthnav_cli)
 add_dependencies(test_bench depthnav_cli)
 add_dependencies(test_datasets depthnav_cli)
+add_dependencies(test_input depthnav_cli)
 target_link_libraries(test_pcd PRIVATE liblzf::liblzf)
 add_dependencies(test_live depthnav_cli)
 add_dependencies(test_fusion depthnav_cli)

@@ -138,4 +138,18 @@ std::string run_fusion_benches(const FusionBenchConfig& config,
                                const SurfaceFusion* baseline,
                                const std::function<void(const std::string&)>& log);
 
+// The Open3D baseline of bench --fusion: the plugin libdepthnav_open3d.so (built where Open3D
+// is) loaded with dlopen from beside the program `exe` (its path, e.g. /proc/self/exe's target),
+// from ../lib/depthnav or from ../<libdir>/depthnav, so that no program links Open3D. Returns
+// nullptr, with the reason in `error`, when it is not there or cannot be loaded.
+SurfaceFusion load_open3d_baseline(const std::string& exe, std::string& error);
+
+// The sequences bench --fusion runs: every sequence folder of `data_dir` (their names, with why
+// each other folder is not one, in `left_out`), then `input` (a sequence folder, or empty) once,
+// marked `given`, even when it is one of data_dir's. Throws Error naming --input for a bad
+// `input` folder, and when there is no sequence at all.
+std::vector<FusionSequence> fusion_bench_sequences(const std::string& data_dir,
+                                                   const std::string& input,
+                                                   std::vector<std::string>& left_out);
+
 }  // namespace depthnav

@@ -75,6 +75,11 @@ DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& whi
                                 double depth_scale = 0,
                                 DepthEncoding encoding = DepthEncoding::kPlain);
 
+// A range of frames as --frames gives it: "A:B" (inclusive), "A:", ":B" or "A" (one frame) ->
+// first, last (-1 = the sequence's last); empty: 0, -1. Throws Error naming --frames for
+// anything else (numbers < 0, the last before the first).
+void parse_frame_range(const std::string& text, int64_t& first, int64_t& last);
+
 // Depth camera intrinsics presets (640x480): fr1, fr2, fr3 (TUM's published calibrations),
 // kinect (the ROS default 525, 525, 319.5, 239.5, for depth registered to colour), kinect-depth
 // (585, 585, 319.5, 239.5: a typical Kinect v1 depth camera, for raw depth: fakenect dumps and
@@ -82,18 +87,23 @@ DatasetFrame load_dataset_frame(const std::string& dir, const FrameSelector& whi
 // 582.69103, 313.04476, 238.44390).
 Intrinsics camera_preset(const std::string& name);
 
-// The camera as a user names it: the CLI's --intrinsics, --camera and --fx/--fy/--cx/--cy.
+// The camera as a user names it: the CLI's --intrinsics, --camera and --fx/--fy/--cx/--cy; the
+// Python module's intrinsics argument (a file, or values: a dict or an Intrinsics) and keywords.
 struct CameraChoice {
   std::string intrinsics_file;           // intrinsics JSON, or a 3x3 K text (at the frame's size)
+  std::optional<Intrinsics> intrinsics;  // given as values (Python, BenchConfig::input_intrinsics)
   std::string preset;                    // a camera_preset name
   std::optional<double> fx, fy, cx, cy;  // [px] each replaces one value of the base
   bool any_value() const { return fx || fy || cx || cy; }
-  bool given() const { return !intrinsics_file.empty() || !preset.empty() || any_value(); }
+  bool given() const {
+    return !intrinsics_file.empty() || intrinsics || !preset.empty() || any_value();
+  }
 };
 
-// The camera of a width x height frame, by the one rule of build, fuse, live and bench --input.
-// The base is the file, else the preset, else the source's own intrinsics (camera.intrinsics
-// when camera.intrinsics_from_user is already set: a dataset's, a cloud's grid, a live Kinect's),
+// The camera of a width x height frame, by the one rule of build, fuse, live, bench --input and
+// the Python module. The base is the file, else the given values, else the preset, else the
+// source's own intrinsics (camera.intrinsics when camera.intrinsics_from_user is already set: a
+// dataset's, a cloud's grid, a live Kinect's),
 // else, when only single values are given, the Kinect v1 defaults (Intrinsics{}) at the frame's
 // size; then fx, fy, cx, cy on top. With nothing given and nothing of the source's, the Kinect v1
 // defaults stay (intrinsics_from_user false) and the frame must be 640x480. Throws Error,

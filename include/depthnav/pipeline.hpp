@@ -37,6 +37,9 @@ struct StageTimes {
 
 // The median of each stage's time over several builds (--repeat, benchmarks).
 StageTimes median_stage_times(const std::vector<StageTimes>& runs);
+// The element at n/2 of the sorted values (the upper median of an even count), 0 for none: the
+// per-frame medians that fuse and live print.
+double median_of(std::vector<double> values);
 
 struct BuildStats {
   int64_t valid_pixels = 0;

@@ -26,6 +26,7 @@
 #include "depthnav/error.hpp"
 #include "depthnav/floor.hpp"
 #include "depthnav/fusion.hpp"
+#include "depthnav/input.hpp"
 #include "depthnav/io.hpp"
 #include "depthnav/navmesh.hpp"
 #include "depthnav/path.hpp"
@@ -148,35 +149,33 @@ const RealFrame kRealFrames[] = {
      "sevenscenes_redkitchen_f000000-000199/frame-000000.pose.txt"},
 };
 
-// The user's frame (--input) with its camera, pose and up, as `depthnav build` would take it.
+// The user's frame (--input) with its camera, pose and up, as `depthnav build` would take it
+// (load_input); a depth frame or a dataset folder's frame.
 Input user_input(const BenchConfig& b) {
+  const InputKind kind = input_kind_of(b.input);
+  require(kind == InputKind::kDepthFrame || kind == InputKind::kDataset,
+          "--input: " + b.input + " is a " + input_kind_name(kind) +
+              "; bench --input takes a depth frame or a dataset folder");
   Input in;
   in.name = b.input;
   in.config = agent_config(b);
-  CameraConfig& cam = in.config.camera;
-  if (std::filesystem::is_directory(b.input)) {
-    FrameSelector which;
-    if (b.input_frame >= 0) which.index = b.input_frame;
-    DatasetFrame f =
-        load_dataset_frame(b.input, which, b.input_depth_scale, b.input_depth_encoding);
-    if (b.input_up) in.config.connect.up = b.input_up;
-    apply_dataset_up(f, in.config);  // unless --up is given
-    in.depth = std::move(f.depth);
-    in.name = b.input + " frame " + std::to_string(f.index);
-    if (f.camera_to_world) cam.camera_to_world = f.camera_to_world;
-    if (f.intrinsics) cam.intrinsics = *f.intrinsics, cam.intrinsics_from_user = true;
-  } else {
-    require(b.input_frame < 0, b.input + ": --frame needs a dataset folder");
-    in.depth = load_depth_image(b.input, b.input_depth_scale > 0 ? b.input_depth_scale : 1000.0,
-                                b.input_depth_encoding);
-  }
+  InputOptions o;
+  o.depth_scale = b.input_depth_scale > 0 ? b.input_depth_scale : 1000.0;
+  o.depth_scale_given = b.input_depth_scale > 0;
+  o.encoding = b.input_depth_encoding;
+  if (b.input_frame >= 0) o.frame.index = b.input_frame;
   // An Intrinsics given in the config takes the dataset's place; then build's rule.
-  if (b.input_intrinsics) cam.intrinsics = *b.input_intrinsics, cam.intrinsics_from_user = true;
-  CameraChoice choice;
-  choice.intrinsics_file = b.input_intrinsics_file;
-  choice.fx = b.input_fx, choice.fy = b.input_fy, choice.cx = b.input_cx, choice.cy = b.input_cy;
-  resolve_camera(cam, choice, in.depth.width, in.depth.height, b.input);
-  if (b.input_pose) cam.camera_to_world = b.input_pose;
+  o.camera.intrinsics_file = b.input_intrinsics_file;
+  o.camera.intrinsics = b.input_intrinsics;
+  o.camera.fx = b.input_fx, o.camera.fy = b.input_fy;
+  o.camera.cx = b.input_cx, o.camera.cy = b.input_cy;
+  o.up = b.input_up;
+  o.up_config = &in.config;
+  LoadedInput loaded = load_input(b.input, o);
+  apply_input(loaded, in.config, true);
+  in.depth = std::move(loaded.depth);
+  if (loaded.dataset) in.name = b.input + " frame " + std::to_string(loaded.dataset->index);
+  if (b.input_pose) in.config.camera.camera_to_world = b.input_pose;
   if (b.input_up) in.config.connect.up = b.input_up;
   validate(in.config);
   return in;

@@ -249,10 +249,13 @@ void resolve_camera(CameraConfig& camera, const CameraChoice& choice, int width,
   check(choice.cx, "--cx", false);
   check(choice.cy, "--cy", false);
   const std::string size = std::to_string(width) + "x" + std::to_string(height);
-  std::string base = "the input's own intrinsics";
+  std::string base = "the input's own intrinsics", is = " is";
   if (!choice.intrinsics_file.empty()) {
     camera.intrinsics = load_intrinsics(choice.intrinsics_file, width, height);
     base = choice.intrinsics_file;
+  } else if (choice.intrinsics) {
+    camera.intrinsics = *choice.intrinsics;
+    base = "the intrinsics", is = " are";
   } else if (!choice.preset.empty()) {
     camera.intrinsics = camera_preset(choice.preset);
     base = "--camera " + choice.preset;
@@ -273,7 +276,7 @@ void resolve_camera(CameraConfig& camera, const CameraChoice& choice, int width,
   if (choice.cx) k.cx = *choice.cx;
   if (choice.cy) k.cy = *choice.cy;
   require(k.width == width && k.height == height, input + ": image is " + size + " but " + base +
-                                                      " is for " + std::to_string(k.width) + "x" +
+                                                      is + " for " + std::to_string(k.width) + "x" +
                                                       std::to_string(k.height));
 }
 
