@@ -178,8 +178,15 @@ TEST(Input, DatasetFolderFrame) {
   EXPECT_TRUE(in.camera.intrinsics_from_user);  // camera-intrinsics.txt
   EXPECT_EQ(in.camera.intrinsics.width, 320);
   EXPECT_NEAR(in.camera.intrinsics.fx, seq.frame.intrinsics.fx, 1e-6);
-  EXPECT_TRUE(in.up.has_value());  // posed, no gravity: the planes' estimate in the world
-  EXPECT_EQ(in.up_source, UpSource::kEstimated);
+  ASSERT_TRUE(in.up.has_value());  // the sequence's gravity file (synth writes one)
+  EXPECT_EQ(in.up_source, UpSource::kGravityFile);
+  EXPECT_NEAR(in.up->z(), 1.0, 1e-9);
+  // A given up wins over the dataset's.
+  InputOptions given = o;
+  given.up = Vec3d::UnitX();
+  const LoadedInput g = load_input(dir, given);
+  EXPECT_EQ(*g.up, Vec3d::UnitX());
+  EXPECT_EQ(g.up_source, UpSource::kGiven);
   // --frame and --timestamp together, or on a file, are refused naming them.
   o.frame.timestamp = 1.0;
   EXPECT_NE(error_of([&] { load_input(dir, o); }).find("--frame and --timestamp"),
@@ -239,14 +246,15 @@ TEST(Input, CameraRuleSameInCliAndLibrary) {
   values.fx = 530, values.cy = 250.25;
   CameraChoice preset;
   preset.preset = "fr1", preset.fx = 600;
-  for (const Case& c : {Case{"--fx 530 --cy 250.25", values}, Case{"--camera fr1 --fx 600", preset}}) {
+  for (const Case& c :
+       {Case{"--fx 530 --cy 250.25", values}, Case{"--camera fr1 --fx 600", preset}}) {
     SCOPED_TRACE(c.flags);
     const std::string out = dir + "/nav.json";
     std::string log;
-    ASSERT_EQ(test::run(std::string(DEPTHNAV_CLI) + " build " + png + " -o " + out + " -q " +
-                            c.flags,
-                        log),
-              0)
+    ASSERT_EQ(
+        test::run(std::string(DEPTHNAV_CLI) + " build " + png + " -o " + out + " -q " + c.flags,
+                  log),
+        0)
         << log;
     const nlohmann::json k = nlohmann::json::parse(read_file(out))["params"]["intrinsics"];
     InputOptions o;
