@@ -101,6 +101,7 @@ add_library(depthnav
   src/view/server.cpp
   src/synth/scenes.cpp
   src/fusion/track.cpp
+  src/options.cpp
   src/pipeline.cpp
   src/bench/recast_baseline.cpp
   src/bench/bench.cpp
@@ -139,7 +140,7 @@ target_link_libraries(depthnav PUBLIC Eigen3::Eigen ${RECAST_LIBRARY} ${DETOUR_L
 target_compile_features(depthnav PUBLIC cxx_std_20)
 target_compile_options(depthnav PRIVATE ${DEPTHNAV_WARNINGS})
 
-add_executable(depthnav_cli tools/depthnav/main.cpp)
+add_executable(depthnav_cli tools/depthnav/main.cpp tools/depthnav/option_table.cpp)
 set_target_properties(depthnav_cli PROPERTIES OUTPUT_NAME depthnav)
 target_link_libraries(depthnav_cli PRIVATE depthnav CLI11::CLI11 nlohmann_json::nlohmann_json
                                            ${CMAKE_DL_LIBS})

@@ -15,6 +15,7 @@
 #include <string>
 #include <type_traits>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "depthnav/config.hpp"
@@ -23,6 +24,7 @@
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
 #include "depthnav/navmesh.hpp"
+#include "depthnav/options.hpp"
 #include "depthnav/path.hpp"
 #include "depthnav/pipeline.hpp"
 #include "depthnav/synth.hpp"
@@ -110,109 +112,90 @@ py::array_t<double> matrix_array(const dn::Mat4d& m) {
   return out;
 }
 
-// ---- build options: every `depthnav build` option, dashes as underscores ----
+// ---- build options: the library's table (depthnav/options.hpp), keywords = flags without "--",
+// dashes as underscores ----
 
-struct Option {
-  std::string name;
-  std::string help;
-  std::function<void(dn::BuildConfig&, py::handle)> set;
-  std::function<py::object(const dn::BuildConfig&)> get;  // the default, for the docstring
-};
-
-template <class S, class T>
-Option number(const char* name, S dn::BuildConfig::*group, T S::*field, const char* help) {
-  const std::string n = name;
-  return {n, help,
-          [=](dn::BuildConfig& c, py::handle v) { (c.*group).*field = cast_value<T>(v, n); },
-          [=](const dn::BuildConfig& c) { return py::cast((c.*group).*field); }};
+// A keyword's value into the BuildConfig: converted by the option's type (TypeError naming the
+// keyword), then within the option's limits (depthnav.Error, a ValueError, naming the keyword and
+// the CLI's flag).
+void set_keyword(dn::BuildConfig& c, const dn::OptionSpec& spec, const std::string& name,
+                 py::handle v) {
+  dn::OptionValue value;
+  switch (spec.type) {
+    case dn::OptionType::kReal:
+      value = cast_value<double>(v, name);
+      break;
+    case dn::OptionType::kInt:
+      value = cast_value<int>(v, name);
+      break;
+    case dn::OptionType::kFlag:
+      value = cast_value<bool>(v, name);
+      break;
+    case dn::OptionType::kChoice:
+      value = cast_value<std::string>(v, name);
+      break;
+    case dn::OptionType::kVec3:
+      value = v.is_none() ? std::optional<dn::Vec3d>() : std::optional<dn::Vec3d>(vec3(v, name));
+      break;
+  }
+  const std::string problem = dn::option_problem(spec, value);
+  if (!problem.empty()) throw dn::Error(name + " (" + spec.flag + "): " + problem);
+  dn::set_option(c, spec, value);
 }
 
-const std::vector<Option>& config_options() {
-  using C = dn::BuildConfig;
-  static const std::vector<Option> options = [] {
-    std::vector<Option> o;
-    o.push_back({"method",
-                 "planes (cell-based planes), regions (planar regions of the triangle mesh) or "
-                 "unify (the published method)",
-                 [](C& c, py::handle v) {
-                   c.method = dn::parse_method(cast_value<std::string>(v, "method"));
-                 },
-                 [](const C& c) { return py::cast(dn::method_name(c.method)); }});
-    o.push_back(
-        number("cell_size_px", &C::planes, &dn::PlanesConfig::cell_size, "planes: cell size [px]"));
-    o.push_back(number("plane_noise", &C::planes, &dn::PlanesConfig::noise_multiple,
-                       "planes: plane tolerance in multiples of the depth noise sigma(z)"));
-    o.push_back(number("min_region_cells", &C::planes, &dn::PlanesConfig::min_region_cells,
-                       "planes: planes of fewer cells are released"));
-    o.push_back(number("disparity_step", &C::planes, &dn::PlanesConfig::disparity_step,
-                       "planes: Kinect depth step per z^2 [1/m] (quantisation noise), 0 = none"));
-    o.push_back(number("max_verts_per_poly", &C::regions, &dn::RegionsConfig::max_verts_per_poly,
-                       "planes, regions: vertices per polygon at most (0 = unlimited)"));
-    o.push_back(number("max_simplification_error", &C::regions,
-                       &dn::RegionsConfig::max_simplification_error,
-                       "planes, regions: boundary simplification error [m]"));
-    o.push_back(number("region_angle", &C::regions, &dn::RegionsConfig::max_angle,
-                       "regions: max angle of a triangle to its region's plane [deg]"));
-    o.push_back(number("phi_test", &C::unify, &dn::UnifyConfig::phi_test,
-                       "merge below this normal angle [deg]"));
-    o.push_back(number("phi_obstacle", &C::unify, &dn::UnifyConfig::phi_obstacle,
-                       "cut the graph at or above [deg]"));
-    o.push_back(number("unify_index", &C::unify, &dn::UnifyConfig::unification_index,
-                       "unification passes k"));
-    o.push_back(number("convex_tolerance", &C::unify, &dn::UnifyConfig::convex_tolerance,
-                       "collinearity tolerance of the convex test [m]"));
-    o.push_back(number("max_plane_error", &C::unify, &dn::UnifyConfig::max_plane_error,
-                       "max vertex distance from a polygon's plane [m], 0 = off (thesis)"));
-    o.push_back({"components", "disjoint meshes: 'region' or 'edge' (the thesis' rule)",
-                 [](C& c, py::handle v) {
-                   c.connect.rule =
-                       dn::parse_component_rule(cast_value<std::string>(v, "components"));
-                 },
-                 [](const C& c) { return py::cast(dn::component_rule_name(c.connect.rule)); }});
-    o.push_back(number("min_component_area", &C::connect, &dn::ConnectConfig::min_component_area,
-                       "drop disjoint meshes smaller than this [m^2], 0 = keep all"));
-    o.push_back(number("agent_height", &C::connect, &dn::ConnectConfig::agent_height,
-                       "planes, regions: no walkable surface under geometry lower than this "
-                       "[m], 0 = off"));
-    o.push_back(number("agent_radius", &C::connect, &dn::ConnectConfig::agent_radius,
-                       "planes, regions: keep the agent's centre this far from drop-offs and "
-                       "obstacles [m], 0 = off"));
-    o.push_back(number("step_height", &C::connect, &dn::ConnectConfig::step_height,
-                       "planes, regions: risers up to this tall stay walkable and connected "
-                       "[m], 0 = off"));
-    o.push_back(number("max_slope", &C::connect, &dn::ConnectConfig::max_slope,
-                       "walkable slope limit about up [deg]"));
-    o.push_back({"up", "world up vector (3 numbers); None: world +Z with a pose, else estimated",
-                 [](C& c, py::handle v) {
-                   if (v.is_none()) {
-                     c.connect.up.reset();
-                   } else {
-                     c.connect.up = vec3(v, "up");
-                   }
-                 },
-                 [](const C& c) {
-                   return c.connect.up ? py::cast(std::vector<double>(c.connect.up->data(),
-                                                                      c.connect.up->data() + 3))
-                                       : py::object(py::none());
-                 }});
-    o.push_back({"no_filter", "skip the bilateral pre-filter (unify, regions)",
-                 [](C& c, py::handle v) { c.filter.enabled = !cast_value<bool>(v, "no_filter"); },
-                 [](const C& c) { return py::cast(!c.filter.enabled); }});
-    o.push_back(number("filter_radius", &C::filter, &dn::FilterConfig::radius,
-                       "bilateral window radius [px]"));
-    o.push_back(number("filter_sigma_space", &C::filter, &dn::FilterConfig::sigma_space,
-                       "bilateral spatial sigma [px]"));
-    o.push_back(number("filter_sigma_depth", &C::filter, &dn::FilterConfig::sigma_depth,
-                       "bilateral range sigma [multiples of the Kinect noise sigma(z)]"));
-    o.push_back(number("max_depth_jump", &C::triangulate, &dn::TriangulateConfig::max_depth_jump,
-                       "discontinuity threshold [fraction of depth]"));
-    o.push_back(number("min_depth", &C::triangulate, &dn::TriangulateConfig::min_depth,
-                       "ignore nearer pixels [m]"));
-    o.push_back(number("max_depth", &C::triangulate, &dn::TriangulateConfig::max_depth,
-                       "ignore farther pixels [m], 0 = none"));
-    return o;
-  }();
-  return options;
+// A value of the table as Python shows it (the docstring's defaults, build_options()).
+py::object option_object(const dn::OptionValue& value) {
+  return std::visit(
+      [](const auto& v) -> py::object {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, std::optional<dn::Vec3d>>) {
+          if (!v) return py::none();
+          return py::cast(std::vector<double>{v->x(), v->y(), v->z()});
+        } else {
+          return py::cast(v);
+        }
+      },
+      value);
+}
+
+const char* option_type_name(dn::OptionType t) {
+  switch (t) {
+    case dn::OptionType::kReal:
+      return "float";
+    case dn::OptionType::kInt:
+      return "int";
+    case dn::OptionType::kFlag:
+      return "bool";
+    case dn::OptionType::kChoice:
+      return "str";
+    default:
+      return "vec3";
+  }
+}
+
+// depthnav.build_options(): the table, one dict per option.
+py::list build_options_list() {
+  py::list out;
+  const dn::BuildConfig defaults;
+  for (const dn::OptionSpec& s : dn::build_options()) {
+    py::dict d;
+    d["keyword"] = dn::option_keyword(s);
+    d["flag"] = s.flag;
+    d["type"] = option_type_name(s.type);
+    d["group"] = s.group;
+    d["unit"] = s.unit;
+    d["default"] = option_object(dn::get_option(defaults, s));
+    d["min"] = s.limits.min;
+    d["max"] = s.limits.max;
+    d["min_exclusive"] = s.limits.min_exclusive;
+    d["max_exclusive"] = s.limits.max_exclusive;
+    d["zero_means"] = s.zero_means ? py::object(py::str(s.zero_means)) : py::object(py::none());
+    d["choices"] = std::vector<std::string>(s.choices.begin(), s.choices.end());
+    d["limits"] = dn::option_limits_text(s);
+    d["help"] = s.help;
+    out.append(d);
+  }
+  return out;
 }
 
 // Keywords about the frame and its camera (not BuildConfig fields one to one).
@@ -269,19 +252,11 @@ void parse_options(const py::kwargs& kwargs, const char* function, dn::BuildConf
       f.input = cast_value<std::string>(v, name);
     } else if (name == "input_kind") {
       f.input_kind = cast_value<std::string>(v, name);
+    } else if (const dn::OptionSpec* spec = dn::find_option_keyword(name)) {
+      set_keyword(c, *spec, name, v);
     } else {
-      bool found = false;
-      for (const Option& o : config_options()) {
-        if (o.name == name) {
-          o.set(c, v);
-          found = true;
-          break;
-        }
-      }
-      if (!found) {
-        throw py::type_error(std::string(function) + "() got an unexpected keyword argument '" +
-                             name + "'");
-      }
+      throw py::type_error(std::string(function) + "() got an unexpected keyword argument '" +
+                           name + "'");
     }
   }
 }
@@ -589,7 +564,9 @@ std::string options_doc() {
   for (int i = 2; i < 6; ++i) line(kFrameOptionHelp[i][0], py::none(), kFrameOptionHelp[i][1]);
   line("input", py::cast(frame.input), kFrameOptionHelp[6][1]);
   line("input_kind", py::cast(frame.input_kind), kFrameOptionHelp[7][1]);
-  for (const Option& o : config_options()) line(o.name, o.get(defaults), o.help);
+  for (const dn::OptionSpec& s : dn::build_options()) {
+    line(dn::option_keyword(s), option_object(dn::get_option(defaults, s)), s.help);
+  }
   return doc;
 }
 
@@ -1026,6 +1003,13 @@ PYBIND11_MODULE(depthnav, m) {
       "Reads a navmesh JSON (from depthnav build or Navmesh.save_json), checked against "
       "formats.md (polygons convex within convex_tolerance [m]); portals and the search graph "
       "are rebuilt. Raises depthnav.Error naming the file when it is unreadable or invalid.");
+
+  m.def("build_options", &build_options_list,
+        "build_options() -> list of dict\n\nThe table of build options (include/depthnav/"
+        "options.hpp), one dict per option in the CLI's order: keyword (the keyword of build()), "
+        "flag (the CLI's), type (float, int, bool, str or vec3), group, unit, default, min, max, "
+        "min_exclusive, max_exclusive, zero_means (what 0 means, allowed even outside min..max; "
+        "None), choices (str options), limits (in words, as the README) and help.");
 
   m.def("camera_preset", &dn::camera_preset, "name"_a,
         "camera_preset(name) -> Intrinsics\n\nThe CLI's --camera presets (640x480): fr1, fr2, "

@@ -8,6 +8,7 @@
 #include "depthnav/error.hpp"
 #include "depthnav/graph.hpp"
 #include "depthnav/navmesh.hpp"
+#include "depthnav/options.hpp"
 #include "depthnav/surface.hpp"
 #include "pipeline_detail.hpp"
 
@@ -16,10 +17,6 @@ namespace {
 
 using detail::Clock;
 using detail::ms_since;
-
-bool finite_at_least(double v, double lo) {
-  return std::isfinite(v) && v >= lo;
-}
 
 // The up vector known before polygonisation: given (--up), else the world +Z of a posed frame.
 std::optional<std::pair<Vec3f, UpSource>> known_up(const BuildConfig& config) {
@@ -93,53 +90,20 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
 }  // namespace
 
 void validate(const BuildConfig& c) {
-  const Intrinsics& k = c.camera.intrinsics;
+  const Intrinsics& k = c.camera.intrinsics;  // the camera is not a table option
   require(k.width >= 2 && k.height >= 2 && k.width <= 16384 && k.height <= 16384,
           "intrinsics: width and height must be in 2..16384");
   require(std::isfinite(k.fx) && k.fx > 0, "--fx: must be finite and > 0");
   require(std::isfinite(k.fy) && k.fy > 0, "--fy: must be finite and > 0");
   require(std::isfinite(k.cx), "--cx: must be finite");
   require(std::isfinite(k.cy), "--cy: must be finite");
-  require(c.filter.radius >= 1 && c.filter.radius <= 8, "--filter-radius: must be in 1..8");
-  require(std::isfinite(c.filter.sigma_space) && c.filter.sigma_space > 0,
-          "--filter-sigma-space: must be finite and > 0");
-  require(std::isfinite(c.filter.sigma_depth) && c.filter.sigma_depth > 0,
-          "--filter-sigma-depth: must be finite and > 0");
-  require(std::isfinite(c.triangulate.max_depth_jump) && c.triangulate.max_depth_jump > 0,
-          "--max-depth-jump: must be finite and > 0");
-  require(finite_at_least(c.triangulate.min_depth, 0), "--min-depth: must be finite and >= 0");
-  require(finite_at_least(c.triangulate.max_depth, 0), "--max-depth: must be finite and >= 0");
+  // Each option within its limits (include/depthnav/options.hpp).
+  for (const OptionSpec& spec : build_options()) check_option(c, spec);
+  // The rules that join two options.
   require(c.triangulate.max_depth == 0 || c.triangulate.max_depth > c.triangulate.min_depth,
           "--max-depth: must be greater than --min-depth (or 0 for no limit)");
-  require(finite_at_least(c.unify.phi_test, 0) && c.unify.phi_test <= 180,
-          "--phi-test: must be finite and in 0..180 degrees");
-  require(finite_at_least(c.unify.phi_obstacle, 0) && c.unify.phi_obstacle <= 180,
-          "--phi-obstacle: must be finite and in 0..180 degrees");
   require(c.unify.phi_test <= c.unify.phi_obstacle,
           "--phi-test: must not exceed --phi-obstacle (merging across obstacle edges)");
-  require(c.unify.unification_index >= 1 && c.unify.unification_index <= 100,
-          "--unify-index: must be in 1..100");
-  require(finite_at_least(c.unify.convex_tolerance, 0) && c.unify.convex_tolerance <= 1,
-          "--convex-tolerance: must be finite and in 0..1 m");
-  require(finite_at_least(c.unify.max_plane_error, 0) && c.unify.max_plane_error <= 10,
-          "--max-plane-error: must be finite and in 0..10 m");
-  require(
-      std::isfinite(c.regions.max_angle) && c.regions.max_angle > 0 && c.regions.max_angle <= 90,
-      "--region-angle: must be in (0, 90] degrees");
-  require(
-      finite_at_least(c.regions.min_distance, 0) && finite_at_least(c.regions.noise_multiple, 0),
-      "--region-distance: must be finite and >= 0");
-  require(c.regions.min_region_triangles >= 1, "--min-region-triangles: must be >= 1");
-  require(finite_at_least(c.regions.max_simplification_error, 0),
-          "--max-simplification-error: must be finite and >= 0");
-  require(c.regions.max_verts_per_poly == 0 || c.regions.max_verts_per_poly >= 3,
-          "--max-verts-per-poly: must be 0 (unlimited) or at least 3");
-  require(finite_at_least(c.connect.agent_height, 0) && c.connect.agent_height < 100,
-          "--agent-height: must be finite and in 0..100 m");
-  require(finite_at_least(c.connect.agent_radius, 0) && c.connect.agent_radius < 10,
-          "--agent-radius: must be finite and in 0..10 m");
-  require(finite_at_least(c.connect.step_height, 0) && c.connect.step_height < 10,
-          "--step-height: must be finite and in 0..10 m");
   if (c.method == Method::kUnify) {
     for (const auto& [value, name] : {std::pair{c.connect.agent_height, "--agent-height"},
                                       std::pair{c.connect.agent_radius, "--agent-radius"},
@@ -148,25 +112,6 @@ void validate(const BuildConfig& c) {
                               ": needs --method planes or regions (the published method has no "
                               "agent)");
     }
-  }
-  const PlanesConfig& pl = c.planes;
-  require(pl.cell_size >= 4 && pl.cell_size <= 64, "--cell-size-px: must be in 4..64");
-  require(std::isfinite(pl.noise_multiple) && pl.noise_multiple >= 0.5 && pl.noise_multiple <= 20,
-          "--plane-noise: must be finite and in 0.5..20 (multiples of the depth noise sigma)");
-  require(std::isfinite(pl.min_valid_fraction) && pl.min_valid_fraction > 0 &&
-              pl.min_valid_fraction <= 1,
-          "--min-valid-fraction: must be in (0, 1]");
-  require(pl.min_region_cells >= 1 && pl.min_region_cells <= 1000000,
-          "--min-region-cells: must be in 1..1000000");
-  require(std::isfinite(pl.disparity_step) && pl.disparity_step >= 0 && pl.disparity_step <= 0.1,
-          "--disparity-step: must be finite and in 0..0.1");
-  require(finite_at_least(c.connect.min_component_area, 0),
-          "--min-component-area: must be finite and >= 0");
-  require(finite_at_least(c.connect.max_slope, 0) && c.connect.max_slope <= 90,
-          "--max-slope: must be finite and in 0..90 degrees");
-  if (c.connect.up) {
-    const double n = c.connect.up->norm();
-    require(std::isfinite(n) && n > 1e-9, "--up: must be a finite, non-zero vector");
   }
 }
 

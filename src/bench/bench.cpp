@@ -28,6 +28,7 @@
 #include "depthnav/fusion.hpp"
 #include "depthnav/io.hpp"
 #include "depthnav/navmesh.hpp"
+#include "depthnav/options.hpp"
 #include "depthnav/path.hpp"
 #include "depthnav/pipeline.hpp"
 #include "depthnav/recast_baseline.hpp"
@@ -1075,14 +1076,10 @@ void validate(const BenchConfig& c) {
   require(std::isfinite(c.input_cy.value_or(k.cy)), "--cy: must be finite");
   require(std::isfinite(c.cell_size) && c.cell_size >= 0.002 && c.cell_size <= 1,
           "--cell-size: must be in 0.002..1 m");
-  require(std::isfinite(c.agent_radius) && c.agent_radius >= 0 && c.agent_radius < 10,
-          "--agent-radius: must be finite and in 0..10 m");
-  require(std::isfinite(c.agent_height) && c.agent_height >= 0 && c.agent_height < 100,
-          "--agent-height: must be finite and in 0..100 m");
-  require(std::isfinite(c.agent_climb) && c.agent_climb >= 0 && c.agent_climb < 10,
-          "--step-height: must be finite and in 0..10 m");
-  require(std::isfinite(c.max_slope) && c.max_slope >= 0 && c.max_slope <= 90,
-          "--max-slope: must be finite and in 0..90 degrees");
+  const BuildConfig agent = agent_config(c);  // the build options' limits
+  for (const char* flag : {"--agent-radius", "--agent-height", "--step-height", "--max-slope"}) {
+    check_option(agent, *find_option(flag));
+  }
   require(!c.methods.empty(), "--methods: give at least one of planes, regions, unify");
   for (const std::string& m : c.methods) (void)parse_method(m);
   require(c.compare || c.scaling || c.thesis || c.floor || c.live, "bench: nothing to run");

@@ -28,6 +28,7 @@
 #include "depthnav/render.hpp"
 #include "depthnav/synth.hpp"
 #include "depthnav/view.hpp"
+#include "option_table.hpp"
 
 namespace dn = depthnav;
 namespace fs = std::filesystem;
@@ -116,7 +117,7 @@ class ProgressLine {
 };
 
 struct BuildArgs {
-  std::string input, output, intrinsics, pose, up, obj, adjacency, components = "region";
+  std::string input, output, intrinsics, pose, up, obj, adjacency;
   std::string detour, ply, graphml, dot, gltf;  // more outputs
   bool gltf_surface = false;
   std::string camera;               // intrinsics preset
@@ -130,7 +131,7 @@ struct BuildArgs {
   int repeat = 1;      // --repeat: builds of the same input with one FrameBuilder
   double depth_scale = 1000.0;
   std::optional<double> fx, fy, cx, cy;
-  bool no_filter = false, reproducible = false, quiet = false;
+  bool reproducible = false, quiet = false;
 };
 
 // The agent, as build, live and bench take it.
@@ -143,23 +144,10 @@ void add_view_options(CLI::App* cmd, bool& view, int& port, const std::string& w
 
 void add_agent_options(CLI::App* cmd, double& max_slope, double& radius, double& height,
                        double& step) {
-  cmd->add_option(
-         "--agent-height", height,
-         "planes, regions: no walkable surface under geometry lower than this [m], 0 = off")
-      ->capture_default_str();
-  cmd->add_option(
-         "--agent-radius", radius,
-         "planes, regions: keep the agent's centre this far from drop-offs and obstacles [m], "
-         "0 = off")
-      ->capture_default_str();
-  cmd->add_option(
-         "--step-height", step,
-         "planes, regions: risers up to this tall stay walkable and connected [m] (Recast's "
-         "walkableClimb), 0 = off")
-      ->capture_default_str();
-  cmd->add_option("--max-slope", max_slope,
-                  "walkable slope limit about up (given, from the pose or estimated) [deg]")
-      ->capture_default_str();
+  dn::cli::add_table_option(cmd, "--agent-height", height);
+  dn::cli::add_table_option(cmd, "--agent-radius", radius);
+  dn::cli::add_table_option(cmd, "--step-height", step);
+  dn::cli::add_table_option(cmd, "--max-slope", max_slope);
 }
 
 void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
@@ -191,70 +179,13 @@ void add_build_options(CLI::App* cmd, BuildArgs& a, dn::BuildConfig& c) {
                   "output in the world frame");
   cmd->add_option("--pose-frame", a.pose_frame,
                   "--pose TUM or .log trajectory: which pose (0-based, default 0)");
-  cmd->add_option("--up", a.up,
-                  "world up vector X,Y,Z (default: world +Z with --pose, else estimated)");
-  cmd->add_option("--method", a.method,
-                  "planes (cell-based planes; default for frames and clouds), regions (planar "
-                  "regions of the triangle mesh; default for meshes) or unify (the published "
-                  "method)");
-  cmd->add_option("--cell-size-px", c.planes.cell_size, "planes: cell size [px]")
-      ->capture_default_str();
-  cmd->add_option("--plane-noise", c.planes.noise_multiple,
-                  "planes: plane tolerance in multiples of the depth noise sigma(z)")
-      ->capture_default_str();
-  cmd->add_option("--min-region-cells", c.planes.min_region_cells,
-                  "planes: planes of fewer cells are released")
-      ->capture_default_str();
-  cmd->add_option("--disparity-step", c.planes.disparity_step,
-                  "planes: Kinect depth step per z^2 [1/m] (quantisation noise), 0 = none")
-      ->capture_default_str();
   cmd->add_option("--repeat", a.repeat,
                   "build the input N times in one process (one FrameBuilder); stage_ms are "
                   "the medians of the warm runs")
       ->capture_default_str();
-  cmd->add_option("--max-verts-per-poly", c.regions.max_verts_per_poly,
-                  "planes, regions: vertices per polygon at most (0 = unlimited)")
-      ->capture_default_str();
-  cmd->add_option("--max-simplification-error", c.regions.max_simplification_error,
-                  "planes, regions: boundary simplification error [m]")
-      ->capture_default_str();
-  cmd->add_option("--region-angle", c.regions.max_angle,
-                  "regions: max angle of a triangle to its region's plane [deg]")
-      ->capture_default_str();
-  cmd->add_option("--phi-test", c.unify.phi_test, "merge below this normal angle [deg]")
-      ->capture_default_str();
-  cmd->add_option("--phi-obstacle", c.unify.phi_obstacle, "cut the graph at or above [deg]")
-      ->capture_default_str();
-  cmd->add_option("--unify-index", c.unify.unification_index, "unification passes k")
-      ->capture_default_str();
-  cmd->add_option("--convex-tolerance", c.unify.convex_tolerance,
-                  "collinearity tolerance of the convex test [m]")
-      ->capture_default_str();
-  cmd->add_option("--max-plane-error", c.unify.max_plane_error,
-                  "max vertex distance from a polygon's plane [m], 0 = off (thesis)")
-      ->capture_default_str();
-  cmd->add_option("--components", a.components,
-                  "disjoint meshes: region (default) or edge (the thesis' rule)");
-  cmd->add_option("--min-component-area", c.connect.min_component_area,
-                  "drop disjoint meshes smaller than this [m^2], 0 = keep all")
-      ->capture_default_str();
-  add_agent_options(cmd, c.connect.max_slope, c.connect.agent_radius, c.connect.agent_height,
-                    c.connect.step_height);
-  cmd->add_flag("--no-filter", a.no_filter, "skip the bilateral pre-filter");
-  cmd->add_option("--filter-radius", c.filter.radius, "bilateral window radius [px]")
-      ->capture_default_str();
-  cmd->add_option("--filter-sigma-space", c.filter.sigma_space, "bilateral spatial sigma [px]")
-      ->capture_default_str();
-  cmd->add_option("--filter-sigma-depth", c.filter.sigma_depth,
-                  "bilateral range sigma [multiples of the Kinect noise sigma(z)]")
-      ->capture_default_str();
-  cmd->add_option("--max-depth-jump", c.triangulate.max_depth_jump,
-                  "discontinuity threshold [fraction of depth]")
-      ->capture_default_str();
-  cmd->add_option("--min-depth", c.triangulate.min_depth, "ignore nearer pixels [m]")
-      ->capture_default_str();
-  cmd->add_option("--max-depth", c.triangulate.max_depth, "ignore farther pixels [m], 0 = none")
-      ->capture_default_str();
+  // The build parameters, from the library's table (include/depthnav/options.hpp); --method and
+  // --up stay text until the input is known (finish_config).
+  dn::cli::add_table_options(cmd, c, {{"--method", &a.method}, {"--up", &a.up}});
   cmd->add_option("--obj", a.obj, "also write the polygons as OBJ");
   cmd->add_option("--adjacency", a.adjacency, "also write the thesis' adjacency list text");
   cmd->add_option("--detour", a.detour,
@@ -283,8 +214,6 @@ void finish_config(const BuildArgs& a, dn::BuildConfig& c, int image_w, int imag
   dn::resolve_camera(cam, camera_choice(a), image_w, image_h, a.input);
   if (!a.pose.empty()) cam.camera_to_world = dn::load_pose(a.pose, a.pose_frame.value_or(0));
   if (!a.up.empty()) c.connect.up = parse_vec3(a.up, "--up");
-  c.connect.rule = dn::parse_component_rule(a.components);
-  c.filter.enabled = !a.no_filter;
   if (!a.method.empty()) c.method = dn::parse_method(a.method);
 }
 
@@ -1632,6 +1561,7 @@ int main(int argc, char** argv) {
   std::string validate_path;
   CLI::App* validate = app.add_subcommand("validate", "check a navmesh JSON against formats.md");
   validate->add_option("navmesh", validate_path, "navmesh JSON")->required();
+  dn::cli::add_options_command(app);  // hidden: the README's table of the build options
 
   try {
     app.parse(argc, argv);
