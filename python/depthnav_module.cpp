@@ -580,8 +580,9 @@ intrinsics: a dict as formats.md's intrinsics JSON ({"fx", "fy", "cx", "cy"}, op
     the path of an intrinsics JSON, or None: the Kinect v1 defaults (640x480 frames only).
 pose: camera-to-world 4x4 (array or nested lists; a proper rigid transform), the path of a pose
     JSON, or None (the navmesh is in the camera frame).
-**options: every `depthnav build` option, dashes as underscores, with the CLI's defaults (an
-    unknown keyword raises TypeError):
+**options: every `depthnav build` option of the table (depthnav.build_options()), dashes as
+    underscores, with the CLI's defaults (an unknown keyword raises TypeError, a value outside
+    its limits depthnav.Error naming the keyword and the flag):
 )";
 
 }  // namespace

@@ -25,6 +25,15 @@ foreach(name geometry thesis_fixture surface io e2e_synth real_data path walkabl
                        ENVIRONMENT "${DEPTHNAV_TEST_ENV}")
 endforeach()
 add_dependencies(test_cli depthnav_cli)
+
+# The table of build options against validate(), the CLI and the README (reads README.md).
+add_executable(test_options test_options.cpp)
+target_link_libraries(test_options PRIVATE depthnav_test_support GTest::gtest_main)
+target_compile_options(test_options PRIVATE ${DEPTHNAV_WARNINGS})
+target_compile_definitions(test_options PRIVATE DEPTHNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_options DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600
+                     ENVIRONMENT "${DEPTHNAV_TEST_ENV}")
+add_dependencies(test_options depthnav_cli)
 add_dependencies(test_bench depthnav_cli)
 add_dependencies(test_datasets depthnav_cli)
 target_link_libraries(test_pcd PRIVATE liblzf::liblzf)

@@ -457,3 +457,61 @@ def test_docstrings():
     for name in ("agent_radius=0.0", "cell_size_px=10", "method='planes'", "components='region'",
                  "no_filter=False", "depth_scale=1000.0", "max_slope=45.0", "up=None"):
         assert name in depthnav.build.__doc__, name
+
+
+# The frame's keywords (not build options of the table: the input and its camera).
+FRAME_KEYWORDS = ["depth_scale", "camera", "fx", "fy", "cx", "cy", "input", "input_kind"]
+
+
+def docstring_keywords():
+    """The keywords build()'s docstring lists, in order ("    name=default: help")."""
+    doc = depthnav.build.__doc__.split("**options:", 1)[1]
+    return [line.split("=", 1)[0].strip() for line in doc.splitlines()
+            if line.startswith("    ") and "=" in line.split(":", 1)[0]]
+
+
+def test_build_options_are_the_table():
+    table = depthnav.build_options()
+    keywords = [o["keyword"] for o in table]
+    assert len(keywords) == len(set(keywords)) > 20
+    for o in table:
+        assert o["keyword"] == o["flag"][2:].replace("-", "_"), o
+        assert o["type"] in ("float", "int", "bool", "str", "vec3"), o
+        assert o["help"], o
+    # build()'s keywords: the frame's, then the table's, each with the table's default and help.
+    assert docstring_keywords() == FRAME_KEYWORDS + keywords
+    for o in table:
+        assert f"    {o['keyword']}={o['default']!r}: {o['help']}\n" in depthnav.build.__doc__, o
+    # The CLI's build flags include every option of the table.
+    help_text = run_cli("build", "--help").stdout
+    for o in table:
+        assert o["flag"] + " " in help_text or o["flag"] + "\n" in help_text, o["flag"]
+
+
+def outside(o):
+    """Values just outside an option's limits (none for names, flags and vectors)."""
+    if o["type"] not in ("float", "int"):
+        return []
+    step = 1 if o["type"] == "int" else 1e-6
+    out = []
+    if o["min"] != -INF:
+        out.append(o["min"] if o["min_exclusive"] else o["min"] - step)
+    if o["max"] != INF:
+        out.append(o["max"] if o["max_exclusive"] else o["max"] + step)
+    if o["type"] == "float":
+        out += [NAN, INF]
+    cast = int if o["type"] == "int" else float
+    return [cast(v) for v in out if not (o["zero_means"] and v == 0)]
+
+
+def test_every_keyword_is_checked_against_its_limits(frame):
+    d = frame["depth"]
+    checked = 0
+    for o in depthnav.build_options():
+        for v in outside(o):
+            with pytest.raises(ValueError, match=f"^{o['keyword']} \\({o['flag']}\\): must be"):
+                depthnav.build(d, **{o["keyword"]: v})
+            checked += 1
+        if o["type"] != "vec3":
+            depthnav.build(d, **{o["keyword"]: o["default"]})  # the default is accepted
+    assert checked > 40

@@ -82,7 +82,7 @@ CLI::Option* add_table_option(CLI::App* cmd, std::string_view flag, double& valu
 void add_options_command(CLI::App& app) {
   CLI::App* cmd =
       app.add_subcommand("options", "print the README's table of the build options (markdown)");
-  cmd->group("");  // hidden: for the README's maintainers
+  cmd->group("");               // hidden: for the README's maintainers
   static bool markdown = true;  // the only form; the flag says so
   cmd->add_flag("--markdown", markdown, "as markdown (the only form)");
   cmd->callback([] { std::fputs(options_markdown().c_str(), stdout); });
