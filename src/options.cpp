@@ -655,11 +655,16 @@ std::string option_text(const OptionValue& value) {
 }
 
 std::string option_problem(const OptionSpec& spec, const OptionValue& value) {
+  const bool int_for_real = spec.type == OptionType::kReal && std::holds_alternative<int>(value);
+  if (!int_for_real && value.index() != static_cast<size_t>(spec.type)) {
+    return std::string("expected ") + type_words(spec.type);
+  }
   switch (spec.type) {
     case OptionType::kReal:
     case OptionType::kInt: {
       const bool real = spec.type == OptionType::kReal;
-      const double v = real ? std::get<double>(value) : std::get<int>(value);
+      const double v =
+          std::holds_alternative<int>(value) ? std::get<int>(value) : std::get<double>(value);
       if (std::isfinite(v) && (within(spec.limits, v) || (spec.zero_means && v == 0))) return "";
       std::string range = range_text(spec.limits);
       const OptionLimits& l = spec.limits;

@@ -104,7 +104,8 @@ void set_option_text(BuildConfig& config, const OptionSpec& spec, std::string_vi
 std::string option_text(const OptionValue& value);
 
 // Why `value` is outside the option's limits ("must be finite and in 0..10 m"), or "" when it is
-// within them. validate() throws Error(flag + ": " + problem).
+// within them; a value of another type than the option's is "expected a number" and so on (an
+// int is a number). validate() throws Error(flag + ": " + problem).
 std::string option_problem(const OptionSpec& spec, const OptionValue& value);
 
 // Throws Error(flag + ": " + problem) when the option's member of `config` is outside its limits.
