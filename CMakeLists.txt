@@ -103,6 +103,7 @@ add_library(depthnav
   src/view/server.cpp
   src/synth/scenes.cpp
   src/fusion/track.cpp
+  src/options.cpp
   src/pipeline.cpp
   src/build_input.cpp
   src/bench/recast_baseline.cpp
@@ -162,7 +163,8 @@ add_executable(depthnav_cli
   tools/depthnav/convert.cpp
   tools/depthnav/render.cpp
   tools/depthnav/view.cpp
-  tools/depthnav/validate.cpp)
+  tools/depthnav/validate.cpp
+  tools/depthnav/option_table.cpp)
 set_target_properties(depthnav_cli PROPERTIES OUTPUT_NAME depthnav)
 target_link_libraries(depthnav_cli PRIVATE depthnav CLI11::CLI11)
 target_compile_options(depthnav_cli PRIVATE ${DEPTHNAV_WARNINGS})

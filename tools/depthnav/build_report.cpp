@@ -14,8 +14,6 @@ void finish_config(const BuildArgs& a, dn::BuildConfig& c) {
     c.camera.camera_to_world = dn::load_pose(a.pose, a.pose_frame.value_or(0));
   }
   if (!a.up.empty()) c.connect.up = parse_vec3(a.up, "--up");
-  c.connect.rule = dn::parse_component_rule(a.components);
-  c.filter.enabled = !a.no_filter;
   if (!a.method.empty()) c.method = dn::parse_method(a.method);
 }
 

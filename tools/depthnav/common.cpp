@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "depthnav/error.hpp"
+#include "option_table.hpp"
 
 namespace fs = std::filesystem;
 
@@ -94,23 +95,10 @@ void add_view_options(CLI::App* cmd, bool& view, int& port, const std::string& w
 
 void add_agent_options(CLI::App* cmd, double& max_slope, double& radius, double& height,
                        double& step) {
-  cmd->add_option(
-         "--agent-height", height,
-         "planes, regions: no walkable surface under geometry lower than this [m], 0 = off")
-      ->capture_default_str();
-  cmd->add_option(
-         "--agent-radius", radius,
-         "planes, regions: keep the agent's centre this far from drop-offs and obstacles [m], "
-         "0 = off")
-      ->capture_default_str();
-  cmd->add_option(
-         "--step-height", step,
-         "planes, regions: risers up to this tall stay walkable and connected [m] (Recast's "
-         "walkableClimb), 0 = off")
-      ->capture_default_str();
-  cmd->add_option("--max-slope", max_slope,
-                  "walkable slope limit about up (given, from the pose or estimated) [deg]")
-      ->capture_default_str();
+  dn::cli::add_table_option(cmd, "--agent-height", height);
+  dn::cli::add_table_option(cmd, "--agent-radius", radius);
+  dn::cli::add_table_option(cmd, "--step-height", step);
+  dn::cli::add_table_option(cmd, "--max-slope", max_slope);
 }
 
 }  // namespace depthnav_cli

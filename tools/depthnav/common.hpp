@@ -66,7 +66,7 @@ void add_agent_options(CLI::App* cmd, double& max_slope, double& radius, double&
 
 // The options of build (and fuse): the input, its camera and pose, and the outputs.
 struct BuildArgs {
-  std::string input, output, intrinsics, pose, up, obj, adjacency, components = "region";
+  std::string input, output, intrinsics, pose, up, obj, adjacency;
   std::string detour, ply, graphml, dot, gltf;  // more outputs
   bool gltf_surface = false;
   std::string camera;               // intrinsics preset
@@ -80,7 +80,7 @@ struct BuildArgs {
   int repeat = 1;      // --repeat: builds of the same input with one FrameBuilder
   double depth_scale = 1000.0;
   std::optional<double> fx, fy, cx, cy;
-  bool no_filter = false, reproducible = false, quiet = false;
+  bool reproducible = false, quiet = false;
 };
 
 // build_options.cpp: every option of build and fuse but the input and -o.

@@ -8,6 +8,7 @@
 
 #include "common.hpp"
 #include "depthnav/error.hpp"
+#include "option_table.hpp"
 
 int main(int argc, char** argv) {
   using namespace depthnav_cli;
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
       register_build(app),  register_fuse(app),  register_synth(app),   register_demo(app),
       register_path(app),   register_bench(app), register_live(app),    register_convert(app),
       register_render(app), register_view(app),  register_validate(app)};
+  depthnav::cli::add_options_command(app);  // hidden: the README's table of the build options
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
