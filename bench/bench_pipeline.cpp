@@ -99,7 +99,7 @@ void BM_RegionsAgent(benchmark::State& state) {
     benchmark::DoNotOptimize(dn::build_regions(m.mesh, m.width, m.camera, in.config.regions,
                                                in.config.unify, connect, &rs, dn::Vec3f::UnitZ()));
   }
-  state.counters["eroded"] = static_cast<double>(rs.eroded_triangles);
+  state.counters["eroded_m2"] = rs.agent.eroded_area;
 }
 
 // The whole job of `depthnav build` with `method`: decode the PNG, build, serialise the JSON.

@@ -21,21 +21,11 @@ bool finite_at_least(double v, double lo) {
   return std::isfinite(v) && v >= lo;
 }
 
-// The up vector known before polygonisation: given (--up), else the world +Z of a posed frame.
-std::optional<std::pair<Vec3f, UpSource>> known_up(const BuildConfig& config) {
-  if (config.connect.up) {
-    return std::pair{Vec3f(config.connect.up->normalized().cast<float>()),
-                     config.connect.up_source};
-  }
-  if (config.camera.camera_to_world) return std::pair{Vec3f(Vec3f::UnitZ()), UpSource::kPose};
-  return std::nullopt;
-}
-
 // Unify + connect + graph on a finished mesh. `camera`: the camera centre of a depth frame (for
 // estimating up), none for meshes.
 void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
                           const std::optional<Vec3f>& camera, int grid_width) {
-  const auto known = known_up(config);
+  const std::optional<KnownUp> known = known_up(config);
   UpEstimate estimated;  // from the scene, when no up is known
   auto t = Clock::now();
   if (config.method == Method::kRegions) {
@@ -44,16 +34,21 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
     // flags with the up vector it used.
     r.navmesh =
         build_regions(r.surface, grid_width, camera, config.regions, config.unify, config.connect,
-                      &rs, known ? std::optional<Vec3f>(known->first) : std::nullopt);
-    r.stats.low_clearance_triangles = rs.low_clearance_triangles;
-    r.stats.eroded_triangles = rs.eroded_triangles;
+                      &rs, known ? std::optional<Vec3f>(known->up.cast<float>()) : std::nullopt);
     r.stats.step_regions = rs.step_regions;
-    r.stats.folded_polygons = rs.folded_polygons;
-    r.stats.failed_regions = rs.failed_regions;
+    r.stats.eroded_area = rs.agent.eroded_area;
+    r.stats.low_clearance_area = rs.agent.low_clearance_area;
+    r.stats.dropped_pieces = rs.agent.dropped_pieces;
+    r.stats.slivers = rs.partition.slivers;
+    r.stats.repaired_polygons = rs.partition.repaired;
+    r.stats.failed_polygons = rs.partition.failed;
     r.stats.ms.unify = ms_since(t);
     r.stats.regions = rs.regions;
     t = Clock::now();
-    estimated = rs.estimated_up;
+    estimated.found = rs.estimated_up.found;
+    estimated.up = rs.estimated_up.up.cast<float>();
+    estimated.confidence = rs.estimated_up.confidence;
+    if (rs.estimated_up.weak) r.up_note = rs.estimated_up.note;
   } else {
     const PolygonSet polygons = unify_surfaces(r.surface, config.unify);
     r.stats.ms.unify = ms_since(t);
@@ -66,8 +61,8 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
   }
   // Up: given, else the world +Z of a posed frame, else estimated from the scene.
   if (known) {
-    r.up = known->first;
-    r.up_source = known->second;
+    r.up = known->up.cast<float>();
+    r.up_source = known->source;
     r.up_confidence = 1;
   } else if (estimated.found) {
     r.up = estimated.up;

@@ -234,7 +234,7 @@ TEST_F(Cli, AgentOptionsAreRecorded) {
   const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(json.find("\"agent_radius\":0.05"), std::string::npos);
   EXPECT_NE(json.find("\"step_height\":0.1"), std::string::npos);
-  EXPECT_NE(json.find("\"eroded_triangles\": "), std::string::npos);
+  EXPECT_NE(json.find("\"eroded_area\": "), std::string::npos);
 }
 
 TEST_F(Cli, BadSideFiles) {

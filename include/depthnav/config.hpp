@@ -135,4 +135,16 @@ ComponentRule parse_component_rule(const std::string& name);
 // parameter is out of its limits. Called by every pipeline entry point.
 void validate(const BuildConfig& config);
 
+// The up vector known before any estimate (the one rule of every front end), in the world:
+// --up (with the source it came from), else the world +Z of a posed frame; none otherwise.
+struct KnownUp {
+  Vec3d up;  // unit
+  UpSource source;
+};
+inline std::optional<KnownUp> known_up(const BuildConfig& config) {
+  if (config.connect.up) return KnownUp{config.connect.up->normalized(), config.connect.up_source};
+  if (config.camera.camera_to_world) return KnownUp{Vec3d::UnitZ(), UpSource::kPose};
+  return std::nullopt;
+}
+
 }  // namespace depthnav

@@ -3,6 +3,7 @@
 #include <span>
 
 #include "depthnav/config.hpp"
+#include "depthnav/planes.hpp"
 #include "depthnav/types.hpp"
 
 namespace depthnav {
@@ -59,15 +60,13 @@ void apply_slope_limit(NavMesh& navmesh, const Vec3f& up, double max_slope);
 namespace depthnav {
 
 struct RegionStats {
-  int64_t regions = 0;                  // planar regions kept
-  int64_t dropped_regions = 0;          // smaller than min_region_triangles
-  int64_t restored_regions = 0;         // whose simplification had to be undone (self-intersection)
-  int64_t failed_regions = 0;           // that could not be triangulated (left out)
-  int64_t folded_polygons = 0;          // not convex once placed in 3D (edge-on slivers, left out)
-  int64_t low_clearance_triangles = 0;  // walkable triangles under geometry lower than agent_height
-  int64_t eroded_triangles = 0;         // walkable triangles within agent_radius of an edge
-  int64_t step_regions = 0;             // steep regions that are climbable steps
-  UpEstimate estimated_up;              // when no up was given: the one from the regions
+  int64_t regions = 0;            // planar regions kept
+  int64_t dropped_regions = 0;    // smaller than min_region_triangles
+  int64_t restored_regions = 0;   // whose simplification had to be undone (self-intersection)
+  int64_t step_regions = 0;       // steep regions that are climbable steps
+  PlanesUpEstimate estimated_up;  // when no up was given: the one from the regions
+  AgentStats agent;               // the shared agent stage (planes.hpp)
+  PartitionStats partition;       // the shared convex partition (planes.hpp)
 };
 
 // The regions method on a per-frame mesh from `triangulate` (its vertex index is the pixel index,

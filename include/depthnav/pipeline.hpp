@@ -45,12 +45,8 @@ struct BuildStats {
   int64_t merges = 0;
   int64_t convex_rejections = 0;
   int64_t plane_rejections = 0;
-  int64_t regions = 0;                  // planar regions (--method regions)
-  int64_t low_clearance_triangles = 0;  // left out by --agent-height (--method regions)
-  int64_t eroded_triangles = 0;         // left out by --agent-radius (--method regions)
-  int64_t step_regions = 0;             // climbable steps found by --step-height
-  int64_t folded_polygons = 0;          // regions: left out, not convex once placed in 3D
-  int64_t failed_regions = 0;           // regions: could not be triangulated (left out)
+  int64_t regions = 0;       // planar regions (--method regions)
+  int64_t step_regions = 0;  // climbable steps found by --step-height
   // --method planes (see planes.hpp for what each stage counts):
   int64_t cells = 0, planar_cells = 0;  // cells of the grid, and those found planar
   int64_t merged_planes = 0;            // planes merged into a coplanar one across a gap

@@ -12,8 +12,10 @@
 // Each stage writes into caller-owned buffers, so a FrameBuilder (pipeline.hpp) reuses them.
 #pragma once
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "depthnav/config.hpp"
@@ -163,14 +165,29 @@ struct PlanesUpEstimate {
   std::string note;          // why it is weak, one line
 };
 
-// Up from the planes of a frame without a pose: gravity is near the image's up direction (camera
-// -y, within 50 degrees for hand-held cameras, 70 for one looking steeply down) and the camera is
-// above the floor. Among the large planes facing image-up within 70 degrees (at least a fifth of
-// the largest such plane's area), the one
-// lowest below the camera is the floor; up is refined with the other planes parallel to it
-// (within 10 degrees, weighted by area) and those perpendicular to it (walls, within 10 degrees).
-// Without any plane facing image-up, the largest plane facing the camera is taken and the estimate
-// is weak. Weak also when the chosen plane is small or confidence < 0.5.
+// A plane as the up estimator sees it: its unit normal (towards the camera, for samples in a
+// camera frame), its offset d (normal . p + d = 0: with the camera at the origin, the camera's
+// height above the plane) and its area [m^2].
+struct PlaneSample {
+  Vec3d normal = Vec3d::UnitZ();
+  double d = 0;
+  double area = 0;
+};
+
+// The one up estimator of every front end (planes, regions; the fused map takes the planes' of
+// its first frames), from the scene's planes when no pose or --up gives it.
+// In a camera frame (`camera_frame`: samples facing the camera, which sits at the origin):
+// gravity is near the image's up direction (camera -y, within 50 degrees for hand-held cameras,
+// 70 for one looking steeply down) and the camera is above the floor. Among the large planes
+// facing image-up within 70 degrees (at least a fifth of the largest such plane's area) and well
+// supported (at least half the best support: the area of planes parallel or perpendicular to it
+// within 10 degrees), the one lowest below the camera is the floor. Without a camera (a mesh),
+// every plane is a candidate and the largest well supported one is the floor. Up is refined with
+// the other planes parallel to it (within 10 degrees, weighted by area) and those perpendicular
+// to it (walls, within 10 degrees). Without any candidate the largest plane is taken and the
+// estimate is weak. Weak also when the chosen plane is small or confidence < 0.5.
+PlanesUpEstimate estimate_up_from_planes(std::span<const PlaneSample> planes, bool camera_frame);
+// The same over a frame's planes (camera frame).
 PlanesUpEstimate estimate_up_from_planes(const PlaneSet& planes);
 
 // Walkable (within max_slope of up) or obstacle per plane; steps are found later, when the
@@ -310,15 +327,35 @@ struct AgentStats {
   int64_t dropped_pieces = 0;     // walkable pieces under 1 mm^2 left by the erosion
 };
 
-// The agent on planar polygons, in each connected walkable surface's ground plane (across up),
-// with Clipper (integer coordinates, 1 um): clearance first (points of the frame, other than
-// the walkable plane's own, between max(step_height, 5 cm) and agent_height above a walkable
-// polygon are rasterised at 2 cm and subtracted), then erosion by agent_radius: the surface's
-// union is offset inwards (round joins) and each walkable region is intersected with it, so edges
-// between connected walkable regions do not erode, as Recast's rcErodeWalkableArea. Steps are
-// part of the union and are not eroded themselves. Needs up. `labels` and `depth` give the
-// points for the clearance (every pixel with a reading).
-// The eroded outline is simplified within min(max_error, 5 mm) inwards and 3 mm outwards.
+// What may hang over a walkable surface, for the agent's clearance test, in the polygons' frame:
+// points (a frame's pixels) and triangles (a mesh), each with the PlanarPolygons region it lies
+// on (-1: none). A surface's own regions never block it.
+struct ClearanceGeometry {
+  std::vector<Vec3d> points;
+  std::vector<int32_t> point_region;
+  std::vector<std::array<Vec3d, 3>> triangles;
+  std::vector<int32_t> triangle_region;
+  void clear() { points.clear(), point_region.clear(), triangles.clear(), triangle_region.clear(); }
+};
+
+// A depth frame's clearance geometry: every other pixel with a reading (4 mm apart at 1 m), on
+// the plane `labels` gives it.
+void frame_clearance_geometry(const DepthImage& depth, const Intrinsics& intrinsics,
+                              const LabelImage& labels, ClearanceGeometry& out);
+
+// The agent on planar polygons (the one agent stage of every planar front end), in each
+// connected walkable surface's ground plane (across up), with Clipper (integer coordinates,
+// 1 um): clearance first (overhead geometry, other than the surface's own regions, between
+// max(step_height, 5 cm) and agent_height above a walkable polygon is rasterised at 2 cm and
+// subtracted; triangles are sampled every 1 cm over their ground projection and along their
+// edges), then erosion by agent_radius: the surface's union is offset inwards (round joins) and
+// each walkable region is intersected with it, so edges between connected walkable regions do not
+// erode, as Recast's rcErodeWalkableArea. Steps are part of the union and are not eroded
+// themselves. Needs up. The eroded outline is simplified within min(max_error, 5 mm) inwards and
+// 3 mm outwards.
+void apply_agent(const ClearanceGeometry& overhead, const ConnectConfig& agent, double max_error,
+                 PlanarPolygons& polygons, AgentStats& stats);
+// The same on a depth frame: its clearance geometry is frame_clearance_geometry's.
 void apply_agent(const DepthImage& depth, const Intrinsics& intrinsics, const LabelImage& labels,
                  const ConnectConfig& agent, double max_error, PlanarPolygons& polygons,
                  AgentStats& stats);

@@ -11,6 +11,7 @@
 
 #include "depthnav/error.hpp"
 #include "depthnav/planes.hpp"
+#include "navmesh/simplify.hpp"
 #include "planes/frames.hpp"
 
 namespace depthnav {
@@ -85,37 +86,32 @@ cl::Path convex_hull(cl::Path p, bool clockwise) {
   return h;
 }
 
-// Douglas-Peucker on path[first..last] (indices modulo its size), the region on the left of the
-// path: a dropped point on the region's side of its simplified edge (the region would grow over
-// it) may lie at most `out` from that edge, one on the other side at most `in`.
+// Douglas-Peucker on path[first..last] (indices modulo its size; simplify.hpp), the region on
+// the left of the path: a dropped point on the region's side of its simplified edge (the region
+// would grow over it) may lie at most `out` from that edge, one on the other side at most `in`.
 void simplify_span(const cl::Path& path, size_t first, size_t last, double in, double out,
                    std::vector<uint8_t>& keep) {
   const size_t n = path.size();
-  if (last <= first + 1) return;
-  const cl::IntPoint& a = path[first % n];
-  const cl::IntPoint& b = path[last % n];
-  const double dx = static_cast<double>(b.X - a.X), dy = static_cast<double>(b.Y - a.Y);
-  const double len = std::hypot(dx, dy);
-  double worst = 0;
-  size_t at = first;
-  for (size_t i = first + 1; i < last; ++i) {
-    const cl::IntPoint& p = path[i % n];
-    const double px = static_cast<double>(p.X - a.X), py = static_cast<double>(p.Y - a.Y);
-    double d;
-    if (len > 0) {
-      const double t = std::clamp((px * dx + py * dy) / (len * len), 0.0, 1.0);
-      d = std::hypot(px - t * dx, py - t * dy);
-    } else {
-      d = std::hypot(px, py);
-    }
-    const bool region_side = dx * py - dy * px > 0;
-    const double excess = d - (region_side ? out : in);
-    if (excess > worst) worst = excess, at = i;
-  }
-  if (at == first) return;
-  keep[at % n] = 1;
-  simplify_span(path, first, at, in, out, keep);
-  simplify_span(path, at, last, in, out, keep);
+  auto span = [&](size_t f, size_t l) {
+    const cl::IntPoint& a = path[f % n];
+    const cl::IntPoint& b = path[l % n];
+    const double dx = static_cast<double>(b.X - a.X), dy = static_cast<double>(b.Y - a.Y);
+    const double len = std::hypot(dx, dy);
+    return [&path, n, &a, dx, dy, len, in, out](size_t i) {
+      const cl::IntPoint& p = path[i % n];
+      const double px = static_cast<double>(p.X - a.X), py = static_cast<double>(p.Y - a.Y);
+      double d;
+      if (len > 0) {
+        const double t = std::clamp((px * dx + py * dy) / (len * len), 0.0, 1.0);
+        d = std::hypot(px - t * dx, py - t * dy);
+      } else {
+        d = std::hypot(px, py);
+      }
+      const bool region_side = dx * py - dy * px > 0;
+      return d - (region_side ? out : in);
+    };
+  };
+  detail::simplify_polyline(first, last, span, [&](size_t i) { keep[i % n] = 1; });
 }
 
 // The closed path simplified (see simplify_span), split at its first vertex and the vertex
@@ -146,19 +142,12 @@ struct Surface {
   std::vector<int32_t> walkable, steps;
 };
 
-}  // namespace
+using RingsOf = std::vector<std::vector<int32_t>>;  // per region: its rings
 
-void apply_agent(const DepthImage& depth, const Intrinsics& k, const LabelImage& labels,
-                 const ConnectConfig& agent, double max_error, PlanarPolygons& pp,
-                 AgentStats& stats) {
-  stats = AgentStats{};
-  require(pp.up.has_value(), "--agent-radius/--agent-height: need an up vector");
-  const Vec3d up = pp.up->normalized();
-  const Vec3d ax = up.unitOrthogonal(), ay = up.cross(ax);
-  const double radius = agent.agent_radius;
+// Walkable surfaces: regions linked by walkable connections (union-find), keyed by their root.
+std::map<int32_t, Surface> find_surfaces(const PlanarPolygons& pp, const RingsOf& rings_of) {
   const int32_t n_regions = static_cast<int32_t>(pp.regions.size());
   auto kind = [&](int32_t r) { return pp.regions[r].kind; };
-  // Surfaces: union-find over walkable connections.
   std::vector<int32_t> parent(n_regions);
   for (int32_t i = 0; i < n_regions; ++i) parent[i] = i;
   auto find = [&](int32_t x) {
@@ -171,342 +160,448 @@ void apply_agent(const DepthImage& depth, const Intrinsics& k, const LabelImage&
       if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
     }
   }
-  std::vector<std::vector<int32_t>> rings_of(n_regions);
-  for (int32_t r = 0; r < pp.rings(); ++r) rings_of[pp.ring_region[r]].push_back(r);
   std::map<int32_t, Surface> surfaces;
   for (int32_t r = 0; r < n_regions; ++r) {
     if (rings_of[r].empty() || pp.regions[r].image_frame) continue;
     if (kind(r) == PlaneClass::kWalkable) surfaces[find(r)].walkable.push_back(r);
     if (kind(r) == PlaneClass::kStep) surfaces[find(r)].steps.push_back(r);
   }
-  // Clearance points: every other pixel (4 mm apart at 1 m, well under a 2 cm cell), in ground
-  // coordinates (x, y across up, h along it), with their plane.
-  struct Point {
-    double x, y, h;
-    int32_t label;
+  return surfaces;
+}
+
+// One surface's rings in its ground frame F (integer, 1 um).
+struct SurfaceFrame {
+  const PlanarPolygons& pp;
+  const RingsOf& rings_of;
+  detail::Frame2 F;
+
+  cl::IntPoint point(int32_t id) const { return to_clipper(F(pp.vertices[id])); }
+  cl::Paths paths_of(int32_t r) const {
+    cl::Paths out;
+    for (const int32_t ring : rings_of[r]) {
+      cl::Path path;
+      for (int32_t i = pp.ring_offsets[ring]; i < pp.ring_offsets[ring + 1]; ++i) {
+        path.push_back(point(pp.ring_vertices[i]));
+      }
+      out.push_back(std::move(path));
+    }
+    return out;
+  }
+};
+
+// 1. The surface's boundary: the walkable regions' ring edges but for those shared with another
+//    region of the surface (each then appears both ways and cancels). Steps join as thin bands:
+//    a riser has no ground area of its own, but its edges are connections.
+cl::Paths surface_outline(const SurfaceFrame& sf, const Surface& s) {
+  const PlanarPolygons& pp = sf.pp;
+  std::unordered_map<uint64_t, int32_t> count;  // directed edge -> uses
+  auto key = [](int32_t a, int32_t b) {
+    return (static_cast<uint64_t>(static_cast<uint32_t>(a)) << 32) | static_cast<uint32_t>(b);
   };
-  std::vector<Point> points;
-  if (agent.agent_height > 0) {
-    points.reserve(static_cast<size_t>(depth.width / 2 + 1) * (depth.height / 2 + 1));
-    for (int v = 0; v < depth.height; v += 2) {
-      for (int u = 0; u < depth.width; u += 2) {
-        const size_t i = static_cast<size_t>(v) * depth.width + u;
-        const double z = depth.depth[i];
-        if (!(z > 0)) continue;
-        const Vec3d p = z * pixel_ray(u, v, k);
-        points.push_back({p.dot(ax), p.dot(ay), p.dot(up), labels.label[i]});
-      }
-    }
-  }
-  const double gap = std::max(agent.step_height, kMinClearanceGap);
-  std::vector<int32_t> new_ring_region, new_offsets = {0}, new_vertices;
-  std::vector<uint8_t> replaced(n_regions, 0);
-  std::vector<uint8_t> in_surface(n_regions, 0);
-  std::vector<int32_t> step_regions, cut_vertices;  // steps of clipped surfaces; new vertices
-  for (auto& [root, s] : surfaces) {
-    if (s.walkable.empty()) continue;
-    const int32_t first_ring = rings_of[s.walkable[0]][0];
-    const detail::Frame2 F =
-        detail::region_frame(pp.regions[s.walkable[0]], pp.up,
-                             pp.vertices[pp.ring_vertices[pp.ring_offsets[first_ring]]]);
-    auto point = [&](int32_t id) { return to_clipper(F(pp.vertices[id])); };
-    auto paths_of = [&](int32_t r) {
-      cl::Paths out;
-      for (const int32_t ring : rings_of[r]) {
-        cl::Path path;
-        for (int32_t i = pp.ring_offsets[ring]; i < pp.ring_offsets[ring + 1]; ++i) {
-          path.push_back(point(pp.ring_vertices[i]));
-        }
-        out.push_back(std::move(path));
-      }
-      return out;
-    };
-    // 1. The surface's boundary: the walkable regions' ring edges but for those shared with
-    //    another region of the surface (each then appears both ways and cancels). Steps join as
-    //    thin bands: a riser has no ground area of its own, but its edges are connections.
-    cl::Paths u;
-    {
-      std::unordered_map<uint64_t, int32_t> count;  // directed edge -> uses
-      auto key = [](int32_t a, int32_t b) {
-        return (static_cast<uint64_t>(static_cast<uint32_t>(a)) << 32) | static_cast<uint32_t>(b);
-      };
-      for (const int32_t r : s.walkable) {
-        for (const int32_t ring : rings_of[r]) {
-          const int32_t o = pp.ring_offsets[ring], n = pp.ring_offsets[ring + 1] - o;
-          for (int32_t i = 0; i < n; ++i) {
-            ++count[key(pp.ring_vertices[o + i], pp.ring_vertices[o + (i + 1) % n])];
-          }
-        }
-      }
-      // Boundary edges, chained into closed paths (nonzero winding makes the choice at a vertex
-      // with several boundary edges irrelevant).
-      std::unordered_map<int32_t, std::vector<int32_t>> out_edges;
-      std::vector<int32_t> starts;
-      for (const int32_t r : s.walkable) {
-        for (const int32_t ring : rings_of[r]) {
-          const int32_t o = pp.ring_offsets[ring], n = pp.ring_offsets[ring + 1] - o;
-          for (int32_t i = 0; i < n; ++i) {
-            const int32_t a = pp.ring_vertices[o + i], b = pp.ring_vertices[o + (i + 1) % n];
-            const auto back = count.find(key(b, a));
-            if (back != count.end() && back->second > 0) continue;  // interior
-            out_edges[a].push_back(b);
-            starts.push_back(a);
-          }
-        }
-      }
-      for (const int32_t start : starts) {
-        auto it = out_edges.find(start);
-        if (it == out_edges.end() || it->second.empty()) continue;
-        cl::Path path;
-        int32_t v = start;
-        for (size_t guard = 0; guard <= starts.size(); ++guard) {
-          auto& outs = out_edges[v];
-          if (outs.empty()) break;
-          const int32_t next = outs.back();
-          outs.pop_back();
-          path.push_back(point(v));
-          v = next;
-          if (v == start) break;
-        }
-        if (path.size() >= 3) u.push_back(std::move(path));
-      }
-      if (!s.steps.empty()) {
-        cl::ClipperOffset band;
-        for (const int32_t r : s.steps) band.AddPaths(paths_of(r), cl::jtSquare, cl::etClosedLine);
-        cl::Paths bands;
-        band.Execute(bands, kStepBand / detail::kGridUnit);
-        cl::Clipper unite;
-        unite.AddPaths(u, cl::ptSubject, true);
-        unite.AddPaths(bands, cl::ptSubject, true);
-        unite.Execute(cl::ctUnion, u, cl::pftNonZero, cl::pftNonZero);
-      }
-    }
-    // Pieces too narrow for the agent go at once; small holes (clutter) are replaced by their
-    // convex hulls, which the erosion makes no smaller (only less work).
-    const double before = area_m2(u);
-    if (radius > 0) {
-      const double r_units = radius / detail::kGridUnit;
-      cl::Paths kept;
-      for (cl::Path& path : u) {
-        const Box b = box_of(path);
-        const double w = static_cast<double>(b.x1 - b.x0), h = static_cast<double>(b.y1 - b.y0);
-        const bool outer = cl::Area(path) > 0;
-        if (outer && std::min(w, h) < 2 * r_units) continue;
-        if (!outer && std::hypot(w, h) < 4 * r_units) path = convex_hull(path, true);
-        kept.push_back(std::move(path));
-      }
-      u.swap(kept);
-    }
-    // 2. Clearance: 2 cm cells with observed geometry between `gap` and agent_height above the
-    //    surface's plane below it become clockwise squares (holes) of the union.
-    cl::Paths blocks;
-    if (agent.agent_height > 0 && !u.empty()) {
-      for (const int32_t r : s.walkable) in_surface[r] = 1;
-      for (const int32_t r : s.steps) in_surface[r] = 1;
-      struct Under {
-        Plane plane;
-        double x0, x1, y0, y1;
-      };
-      std::vector<Under> under;
-      double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
-      for (const int32_t r : s.walkable) {
-        Under un{pp.regions[r].plane, INFINITY, -INFINITY, INFINITY, -INFINITY};
-        for (const int32_t ring : rings_of[r]) {
-          for (int32_t i = pp.ring_offsets[ring]; i < pp.ring_offsets[ring + 1]; ++i) {
-            const Vec3d& p = pp.vertices[pp.ring_vertices[i]];
-            un.x0 = std::min(un.x0, p.dot(ax)), un.x1 = std::max(un.x1, p.dot(ax));
-            un.y0 = std::min(un.y0, p.dot(ay)), un.y1 = std::max(un.y1, p.dot(ay));
-          }
-        }
-        x0 = std::min(x0, un.x0), x1 = std::max(x1, un.x1);
-        y0 = std::min(y0, un.y0), y1 = std::max(y1, un.y1);
-        under.push_back(un);
-      }
-      const double cell = std::max(kClearanceCell, std::max(x1 - x0, y1 - y0) / 4096);
-      const int nx = static_cast<int>((x1 - x0) / cell) + 1;
-      const int ny = static_cast<int>((y1 - y0) / cell) + 1;
-      std::vector<uint8_t> blocked(static_cast<size_t>(nx) * ny, 0);
-      for (const Point& q : points) {
-        if (q.label >= 0 && in_surface[q.label]) continue;
-        if (q.x < x0 || q.x > x1 || q.y < y0 || q.y > y1) continue;
-        // Height above the highest plane of the surface below the point (whose box holds it).
-        double h = INFINITY;
-        for (const Under& un : under) {
-          if (q.x < un.x0 || q.x > un.x1 || q.y < un.y0 || q.y > un.y1) continue;
-          const double facing = un.plane.normal.dot(up);
-          if (std::abs(facing) < 1e-6) continue;
-          // The plane's height at (x, y): n.(x ax + y ay + t up) + d = 0.
-          const double t =
-              -(un.plane.d + q.x * un.plane.normal.dot(ax) + q.y * un.plane.normal.dot(ay)) /
-              facing;
-          const double above = q.h - t;
-          if (above >= -0.02 && above < h) h = above;
-        }
-        if (!(h > gap && h < agent.agent_height)) continue;
-        const int cx = std::clamp(static_cast<int>((q.x - x0) / cell), 0, nx - 1);
-        const int cy = std::clamp(static_cast<int>((q.y - y0) / cell), 0, ny - 1);
-        uint8_t& b = blocked[static_cast<size_t>(cy) * nx + cx];
-        if (!b) ++stats.clearance_cells;
-        b = 1;
-      }
-      for (const int32_t r : s.walkable) in_surface[r] = 0;
-      for (const int32_t r : s.steps) in_surface[r] = 0;
-      // Blocked runs of each row, merged with equal runs of the rows below, as squares.
-      auto corner = [&](int cx, int cy) {
-        return to_clipper(F((x0 + cx * cell) * ax + (y0 + cy * cell) * ay + F.origin.dot(up) * up));
-      };
-      std::vector<std::array<int, 3>> open, next;  // (x begin, x end, first row)
-      auto close = [&](const std::array<int, 3>& run, int last_row) {
-        // Clockwise in the frame: a hole.
-        blocks.push_back({corner(run[0], run[2]), corner(run[0], last_row + 1),
-                          corner(run[1], last_row + 1), corner(run[1], run[2])});
-      };
-      for (int cy = 0; cy <= ny; ++cy) {
-        next.clear();
-        for (int cx = 0; cy < ny && cx < nx;) {
-          if (!blocked[static_cast<size_t>(cy) * nx + cx]) {
-            ++cx;
-            continue;
-          }
-          int end = cx;
-          while (end < nx && blocked[static_cast<size_t>(cy) * nx + end]) ++end;
-          next.push_back({cx, end, cy});
-          cx = end;
-        }
-        for (auto& run : next) {
-          for (auto it = open.begin(); it != open.end(); ++it) {
-            if ((*it)[0] == run[0] && (*it)[1] == run[1]) {
-              run[2] = (*it)[2];
-              open.erase(it);
-              break;
-            }
-          }
-        }
-        for (const auto& run : open) close(run, cy - 1);
-        open.swap(next);
-      }
-      // The squares' orientation follows the frame's handedness: make them holes.
-      for (cl::Path& b : blocks) {
-        if (cl::Area(b) > 0) std::reverse(b.begin(), b.end());
-      }
-    }
-    // 3. The union less the blocked cells, then eroded (edges cut by the clearance erode too).
-    if (!blocks.empty()) {
-      cl::Clipper cut;
-      cut.AddPaths(u, cl::ptSubject, true);
-      cut.AddPaths(blocks, cl::ptSubject, true);
-      cl::Paths rest;
-      cut.Execute(cl::ctUnion, rest, cl::pftPositive, cl::pftPositive);
-      u.swap(rest);
-    }
-    const double cleared = area_m2(u);
-    stats.low_clearance_area += std::max(0.0, before - cleared);
-    cl::Paths e;
-    if (radius > 0) {
-      // The outline first loses its pixel staircases (the offset's cost grows with its
-      // vertices and their self-overlaps): shrinking by up to kPreErosionInward, growing by at
-      // most kPreErosionOutward.
-      for (cl::Path& path : u) {
-        path = simplify_ring(path, kPreErosionInward / detail::kGridUnit,
-                             kPreErosionOutward / detail::kGridUnit);
-      }
-      cl::ClipperOffset offset(2.0, kArcTolerance / detail::kGridUnit);
-      offset.AddPaths(u, cl::jtRound, cl::etClosedPolygon);
-      offset.Execute(e, -(radius + kOpening) / detail::kGridUnit);
-      // An opening: slivers and spikes narrower than 2 kOpening (noise along the outline, no
-      // room to move) go, and what stays is exactly the erosion by the radius there.
-      cl::ClipperOffset open(2.0, kArcTolerance / detail::kGridUnit);
-      open.AddPaths(e, cl::jtRound, cl::etClosedPolygon);
-      e.clear();
-      open.Execute(e, kOpening / detail::kGridUnit);
-      // The eroded outline (arcs, offset staircases) simplified: at most kErodedEdgeError
-      // towards what it keeps clear of, kErodedInward away from it; then made simple again.
-      const double in = std::min(max_error, kErodedInward) / detail::kGridUnit;
-      const double out = kErodedEdgeError / detail::kGridUnit;
-      for (cl::Path& path : e) path = simplify_ring(path, in, out);
-      cl::Clipper clean;
-      clean.AddPaths(e, cl::ptSubject, true);
-      clean.Execute(cl::ctUnion, e, cl::pftNonZero, cl::pftNonZero);
-    } else {
-      e.swap(u);
-    }
-    stats.eroded_area += std::max(0.0, cleared - area_m2(e));
-    step_regions.insert(step_regions.end(), s.steps.begin(), s.steps.end());
-    std::vector<Box> e_box(e.size());
-    for (size_t i = 0; i < e.size(); ++i) e_box[i] = box_of(e[i]);
-    // 4. Each walkable region clipped to what is left. Its own vertices keep their ids; new ones
-    //    (cut by the erosion or the clearance) are lifted onto its plane, and shared with the
-    //    surface's other regions where they coincide.
-    std::map<std::pair<int64_t, int64_t>, int32_t> fresh;
+  auto for_each_edge = [&](auto&& f) {
     for (const int32_t r : s.walkable) {
-      cl::Paths subject = paths_of(r);
-      Box rb;
-      for (const cl::Path& p : subject) {
-        for (const cl::IntPoint& q : p) rb.add(q);
+      for (const int32_t ring : sf.rings_of[r]) {
+        const int32_t o = pp.ring_offsets[ring], n = pp.ring_offsets[ring + 1] - o;
+        for (int32_t i = 0; i < n; ++i)
+          f(pp.ring_vertices[o + i], pp.ring_vertices[o + (i + 1) % n]);
       }
-      cl::Paths clip;
-      for (size_t i = 0; i < e.size(); ++i) {
-        if (e_box[i].overlaps(rb)) clip.push_back(e[i]);
-      }
-      cl::Paths kept;
-      cl::Clipper c;
-      c.PreserveCollinear(true);
-      c.StrictlySimple(true);
-      c.AddPaths(subject, cl::ptSubject, true);
-      c.AddPaths(clip, cl::ptClip, true);
-      c.Execute(cl::ctIntersection, kept, cl::pftNonZero, cl::pftNonZero);
-      std::map<std::pair<int64_t, int64_t>, int32_t> own;
-      for (const int32_t ring : rings_of[r]) {
+    }
+  };
+  for_each_edge([&](int32_t a, int32_t b) { ++count[key(a, b)]; });
+  // Boundary edges, chained into closed paths (nonzero winding makes the choice at a vertex
+  // with several boundary edges irrelevant).
+  std::unordered_map<int32_t, std::vector<int32_t>> out_edges;
+  std::vector<int32_t> starts;
+  for_each_edge([&](int32_t a, int32_t b) {
+    const auto back = count.find(key(b, a));
+    if (back != count.end() && back->second > 0) return;  // interior
+    out_edges[a].push_back(b);
+    starts.push_back(a);
+  });
+  cl::Paths u;
+  for (const int32_t start : starts) {
+    auto it = out_edges.find(start);
+    if (it == out_edges.end() || it->second.empty()) continue;
+    cl::Path path;
+    int32_t v = start;
+    for (size_t guard = 0; guard <= starts.size(); ++guard) {
+      auto& outs = out_edges[v];
+      if (outs.empty()) break;
+      const int32_t next = outs.back();
+      outs.pop_back();
+      path.push_back(sf.point(v));
+      v = next;
+      if (v == start) break;
+    }
+    if (path.size() >= 3) u.push_back(std::move(path));
+  }
+  if (!s.steps.empty()) {
+    cl::ClipperOffset band;
+    for (const int32_t r : s.steps) band.AddPaths(sf.paths_of(r), cl::jtSquare, cl::etClosedLine);
+    cl::Paths bands;
+    band.Execute(bands, kStepBand / detail::kGridUnit);
+    cl::Clipper unite;
+    unite.AddPaths(u, cl::ptSubject, true);
+    unite.AddPaths(bands, cl::ptSubject, true);
+    unite.Execute(cl::ctUnion, u, cl::pftNonZero, cl::pftNonZero);
+  }
+  return u;
+}
+
+// Pieces too narrow for the agent go at once; small holes (clutter) are replaced by their convex
+// hulls, which the erosion makes no smaller (only less work).
+void drop_narrow_pieces(cl::Paths& u, double radius) {
+  const double r_units = radius / detail::kGridUnit;
+  cl::Paths kept;
+  for (cl::Path& path : u) {
+    const Box b = box_of(path);
+    const double w = static_cast<double>(b.x1 - b.x0), h = static_cast<double>(b.y1 - b.y0);
+    const bool outer = cl::Area(path) > 0;
+    if (outer && std::min(w, h) < 2 * r_units) continue;
+    if (!outer && std::hypot(w, h) < 4 * r_units) path = convex_hull(path, true);
+    kept.push_back(std::move(path));
+  }
+  u.swap(kept);
+}
+
+// A clearance sample in ground coordinates: x, y across up, h along it, and its region.
+struct GroundPoint {
+  double x, y, h;
+  int32_t region;
+};
+
+// The ground frame of the whole build: up and two axes across it.
+struct Ground {
+  Vec3d up, ax, ay;
+  GroundPoint operator()(const Vec3d& p, int32_t region) const {
+    return {p.dot(ax), p.dot(ay), p.dot(up), region};
+  }
+};
+
+// The overhead geometry in ground coordinates: its points, and its triangles (corners).
+struct GroundGeometry {
+  std::vector<GroundPoint> points;
+  std::vector<std::array<GroundPoint, 3>> triangles;
+};
+
+GroundGeometry to_ground(const ClearanceGeometry& g, const Ground& ground) {
+  GroundGeometry out;
+  out.points.reserve(g.points.size());
+  for (size_t i = 0; i < g.points.size(); ++i) {
+    out.points.push_back(ground(g.points[i], g.point_region[i]));
+  }
+  out.triangles.reserve(g.triangles.size());
+  for (size_t t = 0; t < g.triangles.size(); ++t) {
+    std::array<GroundPoint, 3> q;
+    for (int i = 0; i < 3; ++i) q[i] = ground(g.triangles[t][i], g.triangle_region[t]);
+    out.triangles.push_back(q);
+  }
+  return out;
+}
+
+// The clearance grid of one surface: which cells have overhead geometry between `gap` and
+// `height` above the surface's highest plane below them.
+class ClearanceGrid {
+ public:
+  ClearanceGrid(const SurfaceFrame& sf, const Surface& s, const Ground& g, double gap,
+                double height)
+      : g_(g), gap_(gap), height_(height) {
+    const PlanarPolygons& pp = sf.pp;
+    for (const int32_t r : s.walkable) {
+      Under un{pp.regions[r].plane, INFINITY, -INFINITY, INFINITY, -INFINITY};
+      for (const int32_t ring : sf.rings_of[r]) {
         for (int32_t i = pp.ring_offsets[ring]; i < pp.ring_offsets[ring + 1]; ++i) {
-          const cl::IntPoint q = point(pp.ring_vertices[i]);
-          own.emplace(std::pair{static_cast<int64_t>(q.X), static_cast<int64_t>(q.Y)},
-                      pp.ring_vertices[i]);
+          const Vec3d& p = pp.vertices[pp.ring_vertices[i]];
+          un.x0 = std::min(un.x0, p.dot(g.ax)), un.x1 = std::max(un.x1, p.dot(g.ax));
+          un.y0 = std::min(un.y0, p.dot(g.ay)), un.y1 = std::max(un.y1, p.dot(g.ay));
+          h0_ = std::min(h0_, p.dot(g.up)), h1_ = std::max(h1_, p.dot(g.up));
         }
       }
-      replaced[r] = 1;
-      pp.regions[r].frame_origin = F.origin;
-      for (const cl::Path& path : kept) {
-        if (path.size() < 3) continue;
-        const double a = cl::Area(path) * detail::kGridUnit * detail::kGridUnit;
-        if (a > 0 && a < kMinPiece) {  // a speck left by the erosion (holes stay)
-          ++stats.dropped_pieces;
-          continue;
+      x0 = std::min(x0, un.x0), x1 = std::max(x1, un.x1);
+      y0 = std::min(y0, un.y0), y1 = std::max(y1, un.y1);
+      under_.push_back(un);
+    }
+    cell = std::max(kClearanceCell, std::max(x1 - x0, y1 - y0) / 4096);
+    nx = static_cast<int>((x1 - x0) / cell) + 1;
+    ny = static_cast<int>((y1 - y0) / cell) + 1;
+    blocked.assign(static_cast<size_t>(nx) * ny, 0);
+    // Buckets of the planes below (a surface of a mesh may have hundreds): 64 x 64 at most.
+    bucket_ = std::max(cell, std::max(x1 - x0, y1 - y0) / 64);
+    bx_ = static_cast<int>((x1 - x0) / bucket_) + 1,
+    by_ = static_cast<int>((y1 - y0) / bucket_) + 1;
+    buckets_.assign(static_cast<size_t>(bx_) * by_, {});
+    for (size_t i = 0; i < under_.size(); ++i) {
+      const Under& un = under_[i];
+      for (int y = bucket_y(un.y0); y <= bucket_y(un.y1); ++y) {
+        for (int x = bucket_x(un.x0); x <= bucket_x(un.x1); ++x) {
+          buckets_[static_cast<size_t>(y) * bx_ + x].push_back(static_cast<int32_t>(i));
         }
-        new_ring_region.push_back(r);
-        for (const cl::IntPoint& c : path) {
-          const std::pair<int64_t, int64_t> key{c.X, c.Y};
-          int32_t id;
-          if (const auto it = own.find(key); it != own.end()) {
-            id = it->second;
-          } else {
-            // A new vertex, shared with a neighbouring region that cut the same point where
-            // their planes meet there (within 1 mm).
-            const Vec3d lifted = F.lift({c.X, c.Y}, pp.regions[r].plane);
-            const auto jt = fresh.find(key);
-            if (jt != fresh.end() && (pp.vertices[jt->second] - lifted).norm() <= 0.001) {
-              id = jt->second;
-            } else {
-              pp.vertices.push_back(lifted);
-              id = static_cast<int32_t>(pp.vertices.size()) - 1;
-              if (jt == fresh.end()) fresh.emplace(key, id);
-              if (!s.steps.empty()) cut_vertices.push_back(id);
-            }
-          }
-          new_vertices.push_back(id);
-        }
-        new_offsets.push_back(static_cast<int32_t>(new_vertices.size()));
       }
     }
   }
-  // Steps are not clipped, but where the erosion cut a walkable region's edge along a step, that
-  // point goes into the step's ring too, so that the two still share the edge up to it.
+
+  // A point of overhead geometry: blocks its cell if it hangs between gap and height over the
+  // highest plane of the surface below it (whose box holds it).
+  void add(double x, double y, double h, AgentStats& stats) {
+    if (x < x0 || x > x1 || y < y0 || y > y1) return;
+    double above_min = INFINITY;
+    for (const int32_t i : buckets_[static_cast<size_t>(bucket_y(y)) * bx_ + bucket_x(x)]) {
+      const Under& un = under_[i];
+      if (x < un.x0 || x > un.x1 || y < un.y0 || y > un.y1) continue;
+      const double facing = un.plane.normal.dot(g_.up);
+      if (std::abs(facing) < 1e-6) continue;
+      // The plane's height at (x, y): n.(x ax + y ay + t up) + d = 0.
+      const double t =
+          -(un.plane.d + x * un.plane.normal.dot(g_.ax) + y * un.plane.normal.dot(g_.ay)) / facing;
+      const double above = h - t;
+      if (above >= -0.02 && above < above_min) above_min = above;
+    }
+    if (!(above_min > gap_ && above_min < height_)) return;
+    const int cx = std::clamp(static_cast<int>((x - x0) / cell), 0, nx - 1);
+    const int cy = std::clamp(static_cast<int>((y - y0) / cell), 0, ny - 1);
+    uint8_t& b = blocked[static_cast<size_t>(cy) * nx + cx];
+    if (!b) ++stats.clearance_cells;
+    b = 1;
+  }
+
+  // A triangle: every cell centre its ground projection covers, and points along its edges every
+  // half cell (so that a wall or a triangle smaller than a cell counts too). Triangles wholly
+  // outside the surface's box, or below or above the band it tests, are skipped.
+  void add(const std::array<GroundPoint, 3>& q, AgentStats& stats) {
+    const auto [xl, xh] = std::minmax({q[0].x, q[1].x, q[2].x});
+    const auto [yl, yh] = std::minmax({q[0].y, q[1].y, q[2].y});
+    const auto [hl, hh] = std::minmax({q[0].h, q[1].h, q[2].h});
+    if (xh < x0 || xl > x1 || yh < y0 || yl > y1 || hh < h0_ - 0.02 || hl > h1_ + height_) return;
+    for (int i = 0; i < 3; ++i) {
+      const GroundPoint& a = q[i];
+      const GroundPoint& b = q[(i + 1) % 3];
+      const int steps = static_cast<int>(std::hypot(b.x - a.x, b.y - a.y) / (0.5 * cell)) + 1;
+      for (int k = 0; k < steps; ++k) {
+        const double f = static_cast<double>(k) / steps;
+        add(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), a.h + f * (b.h - a.h), stats);
+      }
+    }
+    const double det =
+        (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[2].x - q[0].x) * (q[1].y - q[0].y);
+    if (std::abs(det) < 1e-12) return;  // seen edge-on from above: its edges did it
+    const int ix0 = std::max(0, static_cast<int>((std::max(xl, x0) - x0) / cell));
+    const int ix1 = std::min(nx - 1, static_cast<int>((std::min(xh, x1) - x0) / cell));
+    const int iy0 = std::max(0, static_cast<int>((std::max(yl, y0) - y0) / cell));
+    const int iy1 = std::min(ny - 1, static_cast<int>((std::min(yh, y1) - y0) / cell));
+    for (int cy = iy0; cy <= iy1; ++cy) {
+      for (int cx = ix0; cx <= ix1; ++cx) {
+        const double x = x0 + (cx + 0.5) * cell, y = y0 + (cy + 0.5) * cell;
+        // Barycentric coordinates of (x, y).
+        const double a =
+            ((x - q[0].x) * (q[2].y - q[0].y) - (q[2].x - q[0].x) * (y - q[0].y)) / det;
+        const double b =
+            ((q[1].x - q[0].x) * (y - q[0].y) - (x - q[0].x) * (q[1].y - q[0].y)) / det;
+        if (a < 0 || b < 0 || a + b > 1) continue;
+        add(x, y, q[0].h + a * (q[1].h - q[0].h) + b * (q[2].h - q[0].h), stats);
+      }
+    }
+  }
+
+  double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY, cell = kClearanceCell;
+  int nx = 0, ny = 0;
+  std::vector<uint8_t> blocked;
+
+ private:
+  struct Under {
+    Plane plane;
+    double x0, x1, y0, y1;
+  };
+  int bucket_x(double x) const {
+    return std::clamp(static_cast<int>((x - x0) / bucket_), 0, bx_ - 1);
+  }
+  int bucket_y(double y) const {
+    return std::clamp(static_cast<int>((y - y0) / bucket_), 0, by_ - 1);
+  }
+  Ground g_;
+  double gap_, height_, h0_ = INFINITY, h1_ = -INFINITY, bucket_ = 1;
+  int bx_ = 1, by_ = 1;
+  std::vector<Under> under_;
+  std::vector<std::vector<int32_t>> buckets_;
+};
+
+// 2. Clearance: cells (2 cm, or coarser for surfaces over 80 m across) with overhead geometry
+//    between `gap` and agent_height above the surface's plane below it, as clockwise squares
+//    (holes) in the surface's frame.
+cl::Paths clearance_blocks(const SurfaceFrame& sf, const Surface& s, const Ground& g,
+                           const GroundGeometry& overhead, double gap, double height,
+                           std::vector<uint8_t>& in_surface, AgentStats& stats) {
+  for (const int32_t r : s.walkable) in_surface[r] = 1;
+  for (const int32_t r : s.steps) in_surface[r] = 1;
+  ClearanceGrid grid(sf, s, g, gap, height);
+  for (const GroundPoint& q : overhead.points) {
+    if (q.region < 0 || !in_surface[q.region]) grid.add(q.x, q.y, q.h, stats);
+  }
+  for (const auto& t : overhead.triangles) {
+    if (t[0].region < 0 || !in_surface[t[0].region]) grid.add(t, stats);
+  }
+  for (const int32_t r : s.walkable) in_surface[r] = 0;
+  for (const int32_t r : s.steps) in_surface[r] = 0;
+  // Blocked runs of each row, merged with equal runs of the rows below, as squares.
+  const int nx = grid.nx, ny = grid.ny;
+  const std::vector<uint8_t>& blocked = grid.blocked;
+  cl::Paths blocks;
+  auto corner = [&](int cx, int cy) {
+    return to_clipper(sf.F((grid.x0 + cx * grid.cell) * g.ax + (grid.y0 + cy * grid.cell) * g.ay +
+                           sf.F.origin.dot(g.up) * g.up));
+  };
+  std::vector<std::array<int, 3>> open, next;  // (x begin, x end, first row)
+  auto close = [&](const std::array<int, 3>& run, int last_row) {
+    blocks.push_back({corner(run[0], run[2]), corner(run[0], last_row + 1),
+                      corner(run[1], last_row + 1), corner(run[1], run[2])});
+  };
+  for (int cy = 0; cy <= ny; ++cy) {
+    next.clear();
+    for (int cx = 0; cy < ny && cx < nx;) {
+      if (!blocked[static_cast<size_t>(cy) * nx + cx]) {
+        ++cx;
+        continue;
+      }
+      int end = cx;
+      while (end < nx && blocked[static_cast<size_t>(cy) * nx + end]) ++end;
+      next.push_back({cx, end, cy});
+      cx = end;
+    }
+    for (auto& run : next) {
+      for (auto it = open.begin(); it != open.end(); ++it) {
+        if ((*it)[0] == run[0] && (*it)[1] == run[1]) {
+          run[2] = (*it)[2];
+          open.erase(it);
+          break;
+        }
+      }
+    }
+    for (const auto& run : open) close(run, cy - 1);
+    open.swap(next);
+  }
+  // The squares' orientation follows the frame's handedness: make them holes.
+  for (cl::Path& b : blocks) {
+    if (cl::Area(b) > 0) std::reverse(b.begin(), b.end());
+  }
+  return blocks;
+}
+
+// 3. The outline eroded by the radius. It first loses its pixel staircases (the offset's cost
+//    grows with its vertices and their self-overlaps): shrinking by up to kPreErosionInward,
+//    growing by at most kPreErosionOutward. Then an opening: slivers and spikes narrower than
+//    2 kOpening (noise along the outline, no room to move) go, and what stays is exactly the
+//    erosion by the radius there. The eroded outline (arcs, offset staircases) is simplified: at
+//    most kErodedEdgeError towards what it keeps clear of, min(max_error, kErodedInward) away
+//    from it; then made simple again.
+cl::Paths erode_outline(cl::Paths u, double radius, double max_error) {
+  for (cl::Path& path : u) {
+    path = simplify_ring(path, kPreErosionInward / detail::kGridUnit,
+                         kPreErosionOutward / detail::kGridUnit);
+  }
+  cl::Paths e;
+  cl::ClipperOffset offset(2.0, kArcTolerance / detail::kGridUnit);
+  offset.AddPaths(u, cl::jtRound, cl::etClosedPolygon);
+  offset.Execute(e, -(radius + kOpening) / detail::kGridUnit);
+  cl::ClipperOffset open(2.0, kArcTolerance / detail::kGridUnit);
+  open.AddPaths(e, cl::jtRound, cl::etClosedPolygon);
+  e.clear();
+  open.Execute(e, kOpening / detail::kGridUnit);
+  const double in = std::min(max_error, kErodedInward) / detail::kGridUnit;
+  const double out = kErodedEdgeError / detail::kGridUnit;
+  for (cl::Path& path : e) path = simplify_ring(path, in, out);
+  cl::Clipper clean;
+  clean.AddPaths(e, cl::ptSubject, true);
+  clean.Execute(cl::ctUnion, e, cl::pftNonZero, cl::pftNonZero);
+  return e;
+}
+
+// Rings that replace regions' rings (rings of the agent's output).
+struct NewRings {
+  std::vector<int32_t> region, offsets = {0}, vertices;
+  void close(int32_t r) {
+    region.push_back(r);
+    offsets.push_back(static_cast<int32_t>(vertices.size()));
+  }
+};
+
+// 4. Each walkable region of the surface clipped to what is left (`e`). Its own vertices keep
+//    their ids; new ones (cut by the erosion or the clearance) are lifted onto its plane, and
+//    shared with the surface's other regions where they coincide (within 1 mm); with steps in
+//    the surface they are listed in `cut_vertices`.
+void clip_walkable_regions(const SurfaceFrame& sf, const Surface& s, const cl::Paths& e,
+                           PlanarPolygons& pp, NewRings& out, std::vector<uint8_t>& replaced,
+                           std::vector<int32_t>& cut_vertices, AgentStats& stats) {
+  std::vector<Box> e_box(e.size());
+  for (size_t i = 0; i < e.size(); ++i) e_box[i] = box_of(e[i]);
+  std::map<std::pair<int64_t, int64_t>, int32_t> fresh;
+  for (const int32_t r : s.walkable) {
+    cl::Paths subject = sf.paths_of(r);
+    Box rb;
+    for (const cl::Path& p : subject) {
+      for (const cl::IntPoint& q : p) rb.add(q);
+    }
+    cl::Paths clip;
+    for (size_t i = 0; i < e.size(); ++i) {
+      if (e_box[i].overlaps(rb)) clip.push_back(e[i]);
+    }
+    cl::Paths kept;
+    cl::Clipper c;
+    c.PreserveCollinear(true);
+    c.StrictlySimple(true);
+    c.AddPaths(subject, cl::ptSubject, true);
+    c.AddPaths(clip, cl::ptClip, true);
+    c.Execute(cl::ctIntersection, kept, cl::pftNonZero, cl::pftNonZero);
+    std::map<std::pair<int64_t, int64_t>, int32_t> own;
+    for (const int32_t ring : sf.rings_of[r]) {
+      for (int32_t i = pp.ring_offsets[ring]; i < pp.ring_offsets[ring + 1]; ++i) {
+        const cl::IntPoint q = sf.point(pp.ring_vertices[i]);
+        own.emplace(std::pair{static_cast<int64_t>(q.X), static_cast<int64_t>(q.Y)},
+                    pp.ring_vertices[i]);
+      }
+    }
+    replaced[r] = 1;
+    pp.regions[r].frame_origin = sf.F.origin;
+    for (const cl::Path& path : kept) {
+      if (path.size() < 3) continue;
+      const double a = cl::Area(path) * detail::kGridUnit * detail::kGridUnit;
+      if (a > 0 && a < kMinPiece) {  // a speck left by the erosion (holes stay)
+        ++stats.dropped_pieces;
+        continue;
+      }
+      for (const cl::IntPoint& c : path) {
+        const std::pair<int64_t, int64_t> key{c.X, c.Y};
+        int32_t id;
+        if (const auto it = own.find(key); it != own.end()) {
+          id = it->second;
+        } else {
+          const Vec3d lifted = sf.F.lift({c.X, c.Y}, pp.regions[r].plane);
+          const auto jt = fresh.find(key);
+          if (jt != fresh.end() && (pp.vertices[jt->second] - lifted).norm() <= 0.001) {
+            id = jt->second;
+          } else {
+            pp.vertices.push_back(lifted);
+            id = static_cast<int32_t>(pp.vertices.size()) - 1;
+            if (jt == fresh.end()) fresh.emplace(key, id);
+            if (!s.steps.empty()) cut_vertices.push_back(id);
+          }
+        }
+        out.vertices.push_back(id);
+      }
+      out.close(r);
+    }
+  }
+}
+
+// Steps are not clipped, but where the erosion cut a walkable region's edge along a step, that
+// point goes into the step's ring too, so that the two still share the edge up to it.
+void split_step_rings(const std::vector<int32_t>& step_regions,
+                      const std::vector<int32_t>& cut_vertices, const RingsOf& rings_of,
+                      const PlanarPolygons& pp, NewRings& out, std::vector<uint8_t>& replaced) {
   for (const int32_t r : step_regions) {
     for (const int32_t ring : rings_of[r]) {
       const int32_t o = pp.ring_offsets[ring], n = pp.ring_offsets[ring + 1] - o;
-      new_ring_region.push_back(r);
       for (int32_t i = 0; i < n; ++i) {
         const int32_t a = pp.ring_vertices[o + i], b = pp.ring_vertices[o + (i + 1) % n];
-        new_vertices.push_back(a);
+        out.vertices.push_back(a);
         const Vec3d pa = pp.vertices[a], ab = pp.vertices[b] - pa;
         const double len2 = ab.squaredNorm();
         if (!(len2 > 0)) continue;
@@ -518,13 +613,17 @@ void apply_agent(const DepthImage& depth, const Intrinsics& k, const LabelImage&
           if ((d - t * ab).norm() <= 0.0005) on_edge.emplace_back(t, f);
         }
         std::sort(on_edge.begin(), on_edge.end());
-        for (const auto& [t, f] : on_edge) new_vertices.push_back(f);
+        for (const auto& [t, f] : on_edge) out.vertices.push_back(f);
       }
-      new_offsets.push_back(static_cast<int32_t>(new_vertices.size()));
+      out.close(r);
     }
     replaced[r] = 1;
   }
-  // The rings of every other region, unchanged, then the clipped ones.
+}
+
+// The rings of every region not replaced, unchanged, then the new ones (edges to nothing).
+void replace_rings(const std::vector<uint8_t>& replaced, const NewRings& fresh,
+                   PlanarPolygons& pp) {
   std::vector<int32_t> ring_region, offsets = {0}, vertices, across, lattice;
   for (int32_t ring = 0; ring < pp.rings(); ++ring) {
     if (replaced[pp.ring_region[ring]]) continue;
@@ -536,10 +635,10 @@ void apply_agent(const DepthImage& depth, const Intrinsics& k, const LabelImage&
     }
     offsets.push_back(static_cast<int32_t>(vertices.size()));
   }
-  for (size_t ring = 0; ring + 1 < new_offsets.size(); ++ring) {
-    ring_region.push_back(new_ring_region[ring]);
-    for (int32_t i = new_offsets[ring]; i < new_offsets[ring + 1]; ++i) {
-      vertices.push_back(new_vertices[i]);
+  for (size_t ring = 0; ring + 1 < fresh.offsets.size(); ++ring) {
+    ring_region.push_back(fresh.region[ring]);
+    for (int32_t i = fresh.offsets[ring]; i < fresh.offsets[ring + 1]; ++i) {
+      vertices.push_back(fresh.vertices[i]);
       across.push_back(-1);
       lattice.push_back(-1);
     }
@@ -550,6 +649,87 @@ void apply_agent(const DepthImage& depth, const Intrinsics& k, const LabelImage&
   pp.ring_vertices.swap(vertices);
   pp.ring_across.swap(across);
   pp.ring_lattice.swap(lattice);
+}
+
+}  // namespace
+
+void frame_clearance_geometry(const DepthImage& depth, const Intrinsics& k,
+                              const LabelImage& labels, ClearanceGeometry& out) {
+  // Every other pixel: 4 mm apart at 1 m, well under a 2 cm cell.
+  out.clear();
+  out.points.reserve(static_cast<size_t>(depth.width / 2 + 1) * (depth.height / 2 + 1));
+  for (int v = 0; v < depth.height; v += 2) {
+    for (int u = 0; u < depth.width; u += 2) {
+      const size_t i = static_cast<size_t>(v) * depth.width + u;
+      const double z = depth.depth[i];
+      if (!(z > 0)) continue;
+      out.points.push_back(z * pixel_ray(u, v, k));
+      out.point_region.push_back(labels.label[i]);
+    }
+  }
+}
+
+void apply_agent(const DepthImage& depth, const Intrinsics& k, const LabelImage& labels,
+                 const ConnectConfig& agent, double max_error, PlanarPolygons& pp,
+                 AgentStats& stats) {
+  ClearanceGeometry overhead;
+  if (agent.agent_height > 0) frame_clearance_geometry(depth, k, labels, overhead);
+  apply_agent(overhead, agent, max_error, pp, stats);
+}
+
+void apply_agent(const ClearanceGeometry& overhead, const ConnectConfig& agent, double max_error,
+                 PlanarPolygons& pp, AgentStats& stats) {
+  stats = AgentStats{};
+  require(pp.up.has_value(), "--agent-radius/--agent-height: need an up vector");
+  require(overhead.point_region.size() == overhead.points.size() &&
+              overhead.triangle_region.size() == overhead.triangles.size(),
+          "apply_agent: one region per clearance point and triangle");
+  Ground g;
+  g.up = pp.up->normalized();
+  g.ax = g.up.unitOrthogonal(), g.ay = g.up.cross(g.ax);
+  const double radius = agent.agent_radius;
+  const int32_t n_regions = static_cast<int32_t>(pp.regions.size());
+  RingsOf rings_of(n_regions);
+  for (int32_t r = 0; r < pp.rings(); ++r) rings_of[pp.ring_region[r]].push_back(r);
+  const std::map<int32_t, Surface> surfaces = find_surfaces(pp, rings_of);
+  GroundGeometry points;
+  if (agent.agent_height > 0) points = to_ground(overhead, g);
+  const double gap = std::max(agent.step_height, kMinClearanceGap);
+  NewRings fresh;
+  std::vector<uint8_t> replaced(n_regions, 0), in_surface(n_regions, 0);
+  std::vector<int32_t> step_regions, cut_vertices;  // steps of clipped surfaces; new vertices
+  for (const auto& [root, s] : surfaces) {
+    if (s.walkable.empty()) continue;
+    const int32_t first_ring = rings_of[s.walkable[0]][0];
+    const SurfaceFrame sf{
+        pp, rings_of,
+        detail::region_frame(pp.regions[s.walkable[0]], pp.up,
+                             pp.vertices[pp.ring_vertices[pp.ring_offsets[first_ring]]])};
+    cl::Paths u = surface_outline(sf, s);
+    const double whole = area_m2(u);
+    if (radius > 0) drop_narrow_pieces(u, radius);
+    const double before = area_m2(u);  // too narrow for the agent: counted as eroded
+    if (agent.agent_height > 0 && !u.empty()) {
+      const cl::Paths blocks =
+          clearance_blocks(sf, s, g, points, gap, agent.agent_height, in_surface, stats);
+      if (!blocks.empty()) {  // the union less the blocked cells (their edges erode too)
+        cl::Clipper cut;
+        cut.AddPaths(u, cl::ptSubject, true);
+        cut.AddPaths(blocks, cl::ptSubject, true);
+        cl::Paths rest;
+        cut.Execute(cl::ctUnion, rest, cl::pftPositive, cl::pftPositive);
+        u.swap(rest);
+      }
+    }
+    const double cleared = area_m2(u);
+    stats.low_clearance_area += std::max(0.0, before - cleared);
+    const cl::Paths e = radius > 0 ? erode_outline(std::move(u), radius, max_error) : u;
+    stats.eroded_area += std::max(0.0, whole - before) + std::max(0.0, cleared - area_m2(e));
+    step_regions.insert(step_regions.end(), s.steps.begin(), s.steps.end());
+    clip_walkable_regions(sf, s, e, pp, fresh, replaced, cut_vertices, stats);
+  }
+  split_step_rings(step_regions, cut_vertices, rings_of, pp, fresh, replaced);
+  replace_rings(replaced, fresh, pp);
 }
 
 }  // namespace depthnav

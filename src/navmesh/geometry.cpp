@@ -6,6 +6,7 @@
 #include <unordered_map>
 
 #include "depthnav/navmesh.hpp"
+#include "navmesh/simplify.hpp"
 
 namespace depthnav {
 
@@ -58,28 +59,22 @@ namespace detail {
 
 namespace {
 
-// Douglas-Peucker over chain[first..last]: the interior vertex that exceeds its allowed distance
-// from the segment by the most is kept, and both halves recurse. allowed(p, a, ab) gives the
-// distance [m] allowed for point p against the segment a -> a + ab.
+// Douglas-Peucker over chain[first..last] (simplify.hpp). allowed(p, a, ab) gives the distance
+// [m] allowed for point p against the segment a -> a + ab.
 template <class Allowed>
 void douglas_peucker(const std::vector<Vec3f>& v, const std::vector<int32_t>& chain, size_t first,
                      size_t last, const Allowed& allowed, std::vector<uint8_t>& keep) {
-  if (last <= first + 1) return;
-  double worst = 0;
-  size_t at = first;
-  const Vec3f &a = v[chain[first]], &b = v[chain[last]];
-  const Vec3f ab = b - a;
-  const float len2 = ab.squaredNorm();
-  for (size_t i = first + 1; i < last; ++i) {
-    const Vec3f& p = v[chain[i]];
-    const float t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
-    const double excess = (a + t * ab - p).norm() - allowed(p, a, ab);
-    if (excess > worst) worst = excess, at = i;
-  }
-  if (at == first) return;
-  keep[chain[at]] = 1;
-  douglas_peucker(v, chain, first, at, allowed, keep);
-  douglas_peucker(v, chain, at, last, allowed, keep);
+  auto span = [&](size_t f, size_t l) {
+    const Vec3f& a = v[chain[f]];
+    const Vec3f ab = v[chain[l]] - a;
+    const float len2 = ab.squaredNorm();
+    return [&v, &chain, &allowed, a, ab, len2](size_t i) {
+      const Vec3f& p = v[chain[i]];
+      const float t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
+      return (a + t * ab - p).norm() - allowed(p, a, ab);
+    };
+  };
+  simplify_polyline(first, last, span, [&](size_t i) { keep[chain[i]] = 1; });
 }
 
 }  // namespace

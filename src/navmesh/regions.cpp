@@ -23,134 +23,11 @@ double cross2(const P2& a, const P2& b, const P2& c) {
   return (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
 }
 
-double signed_area(const std::vector<P2>& pts) {
-  double a = 0;
-  for (size_t i = 0, j = pts.size() - 1; i < pts.size(); j = i++) {
-    a += pts[j].x() * pts[i].y() - pts[i].x() * pts[j].y();
-  }
-  return 0.5 * a;
-}
-
 // Do segments ab and cd cross properly (not just touch at an end)?
 bool crosses(const P2& a, const P2& b, const P2& c, const P2& d) {
   const double d1 = cross2(c, d, a), d2 = cross2(c, d, b), d3 = cross2(a, b, c),
                d4 = cross2(a, b, d);
   return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
-}
-
-bool point_in_polygon(const P2& p, const std::vector<P2>& poly) {
-  bool inside = false;
-  for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const P2 &a = poly[i], &b = poly[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
-      inside = !inside;
-    }
-  }
-  return inside;
-}
-
-// Is p inside triangle abc (counter-clockwise), boundary included?
-bool in_triangle(const P2& p, const P2& a, const P2& b, const P2& c) {
-  return cross2(a, b, p) >= 0 && cross2(b, c, p) >= 0 && cross2(c, a, p) >= 0;
-}
-
-// Ear clipping of a simple counter-clockwise polygon (indices into pts, duplicates allowed for hole
-// bridges). Returns false if it gets stuck (the polygon is not simple).
-bool ear_clip(const std::vector<P2>& pts, std::vector<int32_t> ring,
-              std::vector<std::array<int32_t, 3>>& out) {
-  size_t guard = 0;
-  while (ring.size() > 3) {
-    const size_t n = ring.size();
-    bool clipped = false;
-    for (size_t k = 0; k < n; ++k) {
-      const int32_t ia = ring[(k + n - 1) % n], ib = ring[k], ic = ring[(k + 1) % n];
-      const P2 &a = pts[ia], &b = pts[ib], &c = pts[ic];
-      const double turn = cross2(a, b, c);
-      if (turn < 0) continue;  // reflex
-      if (turn == 0) {         // collinear (or a spike): drop the middle vertex
-        if ((b - a).dot(c - b) >= 0 || a == c) {
-          ring.erase(ring.begin() + static_cast<std::ptrdiff_t>(k));
-          clipped = true;
-          break;
-        }
-        continue;
-      }
-      bool ear = true;
-      for (size_t m = 0; m < n && ear; ++m) {
-        const int32_t im = ring[m];
-        if (im == ia || im == ib || im == ic) continue;
-        const P2& q = pts[im];
-        if (q == a || q == b || q == c) continue;  // a bridge duplicate
-        if (in_triangle(q, a, b, c)) ear = false;
-      }
-      if (!ear) continue;
-      out.push_back({ia, ib, ic});
-      ring.erase(ring.begin() + static_cast<std::ptrdiff_t>(k));
-      clipped = true;
-      break;
-    }
-    if (!clipped || ++guard > 1000000) return false;
-  }
-  if (ring.size() == 3 && cross2(pts[ring[0]], pts[ring[1]], pts[ring[2]]) > 0) {
-    out.push_back({ring[0], ring[1], ring[2]});
-  }
-  return true;
-}
-
-// Joins holes (clockwise) into the outer ring (counter-clockwise) with bridges (Eberly's method:
-// from each hole's rightmost vertex to a visible outer vertex). Works on indices into pts.
-bool bridge_holes(const std::vector<P2>& pts, std::vector<int32_t>& ring,
-                  std::vector<std::vector<int32_t>> holes) {
-  std::sort(holes.begin(), holes.end(), [&](const auto& a, const auto& b) {
-    double ma = -INFINITY, mb = -INFINITY;
-    for (int32_t i : a) ma = std::max(ma, pts[i].x());
-    for (int32_t i : b) mb = std::max(mb, pts[i].x());
-    return ma > mb;
-  });
-  for (const auto& hole : holes) {
-    size_t hm = 0;
-    for (size_t i = 1; i < hole.size(); ++i) {
-      if (pts[hole[i]].x() > pts[hole[hm]].x()) hm = i;
-    }
-    const P2 M = pts[hole[hm]];
-    // The nearest ring edge hit by the ray from M towards +x.
-    double best_x = INFINITY;
-    size_t best_edge = ring.size();
-    for (size_t i = 0; i < ring.size(); ++i) {
-      const P2 &a = pts[ring[i]], &b = pts[ring[(i + 1) % ring.size()]];
-      if ((a.y() > M.y()) == (b.y() > M.y()) && a.y() != M.y() && b.y() != M.y()) continue;
-      if (a.y() == b.y()) continue;
-      const double x = a.x() + (M.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
-      if (x >= M.x() && x < best_x) best_x = x, best_edge = i;
-    }
-    if (best_edge == ring.size()) return false;
-    const P2 I(best_x, M.y());
-    size_t pick = best_edge;
-    const P2 &ea = pts[ring[best_edge]], &eb = pts[ring[(best_edge + 1) % ring.size()]];
-    if (eb.x() > ea.x()) pick = (best_edge + 1) % ring.size();
-    // A reflex ring vertex inside triangle (M, I, P) would block the bridge: take the one closest
-    // in angle to the ray instead.
-    const P2 P = pts[ring[pick]];
-    double best_angle = INFINITY;
-    for (size_t i = 0; i < ring.size(); ++i) {
-      const P2& q = pts[ring[i]];
-      if (q == P || q.x() < M.x()) continue;
-      const P2 &prev = pts[ring[(i + ring.size() - 1) % ring.size()]],
-               &next = pts[ring[(i + 1) % ring.size()]];
-      if (cross2(prev, q, next) >= 0) continue;  // not reflex
-      const bool inside = cross2(M, I, P) >= 0 ? in_triangle(q, M, I, P) : in_triangle(q, M, P, I);
-      if (!inside) continue;
-      const double angle = std::abs(std::atan2(q.y() - M.y(), q.x() - M.x()));
-      if (angle < best_angle) best_angle = angle, pick = i;
-    }
-    // ring[.. pick] + hole[hm ..] + hole[.. hm] + ring[pick ..]
-    std::vector<int32_t> merged(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(pick) + 1);
-    for (size_t k = 0; k <= hole.size(); ++k) merged.push_back(hole[(hm + k) % hole.size()]);
-    merged.insert(merged.end(), ring.begin() + static_cast<std::ptrdiff_t>(pick), ring.end());
-    ring.swap(merged);
-  }
-  return true;
 }
 
 struct Region {
@@ -185,12 +62,6 @@ Vec3f along_ray_onto(const Region& r, const Vec3f& v, const std::optional<Vec3f>
   if (!(t > 0.5 && t < 2.0)) return v;
   return (camera.cast<double>() + t * d).cast<float>();
 }
-
-// A convex polygon of one region (mesh vertex ids, counter-clockwise in image space).
-struct Poly {
-  std::vector<int32_t> verts;
-  int32_t region;
-};
 
 // 1. Planar regions: region[t] is triangle t's region, or -1.
 std::vector<Region> grow_regions(const SurfaceMesh& mesh, const std::optional<Vec3f>& camera,
@@ -340,29 +211,18 @@ std::vector<Region> grow_regions(const SurfaceMesh& mesh, const std::optional<Ve
   return regions;
 }
 
-// The up vector from the regions: the normal of the largest region that faces the camera (the
-// floor or a table top). Confidence: the share of all region area within 10 degrees of it.
-UpEstimate estimate_up_from_regions(const std::vector<Region>& regions,
-                                    const std::optional<Vec3f>& camera) {
-  UpEstimate out;
-  int32_t best = -1;
-  double total = 0;
-  for (int32_t r = 0; r < static_cast<int32_t>(regions.size()); ++r) {
-    total += regions[r].area;
-    if (camera && plane_distance(regions[r], camera->cast<double>()) <= 0) continue;  // away
-    if (best < 0 || regions[r].area > regions[best].area) best = r;
-  }
-  if (best < 0 || !(total > 0)) return out;
-  const Vec3d up = regions[best].normal;
-  const double cos10 = std::cos(10.0 * std::numbers::pi / 180.0);
-  double agree = 0;
+// The up vector from the regions, by the one up estimator (planes.hpp): each region a plane
+// sample, in the camera's frame (facing it; those facing away are left out) when there is one.
+PlanesUpEstimate estimate_up_from_regions(const std::vector<Region>& regions,
+                                          const std::optional<Vec3f>& camera) {
+  std::vector<PlaneSample> samples;
   for (const Region& r : regions) {
-    if (r.normal.dot(up) > cos10) agree += r.area;
+    const Vec3d eye = camera ? Vec3d(camera->cast<double>()) : Vec3d::Zero();
+    const double d = -r.normal.dot(r.centre - eye);
+    if (camera && d <= 0) continue;  // faces away from the camera
+    samples.push_back({r.normal, d, r.area});
   }
-  out.up = up.cast<float>();
-  out.confidence = agree / total;
-  out.found = true;
-  return out;
+  return estimate_up_from_planes(samples, camera.has_value());
 }
 
 // 1a. Walkability of every region: slope within max_slope of up, or a step (step_height > 0): a
@@ -413,237 +273,6 @@ std::vector<Walk> classify_regions(const SurfaceMesh& mesh, const std::vector<in
   return walk;
 }
 
-// Every vertex of a region triangle moved along its camera ray onto the plane of the lowest-
-// numbered region using it (other vertices stay put): the boundary geometry the erosion and the
-// simplification measure, free of the sensor's noise along the rays.
-std::vector<Vec3f> place_on_region_planes(const SurfaceMesh& mesh,
-                                          const std::vector<int32_t>& region,
-                                          const std::vector<Region>& regions,
-                                          const std::optional<Vec3f>& camera) {
-  std::vector<int32_t> owner(mesh.vertices.size(), -1);
-  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    if (region[t] < 0) continue;
-    for (int32_t v : mesh.triangles[t]) {
-      if (owner[v] < 0 || region[t] < owner[v]) owner[v] = region[t];
-    }
-  }
-  std::vector<Vec3f> placed = mesh.vertices;
-  for (size_t v = 0; v < placed.size(); ++v) {
-    if (owner[v] >= 0) placed[v] = along_ray_onto(regions[owner[v]], mesh.vertices[v], camera);
-  }
-  return placed;
-}
-
-// 1b. Clearance: walkable triangles with observed points between `gap` (5 cm, or 2 cm more than a
-//     step) and `agent_height` above their centre (in a 2 cm column along up) leave their region.
-//     Only points of surfaces facing within 60 degrees of up or down count (not walls beside them).
-void remove_low_clearance(const SurfaceMesh& mesh, std::vector<Region>& regions,
-                          const std::vector<Walk>& walk, const Vec3f& up, double agent_height,
-                          double step_height, std::vector<int32_t>& region,
-                          std::vector<uint8_t>& low_clearance, RegionStats& st) {
-  constexpr float kClearanceGap = 0.05f;  // [m] ignores the surface itself and its noise
-  // ...and the lip of a step beside it (2 cm columns reach across the riser).
-  const float gap = std::max(kClearanceGap, static_cast<float>(step_height) + 0.02f);
-  constexpr float kCell = 0.02f;  // [m]
-  const Vec3f ax = up.unitOrthogonal(), ay = up.cross(ax);
-  // Heights of the vertices of overhead-capable triangles (facing within 60 degrees of up or
-  // down; walls and risers beside a surface are not over it), binned in 2 cm columns along up.
-  // proj[v]: vertex v across up (x, y) and along it (z), for the vertices triangles use.
-  const size_t v_count = mesh.vertices.size();
-  std::vector<uint8_t> used(v_count, 0);  // 1: used, 2: used by an overhead-capable triangle
-  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    const uint8_t mark = std::abs(mesh.normals[t].dot(up)) < 0.5f ? 1 : 2;
-    for (int32_t v : mesh.triangles[t]) used[v] = std::max(used[v], mark);
-  }
-  std::vector<Vec3f> proj(v_count);
-  float x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
-  for (size_t v = 0; v < v_count; ++v) {
-    if (!used[v]) continue;
-    const Vec3f& p = mesh.vertices[v];
-    proj[v] = Vec3f(p.dot(ax), p.dot(ay), p.dot(up));
-    x0 = std::min(x0, proj[v].x()), x1 = std::max(x1, proj[v].x());
-    y0 = std::min(y0, proj[v].y()), y1 = std::max(y1, proj[v].y());
-  }
-  if (!(x1 >= x0)) return;
-  const int32_t nx = std::min<int32_t>(4096, static_cast<int32_t>((x1 - x0) / kCell) + 1);
-  const int32_t ny = std::min<int32_t>(4096, static_cast<int32_t>((y1 - y0) / kCell) + 1);
-  auto cell = [&](const Vec3f& q) {
-    const int32_t cx = std::clamp(static_cast<int32_t>((q.x() - x0) / kCell), 0, nx - 1);
-    const int32_t cy = std::clamp(static_cast<int32_t>((q.y() - y0) / kCell), 0, ny - 1);
-    return static_cast<size_t>(cy) * nx + cx;
-  };
-  // Heights per column (counting sort by column), and each column's highest point.
-  const size_t c_count = static_cast<size_t>(nx) * ny;
-  std::vector<int32_t> start(c_count + 1, 0), cell_of(v_count, 0);
-  std::vector<float> top(c_count, -INFINITY);
-  for (size_t v = 0; v < v_count; ++v) {
-    if (used[v] != 2) continue;
-    cell_of[v] = static_cast<int32_t>(cell(proj[v]));
-    ++start[cell_of[v] + 1];
-    top[cell_of[v]] = std::max(top[cell_of[v]], proj[v].z());
-  }
-  for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
-  std::vector<float> heights(start.back());
-  std::vector<int32_t> fill(start.begin(), start.end() - 1);
-  for (size_t v = 0; v < v_count; ++v) {
-    if (used[v] == 2) heights[fill[cell_of[v]]++] = proj[v].z();
-  }
-  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    const int32_t r = region[t];
-    if (r < 0 || walk[r] != Walk::kWalkable) continue;
-    const auto& tri = mesh.triangles[t];
-    const Vec3f c = (proj[tri[0]] + proj[tri[1]] + proj[tri[2]]) / 3.0f;
-    const float lo = c.z() + gap, hi = c.z() + static_cast<float>(agent_height);
-    const size_t k = cell(c);
-    if (top[k] <= lo) continue;  // nothing above (most of a floor)
-    bool blocked = false;
-    for (int32_t i = start[k]; i < start[k + 1] && !blocked; ++i) {
-      blocked = heights[i] > lo && heights[i] < hi;
-    }
-    if (blocked) {
-      regions[r].area -= mesh.areas[t];
-      region[t] = -1;
-      low_clearance[t] = 1;
-      ++st.low_clearance_triangles;
-    }
-  }
-}
-
-// 1c. Erosion by the agent radius (cf. Recast's rcErodeWalkableArea): triangles of walkable and
-//     step regions with a corner closer than `radius` (across up, on the region planes) to a
-//     blocking edge leave their region. Blocking: a mesh border (depth discontinuity, image
-//     border), a blocked region, a low-clearance triangle, or an unassigned triangle steeper than
-//     max_slope (unassigned level triangles are noise pinholes, and unassigned ones at the foot or
-//     lip of a step are its crease, not obstacles). The nearest
-//     blocking edge is propagated over the mesh from triangle to neighbour (Dijkstra's order, in
-//     0.5 mm buckets), so the
-//     distance is measured along the walkable surface, within the radius only.
-void erode_walkable(const SurfaceMesh& mesh, const std::vector<Vec3f>& placed,
-                    const std::vector<Walk>& walk, const std::vector<uint8_t>& low_clearance,
-                    const Vec3f& up, double max_slope, double radius, double step_height,
-                    std::vector<int32_t>& region, std::vector<Region>& regions, RegionStats& st) {
-  const int32_t t_count = static_cast<int32_t>(mesh.triangles.size());
-  const Vec3f ax = up.unitOrthogonal(), ay = up.cross(ax);
-  const float cos_slope = static_cast<float>(std::cos(max_slope * std::numbers::pi / 180.0));
-  // Blocking edges within this height of a point count (a walkable surface rises at most
-  // radius * tan(slope) over the radius, plus a step and the noise).
-  const float max_rise = static_cast<float>(
-      radius * std::tan(std::min(max_slope, 60.0) * std::numbers::pi / 180.0) + step_height + 0.02);
-  std::vector<uint8_t> is_open(t_count, 0);
-  for (int32_t t = 0; t < t_count; ++t) {
-    is_open[t] = region[t] >= 0 && walk[region[t]] != Walk::kBlocked;
-  }
-  auto open = [&](int32_t t) { return is_open[t] != 0; };
-  // Unassigned triangles within 3 triangles of a step (the rounded, noisy creases at its foot and
-  // lip) belong to the step for this purpose: they are not obstacles.
-  std::vector<uint8_t> crease(t_count, 0);
-  {
-    std::vector<int32_t> ring, next;
-    for (int32_t t = 0; t < t_count; ++t) {
-      if (region[t] >= 0 && walk[region[t]] == Walk::kStep) ring.push_back(t);
-    }
-    for (int depth = 0; depth < 3 && !ring.empty(); ++depth) {
-      next.clear();
-      for (int32_t t : ring) {
-        for (int i = 0; i < 3; ++i) {
-          const int32_t tw = mesh.twins[3 * t + i];
-          if (tw < 0 || region[tw / 3] >= 0 || low_clearance[tw / 3] || crease[tw / 3]) continue;
-          crease[tw / 3] = 1;
-          next.push_back(tw / 3);
-        }
-      }
-      ring.swap(next);
-    }
-  }
-  auto blocking = [&](int32_t h) {
-    const int32_t tw = mesh.twins[h];
-    if (tw < 0) return true;
-    const int32_t u = tw / 3;
-    if (open(u) || crease[u]) return false;
-    if (region[u] >= 0 || low_clearance[u]) return true;
-    return mesh.normals[u].dot(up) < cos_slope;
-  };
-  struct Segment {
-    Eigen::Vector2f a, b;
-    float height;
-  };
-  std::vector<Segment> segments;
-  // Every vertex across up (x, y) and along it (z).
-  std::vector<Vec3f> across(placed.size());
-  for (size_t v = 0; v < placed.size(); ++v) {
-    across[v] = Vec3f(placed[v].dot(ax), placed[v].dot(ay), placed[v].dot(up));
-  }
-  // Squared distance across up from triangle t's nearest corner to segment s (inf if far above
-  // or below it): a triangle goes when any corner is within the radius, so every kept corner
-  // keeps it.
-  auto distance2 = [&](int32_t t, const Segment& s) {
-    float best = INFINITY;
-    const Eigen::Vector2f ab = s.b - s.a;
-    const float len2 = ab.squaredNorm();
-    for (int32_t v : mesh.triangles[t]) {
-      if (std::abs(across[v].z() - s.height) > max_rise) continue;
-      const Eigen::Vector2f q = across[v].head<2>();
-      const float f = len2 > 0 ? std::clamp((q - s.a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
-      best = std::min(best, (s.a + f * ab - q).squaredNorm());
-    }
-    return best;
-  };
-  // A bucket queue (Dial's algorithm) on the distance, in kBucket steps: nearly Dijkstra's order
-  // at a fraction of a heap's cost.
-  constexpr float kBucket = 0.0005f;  // [m]
-  struct Item {
-    int32_t triangle, segment;
-  };
-  const float r = static_cast<float>(radius);
-  const size_t bucket_count = static_cast<size_t>(std::ceil(r / kBucket)) + 1;
-  std::vector<std::vector<Item>> buckets(bucket_count);
-  auto bucket_of = [&](float d2) {
-    return std::min(bucket_count - 1, static_cast<size_t>(std::sqrt(d2) / kBucket));
-  };
-  const float r2 = r * r;
-  std::vector<float> best(t_count, r2);
-  for (int32_t t = 0; t < t_count; ++t) {
-    if (!open(t)) continue;
-    const auto& tri = mesh.triangles[t];
-    for (int i = 0; i < 3; ++i) {
-      if (!blocking(3 * t + i)) continue;
-      const Vec3f &a = across[tri[i]], &b = across[tri[(i + 1) % 3]];
-      segments.push_back({a.head<2>(), b.head<2>(), 0.5f * (a.z() + b.z())});
-      best[t] = 0;
-      buckets[0].push_back({t, static_cast<int32_t>(segments.size() - 1)});
-    }
-  }
-  std::vector<uint8_t> done(t_count, 0);
-  std::vector<int32_t> eroded;
-  for (size_t k = 0; k < bucket_count; ++k) {
-    while (!buckets[k].empty()) {
-      const Item top = buckets[k].back();
-      buckets[k].pop_back();
-      const int32_t t = top.triangle;
-      if (done[t]) continue;
-      done[t] = 1;
-      eroded.push_back(t);
-      const Segment& seg = segments[top.segment];
-      for (int i = 0; i < 3; ++i) {
-        const int32_t tw = mesh.twins[3 * t + i];
-        if (tw < 0) continue;
-        const int32_t u = tw / 3;
-        if (done[u] || !is_open[u]) continue;
-        const float du = distance2(u, seg);
-        if (du < best[u]) {
-          best[u] = du;
-          buckets[std::max(k, bucket_of(du))].push_back({u, top.segment});
-        }
-      }
-    }
-  }
-  for (int32_t t : eroded) {
-    regions[region[t]].area -= mesh.areas[t];
-    region[t] = -1;
-  }
-  st.eroded_triangles += static_cast<int64_t>(eroded.size());
-}
-
 // 2. Boundary loops of every region, with the region across each loop edge.
 void trace_loops(const SurfaceMesh& mesh, const std::vector<int32_t>& region,
                  std::vector<Region>& regions) {
@@ -681,13 +310,8 @@ void trace_loops(const SurfaceMesh& mesh, const std::vector<int32_t>& region,
 }
 
 // 3. The vertices kept on the simplified boundaries (keep[v] != 0).
-// `hold_edge[r]`: region r's boundary to no region (an eroded edge) may move at most
-// kErodedEdgeError outwards.
-constexpr double kErodedEdgeError = 0.003;  // [m]
-
 std::vector<uint8_t> simplify_boundaries(const std::vector<Vec3f>& V,
-                                         const std::vector<Region>& regions, double tolerance,
-                                         const std::vector<uint8_t>& hold_edge) {
+                                         const std::vector<Region>& regions, double tolerance) {
   // 3. Simplify the boundaries: corners where the neighbour changes or three loops meet; each
   //    chain between corners is simplified once (by the lower region id), so both sides agree.
   std::vector<uint8_t> usage(V.size(), 0), keep(V.size(), 0);
@@ -731,13 +355,7 @@ std::vector<uint8_t> simplify_boundaries(const std::vector<Vec3f>& V,
           chain.push_back(loop[i]);
           if (i == to && chain.size() > 1) break;
         }
-        if (q < 0 && hold_edge[r]) {
-          detail::simplify_chain_one_sided(V, chain, 0, chain.size() - 1, tolerance,
-                                           std::min(tolerance, kErodedEdgeError),
-                                           regions[r].normal.cast<float>(), keep);
-        } else {
-          detail::simplify_chain(V, chain, 0, chain.size() - 1, tolerance, keep);
-        }
+        detail::simplify_chain(V, chain, 0, chain.size() - 1, tolerance, keep);
       }
     }
   }
@@ -810,202 +428,6 @@ void restore_crossing_regions(const std::vector<Region>& regions, int grid_width
       ++st.restored_regions;
     }
   }
-}
-
-// 5. Convex polygons: each region triangulated with its holes, then merged (Hertel-Mehlhorn).
-//    Triangles flat in 3D (three vertices of one crease) are kept: Hertel-Mehlhorn merges them
-//    into a neighbour (collinear within flat_tolerance is convex), which keeps it linked.
-std::vector<Poly> convex_polygons(const std::vector<Region>& regions,
-                                  const std::vector<uint8_t>& keep,
-                                  const std::vector<Vec3f>& position,
-                                  const std::vector<Vec3f>& mesh_vertices, int grid_width,
-                                  int max_verts_per_poly, double flat_tolerance, RegionStats& st) {
-  // 5. Triangulate each region (outer loops with their holes), then merge into convex polygons.
-  std::vector<Poly> polys;
-  const int32_t r_count = static_cast<int32_t>(regions.size());
-  const size_t max_verts = max_verts_per_poly > 0 ? static_cast<size_t>(max_verts_per_poly)
-                                                  : std::numeric_limits<size_t>::max();
-  for (int32_t r = 0; r < r_count; ++r) {
-    const Flattener image_point(grid_width, mesh_vertices, regions[r]);
-    std::vector<int32_t> ids;  // local point index -> mesh vertex
-    std::vector<P2> pts;
-    std::vector<std::vector<int32_t>> outers, holes;
-    std::vector<double> outer_area;
-    for (const auto& loop : regions[r].loops) {
-      const auto k = kept_loop(loop, keep);
-      if (k.size() < 3) continue;
-      std::vector<int32_t> local;
-      std::vector<P2> ring;
-      for (int32_t v : k) {
-        local.push_back(static_cast<int32_t>(pts.size()));
-        pts.push_back(image_point(v));
-        ids.push_back(v);
-        ring.push_back(pts.back());
-      }
-      const double a = signed_area(ring);
-      if (a > 0) {
-        outers.push_back(local);
-        outer_area.push_back(a);
-      } else if (a < 0) {
-        holes.push_back(local);
-      }
-    }
-    std::vector<std::vector<std::vector<int32_t>>> holes_of(outers.size());
-    for (const auto& hole : holes) {
-      // The smallest outer loop that contains the hole.
-      int best = -1;
-      for (size_t o = 0; o < outers.size(); ++o) {
-        std::vector<P2> ring;
-        for (int32_t i : outers[o]) ring.push_back(pts[i]);
-        if (point_in_polygon(pts[hole[0]] + P2(1e-3, 1e-3 * 0.7), ring) &&
-            (best < 0 || outer_area[o] < outer_area[best])) {
-          best = static_cast<int>(o);
-        }
-      }
-      if (best >= 0) holes_of[best].push_back(hole);
-    }
-    for (size_t o = 0; o < outers.size(); ++o) {
-      std::vector<int32_t> ring = outers[o];
-      std::vector<std::array<int32_t, 3>> tris;
-      const Vec3f normal = regions[r].normal.cast<float>();
-      if (!bridge_holes(pts, ring, holes_of[o]) || !ear_clip(pts, ring, tris)) {
-        ++st.failed_regions;
-        continue;
-      }
-      // Hertel-Mehlhorn: drop triangulation diagonals (longest first) while the two polygons
-      // stay convex at both ends and small enough.
-      std::vector<std::vector<int32_t>> local_polys;
-      for (const auto& t : tris) local_polys.push_back({t[0], t[1], t[2]});
-      for (bool merged = true; merged;) {
-        merged = false;
-        std::unordered_map<uint64_t, std::pair<int32_t, int32_t>> edge;  // (a,b) -> (poly, pos)
-        auto key = [&](int32_t a, int32_t b) {
-          return (static_cast<uint64_t>(ids[a]) << 32) | static_cast<uint32_t>(ids[b]);
-        };
-        for (int32_t p = 0; p < static_cast<int32_t>(local_polys.size()); ++p) {
-          const auto& pv = local_polys[p];
-          for (size_t i = 0; i < pv.size(); ++i) edge[key(pv[i], pv[(i + 1) % pv.size()])] = {p, i};
-        }
-        // Candidate diagonals, longest first.
-        std::vector<std::tuple<double, int32_t, int32_t, int32_t, int32_t>> cands;
-        for (int32_t p = 0; p < static_cast<int32_t>(local_polys.size()); ++p) {
-          const auto& pv = local_polys[p];
-          for (size_t i = 0; i < pv.size(); ++i) {
-            const int32_t a = pv[i], b = pv[(i + 1) % pv.size()];
-            const auto it = edge.find(key(b, a));
-            if (it == edge.end() || it->second.first <= p) continue;
-            cands.emplace_back(-(pts[a] - pts[b]).squaredNorm(), p, static_cast<int32_t>(i),
-                               it->second.first, it->second.second);
-          }
-        }
-        std::sort(cands.begin(), cands.end());
-        std::vector<uint8_t> touched(local_polys.size(), 0);
-        for (const auto& [len, p, i, q, j] : cands) {
-          if (touched[p] || touched[q]) continue;
-          const auto &pv = local_polys[p], &qv = local_polys[q];
-          if (pv.size() + qv.size() - 2 > max_verts) continue;
-          // Merged loop: p from the diagonal's end round to its start, then q likewise.
-          std::vector<int32_t> loop;
-          for (size_t k = 1; k < pv.size(); ++k) loop.push_back(pv[(i + k) % pv.size()]);
-          for (size_t k = 1; k < qv.size(); ++k) loop.push_back(qv[(j + k) % qv.size()]);
-          // Convex in the image and once placed in 3D (vertices on creases sit off their rays).
-          bool convex = true;
-          for (size_t k = 0; k < loop.size() && convex; ++k) {
-            const int32_t a = loop[(k + loop.size() - 1) % loop.size()], b = loop[k],
-                          c = loop[(k + 1) % loop.size()];
-            convex = cross2(pts[a], pts[b], pts[c]) > 0 &&
-                     detail::convex_corner(position[ids[a]], position[ids[b]], position[ids[c]],
-                                           normal, flat_tolerance);
-          }
-          if (!convex) continue;
-          local_polys[p] = loop;
-          local_polys[q].clear();
-          touched[p] = touched[q] = 1;
-          merged = true;
-        }
-        local_polys.erase(std::remove_if(local_polys.begin(), local_polys.end(),
-                                         [](const auto& v) { return v.empty(); }),
-                          local_polys.end());
-      }
-      for (const auto& lp : local_polys) {
-        Poly out;
-        out.region = r;
-        for (int32_t i : lp) out.verts.push_back(ids[i]);
-        polys.push_back(std::move(out));
-      }
-    }
-  }
-  return polys;
-}
-
-struct RegionComponents {
-  std::vector<int32_t> of_region;  // disjoint mesh of each region
-  std::vector<int32_t> kept_id;    // per mesh: its id in the output, -1 if dropped
-  int32_t count = 0, kept = 0;
-};
-
-// 6. Disjoint meshes over the region adjacency.
-RegionComponents region_components(const std::vector<Region>& regions,
-                                   const std::vector<Walk>& walk, double phi_obstacle,
-                                   double min_component_area) {
-  // 6. Disjoint meshes over the region adjacency (the region rule of connect_polygons: joined if
-  //    the neighbour and the mesh's mean normal are both within phi_obstacle; a step joins the
-  //    walkable regions and steps it touches, and only those), small ones dropped.
-  const double cos_obstacle = std::cos(phi_obstacle * std::numbers::pi / 180.0);
-  const int32_t r_count = static_cast<int32_t>(regions.size());
-  std::vector<std::vector<int32_t>> adjacent(r_count);
-  for (int32_t r = 0; r < r_count; ++r) {
-    for (const auto& nb : regions[r].neighbors) {
-      for (int32_t q : nb) {
-        if (q >= 0 && q != r) adjacent[r].push_back(q);
-      }
-    }
-    std::sort(adjacent[r].begin(), adjacent[r].end());
-    adjacent[r].erase(std::unique(adjacent[r].begin(), adjacent[r].end()), adjacent[r].end());
-  }
-  std::vector<int32_t> order(r_count), comp(r_count, -1);
-  for (int32_t r = 0; r < r_count; ++r) order[r] = r;
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int32_t a, int32_t b) { return regions[a].area > regions[b].area; });
-  int32_t comp_count = 0;
-  std::vector<double> comp_area;
-  for (int32_t seed : order) {
-    if (comp[seed] >= 0) continue;
-    const int32_t id = comp_count++;
-    Vec3d mean = regions[seed].normal * regions[seed].area;
-    double area = regions[seed].area;
-    comp[seed] = id;
-    std::vector<int32_t> q = {seed};
-    for (size_t head = 0; head < q.size(); ++head) {
-      for (int32_t nb : adjacent[q[head]]) {
-        if (comp[nb] >= 0) continue;
-        const Vec3d& n = regions[nb].normal;
-        const int32_t from = q[head];
-        if (walk[from] == Walk::kStep || walk[nb] == Walk::kStep) {
-          if (walk[from] == Walk::kBlocked || walk[nb] == Walk::kBlocked) continue;
-        } else if (n.dot(regions[from].normal) <= cos_obstacle ||
-                   n.dot(mean.normalized()) <= cos_obstacle) {
-          continue;
-        }
-        comp[nb] = id;
-        if (walk[nb] != Walk::kStep) mean += n * regions[nb].area;
-        area += regions[nb].area;
-        q.push_back(nb);
-      }
-    }
-    comp_area.push_back(area);
-  }
-  std::vector<int32_t> comp_id(comp_count, -1);
-  int32_t kept_components = 0;
-  for (int32_t c = 0; c < comp_count; ++c) {
-    if (comp_area[c] >= min_component_area) comp_id[c] = kept_components++;
-  }
-  RegionComponents out;
-  out.of_region = std::move(comp);
-  out.kept_id = std::move(comp_id);
-  out.count = comp_count;
-  out.kept = kept_components;
-  return out;
 }
 
 // 7. The navmesh: vertices on their (lowest-numbered) region's plane along the camera ray.
@@ -1100,105 +522,104 @@ std::vector<Vec3f> place_boundary_vertices(const std::vector<Vec3f>& V,
   return out;
 }
 
-NavMesh emit_navmesh(const std::vector<Vec3f>& V, const std::vector<Region>& regions,
-                     const std::vector<Walk>& walk, const std::vector<Poly>& polys,
-                     const RegionComponents& comps, double convex_tolerance, RegionStats& st) {
-  // 7. The navmesh: the polygons' vertices at their final positions `V`. Vertices within
-  //    kWeldDistance of each other (several pixels of one corner, placed on its planes) become
-  //    one, at the position of the lowest-numbered; polygons lose the edges that collapse.
-  constexpr float kWeldDistance = 0.002f;  // [m]
-  NavMesh out;
-  std::vector<int32_t> weld(V.size(), -1);  // mesh vertex -> representative mesh vertex
-  {
-    std::vector<int32_t> used;
-    for (const Poly& p : polys) {
-      if (comps.kept_id[comps.of_region[p.region]] < 0) continue;
-      used.insert(used.end(), p.verts.begin(), p.verts.end());
+// 5. The regions as planar polygons, the shared back end's input: each region's kept loops
+//    (counter-clockwise about its normal, holes clockwise) over shared vertices at their placed
+//    positions, the region across each edge, its class, and the connections: adjacent regions
+//    that are one surface (a step and the walkable regions or steps it touches; any other two
+//    whose normals differ by less than phi_obstacle, as connect_polygons joins polygons).
+PlanarPolygons planar_regions(const std::vector<Region>& regions, const std::vector<Walk>& walk,
+                              const std::vector<uint8_t>& keep, const std::vector<Vec3f>& position,
+                              const std::optional<Vec3f>& up, double phi_obstacle) {
+  PlanarPolygons pp;
+  if (up) pp.up = up->cast<double>().normalized();
+  std::vector<int32_t> id(position.size(), -1);  // mesh vertex -> PlanarPolygons vertex
+  const double cos_obstacle = std::cos(phi_obstacle * std::numbers::pi / 180.0);
+  std::vector<std::pair<int32_t, int32_t>> pairs;
+  for (int32_t r = 0; r < static_cast<int32_t>(regions.size()); ++r) {
+    PlanarPolygons::Region out;
+    out.plane.normal = regions[r].normal;
+    out.plane.d = -regions[r].normal.dot(regions[r].centre);
+    out.kind = walk[r] == Walk::kWalkable ? PlaneClass::kWalkable
+               : walk[r] == Walk::kStep   ? PlaneClass::kStep
+                                          : PlaneClass::kObstacle;
+    out.source = r;
+    for (size_t l = 0; l < regions[r].loops.size(); ++l) {
+      const auto& loop = regions[r].loops[l];
+      const auto& nb = regions[r].neighbors[l];
+      const int32_t first = static_cast<int32_t>(pp.ring_vertices.size());
+      for (size_t i = 0; i < loop.size(); ++i) {
+        const int32_t v = loop[i];
+        if (!keep[v] || (static_cast<int32_t>(pp.ring_vertices.size()) > first &&
+                         pp.vertices.size() > 0 && id[v] == pp.ring_vertices.back())) {
+          continue;
+        }
+        if (id[v] < 0) {
+          id[v] = static_cast<int32_t>(pp.vertices.size());
+          pp.vertices.push_back(position[v].cast<double>());
+        }
+        pp.ring_vertices.push_back(id[v]);
+        pp.ring_across.push_back(nb[i]);
+        pp.ring_lattice.push_back(-1);
+        if (nb[i] > r) pairs.emplace_back(r, nb[i]);
+      }
+      while (static_cast<int32_t>(pp.ring_vertices.size()) - first > 1 &&
+             pp.ring_vertices.back() == pp.ring_vertices[first]) {
+        pp.ring_vertices.pop_back(), pp.ring_across.pop_back(), pp.ring_lattice.pop_back();
+      }
+      if (static_cast<int32_t>(pp.ring_vertices.size()) - first < 3) {
+        pp.ring_vertices.resize(first), pp.ring_across.resize(first), pp.ring_lattice.resize(first);
+        continue;
+      }
+      if (pp.ring_offsets.size() == 1 || pp.ring_region.back() != r) {
+        out.frame_origin = pp.vertices[pp.ring_vertices[first]];
+      }
+      pp.ring_region.push_back(r);
+      pp.ring_offsets.push_back(static_cast<int32_t>(pp.ring_vertices.size()));
     }
-    std::sort(used.begin(), used.end());
-    used.erase(std::unique(used.begin(), used.end()), used.end());
-    // Union-find over pairs closer than kWeldDistance (found through a hash grid of that size).
-    std::vector<int32_t> parent(used.size());
-    for (size_t i = 0; i < used.size(); ++i) parent[i] = static_cast<int32_t>(i);
-    auto find = [&](int32_t i) {
-      while (parent[i] != i) i = parent[i] = parent[parent[i]];
-      return i;
-    };
-    auto cell_of = [&](const Vec3f& p) {
-      return std::array<int64_t, 3>{static_cast<int64_t>(std::floor(p.x() / kWeldDistance)),
-                                    static_cast<int64_t>(std::floor(p.y() / kWeldDistance)),
-                                    static_cast<int64_t>(std::floor(p.z() / kWeldDistance))};
-    };
-    std::map<std::array<int64_t, 3>, std::vector<int32_t>> grid;
-    for (size_t i = 0; i < used.size(); ++i)
-      grid[cell_of(V[used[i]])].push_back(static_cast<int32_t>(i));
-    for (size_t i = 0; i < used.size(); ++i) {
-      const auto c = cell_of(V[used[i]]);
-      for (int64_t dx = -1; dx <= 1; ++dx) {
-        for (int64_t dy = -1; dy <= 1; ++dy) {
-          for (int64_t dz = -1; dz <= 1; ++dz) {
-            const auto it = grid.find({c[0] + dx, c[1] + dy, c[2] + dz});
-            if (it == grid.end()) continue;
-            for (int32_t j : it->second) {
-              if ((V[used[j]] - V[used[i]]).norm() > kWeldDistance) continue;
-              const int32_t a = find(static_cast<int32_t>(i)), b = find(j);
-              if (a != b) parent[std::max(a, b)] = std::min(a, b);  // the root is the lowest
-            }
-          }
+    pp.regions.push_back(out);
+  }
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  for (const auto& [a, b] : pairs) {
+    const bool step = walk[a] == Walk::kStep || walk[b] == Walk::kStep;
+    const bool joined = step ? walk[a] != Walk::kBlocked && walk[b] != Walk::kBlocked
+                             : regions[a].normal.dot(regions[b].normal) > cos_obstacle;
+    if (joined) pp.connected.emplace_back(a, b);
+  }
+  return pp;
+}
+
+// 6. What may hang over the walkable regions, for the agent's clearance: a per-frame mesh's
+//    vertices on every other row and column (its pixels, as a frame's clearance samples them),
+//    else every triangle; each with its region (a vertex: the lowest-numbered region using it).
+ClearanceGeometry mesh_clearance_geometry(const SurfaceMesh& mesh, int grid_width,
+                                          const std::vector<int32_t>& region) {
+  ClearanceGeometry g;
+  if (grid_width > 0) {
+    std::vector<int32_t> owner(mesh.vertices.size(), -2);  // -2: in no triangle
+    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+      for (int32_t v : mesh.triangles[t]) {
+        if (owner[v] == -2 || (region[t] >= 0 && (owner[v] < 0 || region[t] < owner[v]))) {
+          owner[v] = region[t];
         }
       }
     }
-    for (size_t i = 0; i < used.size(); ++i) weld[used[i]] = used[find(static_cast<int32_t>(i))];
+    for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+      const size_t u = v % static_cast<size_t>(grid_width), row = v / grid_width;
+      if (owner[v] == -2 || u % 2 || row % 2) continue;
+      g.points.push_back(mesh.vertices[v].cast<double>());
+      g.point_region.push_back(owner[v]);
+    }
+    return g;
   }
-  out.components = comps.kept;
-  out.dropped_components = comps.count - comps.kept;
-  std::vector<int32_t> remap(V.size(), -1), verts;
-  std::vector<Vec3f> placed;
-  for (const Poly& p : polys) {
-    const int32_t c = comps.kept_id[comps.of_region[p.region]];
-    if (c < 0) {
-      ++out.dropped_polygons;
-      continue;
-    }
-    verts.clear();
-    for (int32_t v : p.verts) {
-      if (verts.empty() || verts.back() != weld[v]) verts.push_back(weld[v]);
-    }
-    while (verts.size() > 1 && verts.front() == verts.back()) verts.pop_back();
-    // Seen nearly edge-on, placing vertices on their planes can fold a sliver: such are left out.
-    placed.clear();
-    for (int32_t v : verts) placed.push_back(V[v]);
-    const Vec3f normal = regions[p.region].normal.cast<float>();
-    if (!is_convex(placed, normal, convex_tolerance)) {
-      ++st.folded_polygons;
-      continue;
-    }
-    NavPolygon q;
-    q.first_vertex = static_cast<int32_t>(out.polygon_vertices.size());
-    for (int32_t v : verts) {
-      if (remap[v] < 0) {
-        remap[v] = static_cast<int32_t>(out.vertices.size());
-        out.vertices.push_back(V[v]);
-      }
-      out.polygon_vertices.push_back(remap[v]);
-    }
-    q.vertex_count = static_cast<int32_t>(verts.size());
-    q.normal = normal;
-    q.component = c;
-    q.walkable = walk[p.region] != Walk::kBlocked;
-    // Area of the placed polygon (a fan; it is convex and planar up to shared vertices).
-    Vec3f sum = Vec3f::Zero();
-    for (size_t i = 1; i + 1 < placed.size(); ++i) {
-      sum += (placed[i] - placed[0]).cross(placed[i + 1] - placed[0]);
-    }
-    q.area = 0.5f * std::abs(sum.dot(q.normal));
-    out.polygons.push_back(q);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    g.triangles.push_back({mesh.vertices[tri[0]].cast<double>(),
+                           mesh.vertices[tri[1]].cast<double>(),
+                           mesh.vertices[tri[2]].cast<double>()});
+    g.triangle_region.push_back(region[t]);
   }
-  // Neighbours and portals: edges shared by two polygons of the same disjoint mesh.
-  detail::link_shared_edges(out, [&out](int32_t p, int32_t q) {
-    return out.polygons[p].component == out.polygons[q].component;
-  });
-  return out;
+  return g;
 }
 
 }  // namespace
@@ -1221,40 +642,34 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::option
     u = up->normalized();
   } else {
     st.estimated_up = estimate_up_from_regions(regions, camera);
-    if (st.estimated_up.found) u = st.estimated_up.up;
+    if (st.estimated_up.found) u = st.estimated_up.up.cast<float>();
   }
-  const bool agent =
-      connect.agent_height > 0 || connect.agent_radius > 0 || connect.step_height > 0;
-  require(u.has_value() || !agent,
+  const bool agent = connect.agent_height > 0 || connect.agent_radius > 0;
+  require(u.has_value() || !(agent || connect.step_height > 0),
           "--agent-radius/--agent-height/--step-height: need an up vector (give --up or --pose; "
           "none could be estimated from the scene)");
   std::vector<Walk> walk(regions.size(), Walk::kWalkable);
   if (u) {
     walk = classify_regions(mesh, region, regions, *u, connect.max_slope, connect.step_height, st);
   }
-  std::vector<uint8_t> low_clearance(mesh.triangles.size(), 0);
-  if (u && connect.agent_height > 0) {
-    remove_low_clearance(mesh, regions, walk, *u, connect.agent_height, connect.step_height, region,
-                         low_clearance, st);
-  }
-  std::vector<uint8_t> hold_edge(regions.size(), 0);
-  if (u && connect.agent_radius > 0) {
-    erode_walkable(mesh, place_on_region_planes(mesh, region, regions, camera), walk, low_clearance,
-                   *u, connect.max_slope, connect.agent_radius, connect.step_height, region,
-                   regions, st);
-    for (size_t r = 0; r < regions.size(); ++r) hold_edge[r] = walk[r] != Walk::kBlocked;
-  }
   trace_loops(mesh, region, regions);
   const std::vector<Vec3f> position = place_boundary_vertices(mesh.vertices, camera, regions);
   std::vector<uint8_t> keep =
-      simplify_boundaries(position, regions, config.max_simplification_error, hold_edge);
+      simplify_boundaries(position, regions, config.max_simplification_error);
   restore_crossing_regions(regions, grid_width, mesh.vertices, keep, st);
-  const std::vector<Poly> polys =
-      convex_polygons(regions, keep, position, mesh.vertices, grid_width, config.max_verts_per_poly,
-                      unify.convex_tolerance, st);
-  const RegionComponents c =
-      region_components(regions, walk, unify.phi_obstacle, connect.min_component_area);
-  return emit_navmesh(position, regions, walk, polys, c, unify.convex_tolerance, st);
+  // The shared back end: the agent, convex polygons, links and disjoint meshes.
+  PlanarPolygons pp = planar_regions(regions, walk, keep, position, u, unify.phi_obstacle);
+  if (u && agent) {
+    apply_agent(mesh_clearance_geometry(mesh, grid_width, region), connect,
+                config.max_simplification_error, pp, st.agent);
+  }
+  BuildConfig partition_config;
+  partition_config.regions = config;
+  partition_config.unify = unify;
+  partition_config.connect = connect;
+  NavMesh out;
+  partition_planar_polygons(pp, partition_config, out, st.partition);
+  return out;
 }
 
 }  // namespace depthnav

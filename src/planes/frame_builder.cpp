@@ -88,13 +88,9 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
   const Eigen::Matrix3d to_camera =
       pose ? Eigen::Matrix3d(pose->block<3, 3>(0, 0).transpose()) : Eigen::Matrix3d::Identity();
   std::optional<Vec3d> up_camera;
-  if (config.connect.up) {
-    up_camera = (to_camera * config.connect.up->normalized()).normalized();
-    r.up_source = config.connect.up_source;
-    r.up_confidence = 1;
-  } else if (pose) {
-    up_camera = (to_camera * Vec3d::UnitZ()).normalized();
-    r.up_source = UpSource::kPose;
+  if (const std::optional<KnownUp> known = known_up(config)) {
+    up_camera = (to_camera * known->up).normalized();
+    r.up_source = known->source;
     r.up_confidence = 1;
   } else {
     const PlanesUpEstimate e = estimate_up_from_planes(planes);

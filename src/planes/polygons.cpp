@@ -14,6 +14,7 @@
 #include "depthnav/error.hpp"
 #include "depthnav/planes.hpp"
 #include "navmesh/partition.hpp"
+#include "navmesh/simplify.hpp"
 #include "planes/frames.hpp"
 
 namespace depthnav {
@@ -64,25 +65,21 @@ struct Segment {
   bool reversed;  // the loop's plane is the chain's b side
 };
 
-// Douglas-Peucker over pts[first..last]: marks the points needed within `allowed(p, a, ab)`.
+// Douglas-Peucker over pts[first..last] (simplify.hpp): marks the points needed within
+// `allowed(p, a, ab)`.
 template <class Allowed>
 void douglas_peucker(const std::vector<Vec3d>& pts, size_t first, size_t last,
                      const Allowed& allowed, std::vector<uint8_t>& keep) {
-  if (last <= first + 1) return;
-  double worst = 0;
-  size_t at = first;
-  const Vec3d &a = pts[first], &b = pts[last];
-  const Vec3d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  for (size_t i = first + 1; i < last; ++i) {
-    const double t = len2 > 0 ? std::clamp((pts[i] - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-    const double excess = (a + t * ab - pts[i]).norm() - allowed(pts[i], a, ab);
-    if (excess > worst) worst = excess, at = i;
-  }
-  if (at == first) return;
-  keep[at] = 1;
-  douglas_peucker(pts, first, at, allowed, keep);
-  douglas_peucker(pts, at, last, allowed, keep);
+  auto span = [&](size_t f, size_t l) {
+    const Vec3d& a = pts[f];
+    const Vec3d ab = pts[l] - a;
+    const double len2 = ab.squaredNorm();
+    return [&pts, &allowed, &a, ab, len2](size_t i) {
+      const double t = len2 > 0 ? std::clamp((pts[i] - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+      return (a + t * ab - pts[i]).norm() - allowed(pts[i], a, ab);
+    };
+  };
+  detail::simplify_polyline(first, last, span, [&](size_t i) { keep[i] = 1; });
 }
 
 class Builder {

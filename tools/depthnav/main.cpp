@@ -323,6 +323,8 @@ void print_notes(const dn::BuildResult& r, const dn::BuildConfig& c) {
                    static_cast<long long>(s.dropped_islands),
                    static_cast<long long>(s.dropped_island_pixels));
     }
+  }
+  if (c.method == dn::Method::kPlanes || c.method == dn::Method::kRegions) {  // the shared stages
     if (s.slivers > 0 || s.dropped_pieces > 0) {
       std::fprintf(stderr, "depthnav: note: left out %lld polygons under 1 mm^2\n",
                    static_cast<long long>(s.slivers + s.dropped_pieces));
@@ -338,14 +340,6 @@ void print_notes(const dn::BuildResult& r, const dn::BuildConfig& c) {
                    "depthnav: note: %lld planes kept their pixel boundaries (their simplified "
                    "loops could not be made simple)\n",
                    static_cast<long long>(s.image_frame_regions));
-    }
-  } else if (c.method == dn::Method::kRegions) {
-    if (s.failed_regions > 0 || s.folded_polygons > 0) {
-      std::fprintf(stderr,
-                   "depthnav: note: left out %lld regions that could not be triangulated and "
-                   "%lld polygons that fold once placed in 3D\n",
-                   static_cast<long long>(s.failed_regions),
-                   static_cast<long long>(s.folded_polygons));
     }
   }
   if (r.up_source == dn::UpSource::kEstimated && !r.up_note.empty()) {
@@ -378,7 +372,7 @@ void print_summary(const dn::BuildResult& r, const dn::BuildConfig& c, double wr
     if (r.up_source == dn::UpSource::kEstimated) std::printf(", confidence %.2f", r.up_confidence);
     std::printf("\n");
   }
-  if (c.method == dn::Method::kPlanes) {
+  if (c.method == dn::Method::kPlanes || regions) {
     const dn::ConnectConfig& k = c.connect;
     if (k.agent_radius > 0 || k.agent_height > 0 || k.step_height > 0) {
       std::printf(
@@ -387,6 +381,8 @@ void print_summary(const dn::BuildResult& r, const dn::BuildConfig& c, double wr
           k.agent_radius, s.eroded_area, k.agent_height, s.low_clearance_area, k.step_height,
           static_cast<long long>(s.step_regions));
     }
+  }
+  if (c.method == dn::Method::kPlanes) {
     std::printf(
         "time [ms]: load %.1f, cells %.2f, planes %.2f, labels %.2f, polygons %.2f, agent "
         "%.2f, partition %.2f, graph %.2f, write %.1f; build %.2f%s\n",
@@ -398,15 +394,6 @@ void print_summary(const dn::BuildResult& r, const dn::BuildConfig& c, double wr
   }
   if (regions) {
     std::printf("method regions: %lld planar regions\n", static_cast<long long>(s.regions));
-    const dn::ConnectConfig& k = c.connect;
-    if (k.agent_radius > 0 || k.agent_height > 0 || k.step_height > 0) {
-      std::printf(
-          "agent: radius %.3f m eroded %lld triangles, height %.3f m left out %lld, step "
-          "%.3f m found %lld steps\n",
-          k.agent_radius, static_cast<long long>(s.eroded_triangles), k.agent_height,
-          static_cast<long long>(s.low_clearance_triangles), k.step_height,
-          static_cast<long long>(s.step_regions));
-    }
   } else {
     std::printf("method unify: merges %lld, convex rejections %lld, planarity rejections %lld\n",
                 static_cast<long long>(s.merges), static_cast<long long>(s.convex_rejections),
