@@ -12,6 +12,7 @@
 #include "depthnav/io.hpp"
 #include "depthnav/path.hpp"
 #include "depthnav/pipeline.hpp"
+#include "depthnav/surface.hpp"
 #include "support.hpp"
 
 using namespace depthnav;
@@ -227,4 +228,61 @@ TEST(Meshes, CurvedTerrainIsSplitIntoPlanarPieces) {
     std::printf("[ terrain ] %s: %zu polygons, %.3f m^2 walkable, %.1f mm off plane at worst\n",
                 what, r.navmesh.polygons.size(), walkable, 1000 * worst);
   }
+}
+
+TEST(Meshes, CorridorOfLargeTrianglesKeepsItsFloorLessTheRadius) {
+  // A 6 x 1.2 m corridor floor of two triangles (y = 0, Y-up) between two 2 m walls of two
+  // triangles each: the shared agent erodes the outline, not whole triangles, so the floor keeps
+  // (6 - 2r) x (1.2 - 2r) (its open ends are drop-offs), less the corners' rounding. A low slab
+  // (0.8 m up, two triangles) over x in [1, 2] takes that stretch out under --agent-height 1.5.
+  Mesh m;
+  auto quad = [&](Vec3f a, Vec3f b, Vec3f c, Vec3f d) {  // counter-clockwise seen from its side
+    const int32_t base = static_cast<int32_t>(m.v.size());
+    m.v.insert(m.v.end(), {a, b, c, d});
+    m.t.push_back({base, base + 1, base + 2});
+    m.t.push_back({base, base + 2, base + 3});
+  };
+  quad({0, 0, 0}, {0, 0, 1.2f}, {6, 0, 1.2f}, {6, 0, 0});  // floor, normal +y
+  quad({0, 0, 0}, {6, 0, 0}, {6, 2, 0}, {0, 2, 0});        // wall at z = 0, facing +z
+  quad({0, 0, 1.2f}, {0, 2, 1.2f}, {6, 2, 1.2f}, {6, 0, 1.2f});  // wall at z = 1.2, facing -z
+  const Mesh corridor = m;
+  quad({1, 0.8f, 0}, {2, 0.8f, 0}, {2, 0.8f, 1.2f}, {1, 0.8f, 1.2f});  // slab, facing -y
+  auto surface = [](const Mesh& mesh) {
+    SurfaceMesh out;
+    out.vertices = mesh.v;
+    out.triangles = mesh.t;
+    finish_mesh(out);
+    return out;
+  };
+  const SurfaceMesh open = surface(corridor), slab = surface(m);
+  BuildConfig config;
+  config.method = Method::kRegions;
+  config.connect.up = Vec3d::UnitY();
+  config.connect.agent_radius = 0.2;
+  const BuildResult r = build_from_mesh(open, config);
+  const double r0 = config.connect.agent_radius;
+  const double full = (6 - 2 * r0) * (1.2 - 2 * r0);
+  const double floor = walkable_area_at(r.navmesh, 0.0f);
+  EXPECT_GT(floor, full - 0.01) << "the corridor lost more than its radius";
+  EXPECT_LE(floor, full + 1e-3);
+  auto walkable_meshes = [](const NavMesh& n) {
+    std::vector<int32_t> c;
+    for (const NavPolygon& q : n.polygons) {
+      if (q.walkable) c.push_back(q.component);
+    }
+    std::sort(c.begin(), c.end());
+    return std::unique(c.begin(), c.end()) - c.begin();
+  };
+  EXPECT_EQ(walkable_meshes(r.navmesh), 1);
+  config.connect.agent_height = 1.5;
+  const BuildResult low = build_from_mesh(slab, config);
+  const double under = walkable_area_at(low.navmesh, 0.0f);
+  // The slab's metre and the radius either side of it go: two pieces of floor are left. The
+  // walls block the 2 cm clearance cells their feet stand in, so each long side may lose up to
+  // one cell more.
+  const double expected = full - (1 + 2 * r0) * (1.2 - 2 * r0);
+  EXPECT_LT(under, expected + 0.01) << "clearance under the slab";
+  EXPECT_GT(under, expected - 2 * 0.02 * (6 - 2 * r0)) << "clearance under the slab";
+  EXPECT_GT(low.stats.low_clearance_area, 0.9);
+  EXPECT_EQ(walkable_meshes(low.navmesh), 2);
 }
