@@ -51,6 +51,15 @@ if(DEPTHNAV_SANITIZE)
   add_compile_options(${DEPTHNAV_SAN_FLAGS})
   add_link_options(${DEPTHNAV_SAN_FLAGS})
 endif()
+# The clang sanitizer build (make build-asan) also builds and briefly runs the libFuzzer targets:
+# only the parsers and the fuzz entry points carry coverage instrumentation (the rest of the suite
+# runs at plain ASan speed).
+set(DEPTHNAV_FUZZ_IN_SANITIZE OFF)
+set(DEPTHNAV_FUZZ_COVERAGE "")
+if(DEPTHNAV_SANITIZE AND NOT DEPTHNAV_FUZZ AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  set(DEPTHNAV_FUZZ_IN_SANITIZE ON)
+  set(DEPTHNAV_FUZZ_COVERAGE -fsanitize=fuzzer-no-link)
+endif()
 
 add_library(depthnav
   src/error.cpp
@@ -131,6 +140,11 @@ set_source_files_properties(src/view/page.cpp PROPERTIES
   INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR}/generated
   COMPILE_DEFINITIONS DEPTHNAV_THREE_DIR="${DEPTHNAV_THREE_DIR}")
 set_source_files_properties(src/view/server.cpp PROPERTIES COMPILE_OPTIONS "${HTTPLIB_CFLAGS_OTHER}")
+if(DEPTHNAV_FUZZ_COVERAGE)  # the parsers the fuzz targets drive
+  get_target_property(DEPTHNAV_IO_SOURCES depthnav SOURCES)
+  list(FILTER DEPTHNAV_IO_SOURCES INCLUDE REGEX "^src/io/")
+  set_property(SOURCE ${DEPTHNAV_IO_SOURCES} APPEND PROPERTY COMPILE_OPTIONS ${DEPTHNAV_FUZZ_COVERAGE})
+endif()
 target_link_libraries(depthnav PUBLIC Eigen3::Eigen ${RECAST_LIBRARY} ${DETOUR_LIBRARY}
                                PRIVATE PNG::PNG nlohmann_json::nlohmann_json liblzf::liblzf
                                        PkgConfig::FREENECT PkgConfig::CAIRO PkgConfig::POLYCLIPPING
@@ -196,12 +210,32 @@ endif()
 if(DEPTHNAV_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
-if(DEPTHNAV_FUZZ)
-  foreach(target png_depth pcd obj_mesh ply_mesh tum_lists fakenect_dump navmesh_json
-                 pgm_depth pose_text intrinsics_txt threedmatch_folder)
+# libFuzzer targets, one per parser (tests/fuzz/fuzz_targets.hpp). `make fuzz` (DEPTHNAV_FUZZ: every
+# source instrumented for coverage) runs each for minutes; the clang sanitizer build of `make test`
+# links them too, with the parsers (src/io) instrumented, and ctest runs each for
+# DEPTHNAV_FUZZ_SMOKE_SECONDS on its corpus (tests fuzz_<target>), so that they cannot rot.
+set(DEPTHNAV_FUZZ_TARGETS png_depth pcd obj_mesh ply_mesh tum_lists fakenect_dump navmesh_json
+                          pgm_depth pose_text intrinsics_txt threedmatch_folder)
+if(DEPTHNAV_FUZZ OR DEPTHNAV_FUZZ_IN_SANITIZE)
+  foreach(target ${DEPTHNAV_FUZZ_TARGETS})
     add_executable(fuzz_${target} tests/fuzz/fuzz_main.cpp tests/fuzz/fuzz_targets.cpp)
     target_compile_definitions(fuzz_${target} PRIVATE FUZZ_TARGET=${target})
     target_link_libraries(fuzz_${target} PRIVATE depthnav)
+    target_compile_options(fuzz_${target} PRIVATE ${DEPTHNAV_WARNINGS} ${DEPTHNAV_FUZZ_COVERAGE})
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+endif()
+if(DEPTHNAV_FUZZ_IN_SANITIZE AND DEPTHNAV_BUILD_TESTS)
+  set(DEPTHNAV_FUZZ_SMOKE_SECONDS 3 CACHE STRING "seconds per fuzz target in ctest (sanitizer build)")
+  foreach(target ${DEPTHNAV_FUZZ_TARGETS})
+    # New inputs go to the build tree, never to the seeds in the source tree.
+    set(dir ${PROJECT_BINARY_DIR}/fuzz/${target})
+    file(MAKE_DIRECTORY ${dir}/corpus ${dir}/crashes)
+    add_test(NAME fuzz_${target}
+             COMMAND fuzz_${target} -max_total_time=${DEPTHNAV_FUZZ_SMOKE_SECONDS} -max_len=65536
+                     -rss_limit_mb=4096 -print_final_stats=1 -artifact_prefix=${dir}/crashes/
+                     ${dir}/corpus ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/${target})
+    set_tests_properties(fuzz_${target} PROPERTIES TIMEOUT 120
+      ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan.supp")
   endforeach()
 endif()

@@ -5,7 +5,7 @@
 #                  headers, CMake package, pkg-config file, Python module
 # Other targets: deps, build, build-asan, bench, fuzz, format, clean.
 
-PACKAGES := cmake g++ make pkg-config libeigen3-dev libpng-dev nlohmann-json3-dev libcli11-dev \
+PACKAGES := cmake g++ clang libclang-rt-14-dev make pkg-config libeigen3-dev libpng-dev nlohmann-json3-dev libcli11-dev \
             libgtest-dev libbenchmark-dev librecast-dev liblzf-dev libfreenect-dev \
             libfreenect-bin libassimp-dev libcairo2-dev libpolyclipping-dev \
             pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib \
@@ -43,11 +43,12 @@ build: deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(if $(wildcard /usr/bin/python3),-DPython3_EXECUTABLE=/usr/bin/python3)
 	cmake --build $(BUILD) -j $(JOBS)
 
-# The sanitizer build at -O1 with line tables only: half the compile time of -O2 -g, and stack
-# traces still give file and line.
+# The sanitizer build with clang (ASan + UBSan, -Werror like every build) at -O1 with line tables
+# only: half the compile time of -O2 -g, and stack traces still give file and line. It also links
+# the libFuzzer targets and ctest runs each for a few seconds on its corpus (tests fuzz_*).
 build-asan: deps
 	cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
-	  -DDEPTHNAV_SANITIZE=ON -DDEPTHNAV_BUILD_BENCH=OFF -DDEPTHNAV_BUILD_PYTHON=OFF
+	  -DCMAKE_CXX_COMPILER=clang++ -DDEPTHNAV_SANITIZE=ON -DDEPTHNAV_BUILD_BENCH=OFF -DDEPTHNAV_BUILD_PYTHON=OFF
 	cmake --build $(ASAN) -j $(JOBS)
 
 # libFuzzer (clang): each parser for FUZZ_SECONDS, starting from tests/fuzz/corpus/<target>;
