@@ -61,7 +61,14 @@ if(DEPTHNAV_SANITIZE AND NOT DEPTHNAV_FUZZ AND CMAKE_CXX_COMPILER_ID STREQUAL "C
   set(DEPTHNAV_FUZZ_COVERAGE -fsanitize=fuzzer-no-link)
 endif()
 
-add_library(depthnav
+# The library in components (README: Design). depthnav_core: frames to navmesh, graph, paths,
+# JSON and the light formats (libpng, Eigen, Clipper, nlohmann-json, liblzf, Detour); none of
+# libfreenect, Cairo, cpp-httplib, Assimp, OpenSSL or Recast. Each optional component is a static
+# library of its own on top of core (depthnav::mesh_io, ::live, ::view, ::render, ::bench) and a
+# plugin (MODULE libdepthnav_<component>.so) that the CLI loads with dlopen when a command needs
+# it. depthnav (depthnav::depthnav) is all of them.
+set(DEPTHNAV_COMPONENTS mesh_io live view render bench)
+add_library(depthnav_core STATIC
   src/error.cpp
   src/io/atomic_file.cpp
   src/io/png_depth.cpp
@@ -76,9 +83,6 @@ add_library(depthnav
   src/io/gltf_out.cpp
   src/io/datasets.cpp
   src/io/pcd.cpp
-  src/io/mesh_in.cpp
-  src/live/kinect.cpp
-  src/render/render.cpp
   src/surface/filter.cpp
   src/surface/backproject.cpp
   src/surface/triangulate.cpp
@@ -106,21 +110,48 @@ add_library(depthnav
   src/path/locate.cpp
   src/path/astar.cpp
   src/path/path_json.cpp
-  src/view/page.cpp
-  src/view/server.cpp
   src/synth/scenes.cpp
   src/fusion/track.cpp
   src/pipeline.cpp
+)
+target_link_libraries(depthnav_core PUBLIC Eigen3::Eigen ${DETOUR_LIBRARY}
+                                    PRIVATE PNG::PNG nlohmann_json::nlohmann_json liblzf::liblzf
+                                            PkgConfig::POLYCLIPPING Threads::Threads)
+add_library(depthnav_mesh_io STATIC src/io/mesh_in.cpp)  # OBJ, PLY, STL, ... in (Assimp)
+target_link_libraries(depthnav_mesh_io PRIVATE assimp::assimp)
+add_library(depthnav_live STATIC src/live/kinect.cpp)  # a Kinect v1 (libfreenect)
+target_link_libraries(depthnav_live PRIVATE PkgConfig::FREENECT Threads::Threads)
+add_library(depthnav_render STATIC src/render/render.cpp)  # PNG views of a navmesh (Cairo)
+target_link_libraries(depthnav_render PRIVATE PkgConfig::CAIRO)
+add_library(depthnav_view STATIC src/view/page.cpp src/view/server.cpp)  # the 3D page (cpp-httplib)
+target_link_libraries(depthnav_view PRIVATE nlohmann_json::nlohmann_json ${HTTPLIB_LINK_LIBRARIES}
+                                            Threads::Threads)
+add_library(depthnav_bench STATIC  # depthnav bench: the Recast baseline, the floor fit, fusion
   src/bench/recast_baseline.cpp
   src/bench/bench.cpp
   src/bench/thesis.cpp
   src/bench/floor_fit.cpp
   src/bench/fusion_bench.cpp
 )
-target_include_directories(depthnav PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-                                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-                                    PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_include_directories(depthnav SYSTEM PRIVATE ${RECAST_INCLUDE_DIR})
+target_link_libraries(depthnav_bench PUBLIC ${RECAST_LIBRARY} ${DETOUR_LIBRARY}
+                                     PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
+foreach(lib core ${DEPTHNAV_COMPONENTS})
+  set(t depthnav_${lib})
+  if(NOT lib STREQUAL "core")
+    target_link_libraries(${t} PUBLIC depthnav_core)
+  endif()
+  target_include_directories(${t} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+                                  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_include_directories(${t} SYSTEM PRIVATE ${RECAST_INCLUDE_DIR})
+  target_compile_features(${t} PUBLIC cxx_std_20)
+  target_compile_options(${t} PRIVATE ${DEPTHNAV_WARNINGS})
+  # Linked into the plugins and the Python module.
+  set_target_properties(${t} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${lib})
+endforeach()
+add_library(depthnav INTERFACE)  # the umbrella: core and every component
+target_link_libraries(depthnav INTERFACE depthnav_core depthnav_mesh_io depthnav_live
+                                         depthnav_view depthnav_render depthnav_bench)
 # The view page (HTML, script, style) embedded into the library at build time.
 set(DEPTHNAV_VIEW_ASSETS
     kViewHtml=${CMAKE_CURRENT_SOURCE_DIR}/src/view/assets/view.html
@@ -135,30 +166,52 @@ add_custom_command(
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_assets.cmake
   DEPENDS ${DEPTHNAV_VIEW_ASSET_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_assets.cmake
   COMMENT "Embedding the view page" VERBATIM)
-target_sources(depthnav PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated/view_assets.hpp)
+target_sources(depthnav_view PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated/view_assets.hpp)
 set_source_files_properties(src/view/page.cpp PROPERTIES
   INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR}/generated
   COMPILE_DEFINITIONS DEPTHNAV_THREE_DIR="${DEPTHNAV_THREE_DIR}")
 set_source_files_properties(src/view/server.cpp PROPERTIES COMPILE_OPTIONS "${HTTPLIB_CFLAGS_OTHER}")
 if(DEPTHNAV_FUZZ_COVERAGE)  # the parsers the fuzz targets drive
-  get_target_property(DEPTHNAV_IO_SOURCES depthnav SOURCES)
-  list(FILTER DEPTHNAV_IO_SOURCES INCLUDE REGEX "^src/io/")
-  set_property(SOURCE ${DEPTHNAV_IO_SOURCES} APPEND PROPERTY COMPILE_OPTIONS ${DEPTHNAV_FUZZ_COVERAGE})
+  foreach(lib core mesh_io)
+    get_target_property(DEPTHNAV_IO_SOURCES depthnav_${lib} SOURCES)
+    list(FILTER DEPTHNAV_IO_SOURCES INCLUDE REGEX "^src/io/")
+    set_property(SOURCE ${DEPTHNAV_IO_SOURCES} APPEND PROPERTY COMPILE_OPTIONS ${DEPTHNAV_FUZZ_COVERAGE})
+  endforeach()
 endif()
-target_link_libraries(depthnav PUBLIC Eigen3::Eigen ${RECAST_LIBRARY} ${DETOUR_LIBRARY}
-                               PRIVATE PNG::PNG nlohmann_json::nlohmann_json liblzf::liblzf
-                                       PkgConfig::FREENECT PkgConfig::CAIRO PkgConfig::POLYCLIPPING
-                                       ${HTTPLIB_LINK_LIBRARIES} Threads::Threads
-                                       assimp::assimp)
-target_compile_features(depthnav PUBLIC cxx_std_20)
-target_compile_options(depthnav PRIVATE ${DEPTHNAV_WARNINGS})
 
-add_executable(depthnav_cli tools/depthnav/main.cpp)
+# The plugins: libdepthnav_<component>.so beside the CLI (installed in lib/depthnav/), each the
+# component and the core it needs, exporting one function (src/plugins/plugin_api.hpp) and
+# nothing else of the static libraries in it.
+foreach(comp ${DEPTHNAV_COMPONENTS})
+  add_library(depthnav_${comp}_plugin MODULE src/plugins/${comp}_plugin.cpp)
+  target_link_libraries(depthnav_${comp}_plugin PRIVATE depthnav_${comp})
+  target_include_directories(depthnav_${comp}_plugin PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_compile_options(depthnav_${comp}_plugin PRIVATE ${DEPTHNAV_WARNINGS})
+  target_link_options(depthnav_${comp}_plugin PRIVATE -Wl,--exclude-libs,ALL)
+  set_target_properties(depthnav_${comp}_plugin PROPERTIES OUTPUT_NAME depthnav_${comp}
+                        LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+endforeach()
+
+# The CLI links core only; a command that needs a component loads its plugin
+# (tools/depthnav/components.cpp).
+add_executable(depthnav_cli tools/depthnav/main.cpp tools/depthnav/components.cpp)
 set_target_properties(depthnav_cli PROPERTIES OUTPUT_NAME depthnav)
-target_link_libraries(depthnav_cli PRIVATE depthnav CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(depthnav_cli PRIVATE depthnav_core CLI11::CLI11 nlohmann_json::nlohmann_json
                                            ${CMAKE_DL_LIBS})
+target_include_directories(depthnav_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(depthnav_cli PRIVATE ${DEPTHNAV_WARNINGS})
-target_compile_definitions(depthnav_cli PRIVATE CMAKE_INSTALL_LIBDIR_NAME="${CMAKE_INSTALL_LIBDIR}")
+# fakenect's libfreenect (libfreenect-bin), which depthnav bench --live loads before the live
+# plugin to replay a recording in-process.
+find_file(DEPTHNAV_FAKENECT_LIBRARY NAMES libfreenect.so.0.5 libfreenect.so
+          PATHS ${FREENECT_LIBRARY_DIRS} ${FREENECT_LIBDIR} PATH_SUFFIXES fakenect NO_DEFAULT_PATH)
+if(NOT DEPTHNAV_FAKENECT_LIBRARY)
+  set(DEPTHNAV_FAKENECT_LIBRARY "")
+endif()
+target_compile_definitions(depthnav_cli PRIVATE CMAKE_INSTALL_LIBDIR_NAME="${CMAKE_INSTALL_LIBDIR}"
+                                                DEPTHNAV_FAKENECT_LIBRARY="${DEPTHNAV_FAKENECT_LIBRARY}")
+foreach(comp ${DEPTHNAV_COMPONENTS})
+  add_dependencies(depthnav_cli depthnav_${comp}_plugin)
+endforeach()
 
 # The Open3D baseline of depthnav bench --fusion (TSDF fusion + marching cubes; Debian's
 # libopen3d-dev): its own static library, never linked into libdepthnav. Not in sanitizer or fuzz
@@ -173,12 +226,12 @@ if(DEPTHNAV_WITH_OPEN3D AND NOT DEPTHNAV_SANITIZE AND NOT DEPTHNAV_FUZZ)
     # Open3D's imported target gives /usr/include, which CMake already treats as SYSTEM; said
     # again so that its headers' warnings never fail -Werror wherever it is installed.
     target_include_directories(depthnav_open3d SYSTEM PRIVATE ${Open3D_INCLUDE_DIRS})
-    target_link_libraries(depthnav_open3d PUBLIC depthnav PRIVATE Open3D::Open3D)
+    target_link_libraries(depthnav_open3d PUBLIC depthnav_core PRIVATE Open3D::Open3D)
     target_compile_definitions(depthnav_open3d PUBLIC DEPTHNAV_HAVE_OPEN3D=1)
     target_compile_options(depthnav_open3d PRIVATE ${DEPTHNAV_WARNINGS})
     # The plugin depthnav bench --fusion loads at run time (next to the CLI, or installed in
     # lib/depthnav/), so that the CLI does not link Open3D.
-    set_target_properties(depthnav depthnav_open3d PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    set_target_properties(depthnav_open3d PROPERTIES POSITION_INDEPENDENT_CODE ON)
     add_library(depthnav_open3d_plugin MODULE src/bench/open3d_plugin.cpp)
     target_link_libraries(depthnav_open3d_plugin PRIVATE depthnav_open3d)
     target_compile_options(depthnav_open3d_plugin PRIVATE ${DEPTHNAV_WARNINGS})
@@ -194,7 +247,6 @@ endif()
 # The Python module (python/; installed with the rest).
 option(DEPTHNAV_BUILD_PYTHON "Build the Python module (pybind11)" ON)
 if(DEPTHNAV_BUILD_PYTHON)
-  set_target_properties(depthnav PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into a .so
   enable_testing()
   add_subdirectory(python)
 endif()
@@ -220,7 +272,7 @@ if(DEPTHNAV_FUZZ OR DEPTHNAV_FUZZ_IN_SANITIZE)
   foreach(target ${DEPTHNAV_FUZZ_TARGETS})
     add_executable(fuzz_${target} tests/fuzz/fuzz_main.cpp tests/fuzz/fuzz_targets.cpp)
     target_compile_definitions(fuzz_${target} PRIVATE FUZZ_TARGET=${target})
-    target_link_libraries(fuzz_${target} PRIVATE depthnav)
+    target_link_libraries(fuzz_${target} PRIVATE depthnav_core depthnav_mesh_io)
     target_compile_options(fuzz_${target} PRIVATE ${DEPTHNAV_WARNINGS} ${DEPTHNAV_FUZZ_COVERAGE})
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   endforeach()

@@ -14,7 +14,7 @@ pybind11_add_module(depthnav_python MODULE depthnav_module.cpp)
 set_target_properties(depthnav_python PROPERTIES
   OUTPUT_NAME depthnav
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/module)
-target_link_libraries(depthnav_python PRIVATE depthnav)
+target_link_libraries(depthnav_python PRIVATE depthnav_core)
 target_compile_options(depthnav_python PRIVATE ${DEPTHNAV_WARNINGS})
 target_compile_definitions(depthnav_python PRIVATE DEPTHNAV_VERSION="${PROJECT_VERSION}")
 

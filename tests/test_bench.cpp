@@ -278,3 +278,36 @@ TEST(BenchFusion, BadInputFolderIsAnErrorOfOneLine) {
   }
   EXPECT_FALSE(std::filesystem::exists(dir + "/fusion.json"));
 }
+
+// bench --live: the live loop in the bench's own process over fakenect's libfreenect (no child
+// `depthnav live`), both methods with an agent; the report's fields as before.
+TEST(BenchLive, LiveLoopRunsInProcessUnderFakenect) {
+  const std::string dir = test::temp_dir("bench_live");
+  std::string out;
+  ASSERT_EQ(test::run(std::string(DEPTHNAV_CLI) +
+                          " bench --live --no-compare --no-floor --no-memory --methods "
+                          "planes,regions -o " +
+                          dir + "/bench.json 2>&1",
+                      out),
+            0)
+      << out;
+  const nlohmann::json j = read_json(dir + "/bench.json");
+  ASSERT_TRUE(j.contains("live")) << out;
+  for (const char* m : {"planes", "regions"}) {
+    ASSERT_TRUE(j["live"].contains(m)) << m << out;
+    const nlohmann::json& r = j["live"][m];
+    ASSERT_FALSE(r.contains("error")) << m << ": " << r.dump();
+    for (const char* key : {"frames", "received", "dropped", "skipped", "mean_build_ms", "fps"}) {
+      EXPECT_TRUE(r.contains(key)) << m << " " << key;
+    }
+    // fakenect delivers the 40 frames of the dump; each is built or dropped, none skipped.
+    EXPECT_EQ(r["received"].get<int64_t>(), 40) << m << ": " << r.dump();
+    EXPECT_GT(r["frames"].get<int64_t>(), 0) << m;
+    EXPECT_EQ(r["frames"].get<int64_t>() + r["dropped"].get<int64_t>(), 40) << m << r.dump();
+    EXPECT_EQ(r["skipped"].get<int64_t>(), 0) << m;
+    EXPECT_GT(r["mean_build_ms"].get<double>(), 0) << m;
+    EXPECT_GT(r["fps"].get<double>(), 0) << m;
+    EXPECT_LE(r["fps"].get<double>(), 45) << m;  // the dump's 30 fps, with some slack
+  }
+  EXPECT_NE(out.find("| planes | "), std::string::npos) << out;
+}

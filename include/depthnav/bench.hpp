@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "depthnav/io.hpp"
+#include "depthnav/live.hpp"
 #include "depthnav/types.hpp"
 
 namespace depthnav {
@@ -51,10 +52,16 @@ struct BenchConfig {
   // RANSAC, each method built without pose and with --agent-radius 0, and the share of the floor
   // pixels their walkable polygons cover (depthnav/floor.hpp), beside Recast's.
   bool floor = true;
-  // depthnav live under fakenect over a dump of synthetic frames with Kinect disparity steps
-  // (frames per second, mean build time); needs `cli`, the depthnav executable.
+  // The live loop (a navmesh per frame, frames that come during a build dropped) over a fakenect
+  // dump of synthetic frames with Kinect disparity steps, in this process (frames per second,
+  // mean build time); needs `live_replay`.
   bool live = false;
-  std::string cli;
+  // Runs run_kinect over the fakenect dump in `dump_dir` (the CLI's: fakenect's libfreenect,
+  // then the live plugin; tools/depthnav/components.hpp). Empty: the live table is skipped with
+  // a note.
+  std::function<LiveRun(const std::string& dump_dir, const LiveConfig& config,
+                        const std::function<bool(const LiveFrame&)>& on_frame)>
+      live_replay;
   // What is being measured now, one short text at a time ("table-noisy: run 3 of 10"), for a
   // progress line (the CLI draws one on stderr when it is a terminal). Empty: none.
   std::function<void(const std::string&)> progress;

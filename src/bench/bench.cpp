@@ -893,19 +893,116 @@ Json floor_report(const BenchConfig& cfg, const Input* user, std::vector<std::st
   return rows;
 }
 
-// ---- depthnav live under fakenect ----
+// ---- The live loop under fakenect ----
+
+// What depthnav live reports for a run: frames built (and skipped), their mean build time, and
+// frames per second from the first frame's start to the last one's end.
+struct LiveLoopStats {
+  int64_t built = 0, skipped = 0;
+  double mean_build_ms = 0, fps = 0;
+  LiveRun run;
+};
+
+// depthnav live's loop (without writing or serving): a navmesh per frame with one FrameBuilder,
+// the accelerometer's up, the Kinect's depth camera; frames that come during a build are
+// dropped by run_kinect. cfg.live_replay runs run_kinect over the dump.
+LiveLoopStats live_loop(const BenchConfig& cfg, const std::string& dump, int64_t frames,
+                        const std::string& method) {
+  BuildConfig c = agent_config(cfg);
+  c.camera.intrinsics = camera_preset("kinect-depth");
+  c.camera.intrinsics_from_user = true;
+  resolve_camera(c.camera, CameraChoice{}, 640, 480, "kinect");
+  c.method = parse_method(method);
+  validate(c);
+  LiveConfig lc;
+  lc.frames = frames;
+  lc.timeout_s = 1;
+  LiveLoopStats st;
+  FrameBuilder builder;
+  double sum_ms = 0;
+  std::optional<Clock::time_point> first_start;
+  Clock::time_point last_end;
+  st.run = cfg.live_replay(dump, lc, [&](const LiveFrame& f) {
+    if (!first_start) first_start = Clock::now();
+    c.connect.up = f.up;
+    const auto t = Clock::now();
+    try {
+      builder.build(f.depth, c);
+      sum_ms += ms_since(t);
+      ++st.built;
+    } catch (const Error&) {  // an empty or unusable frame: depthnav live skips it
+      ++st.skipped;
+    }
+    last_end = Clock::now();
+    return true;
+  });
+  const double s =
+      first_start ? std::chrono::duration<double>(last_end - *first_start).count() : 0.0;
+  st.fps = s > 0 ? static_cast<double>(st.built) / s : 0.0;
+  st.mean_build_ms = st.built ? sum_ms / static_cast<double>(st.built) : 0.0;
+  return st;
+}
+
+// live_loop in a forked child, one per method: fakenect's libfreenect keeps its place in the
+// dump (at the end, after a replay) for the life of the process, so each replay needs a fresh
+// one; and it prints a line of its own on stdout at the end, which the child's /dev/null takes.
+// The child runs the library's loop (no exec, nothing parsed from text) and sends back the
+// figures by a pipe. Throws Error with the child's reason when the replay failed.
+LiveLoopStats live_loop_in_child(const BenchConfig& cfg, const std::string& dump, int64_t frames,
+                                 const std::string& method) {
+  struct Wire {
+    int64_t built = 0, skipped = 0, received = 0, dropped = 0;
+    double mean_build_ms = 0, fps = 0;
+    char error[512] = {};
+  };
+  int fd[2];
+  require(::pipe(fd) == 0, "bench --live: cannot make a pipe");
+  std::fflush(stdout);
+  std::fflush(stderr);
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fd[0]), ::close(fd[1]);
+    throw Error("bench --live: cannot fork");
+  }
+  if (pid == 0) {
+    ::close(fd[0]);
+    if (FILE* null = std::freopen("/dev/null", "w", stdout)) (void)null;
+    Wire w;
+    try {
+      const LiveLoopStats st = live_loop(cfg, dump, frames, method);
+      w.built = st.built, w.skipped = st.skipped, w.received = st.run.received;
+      w.dropped = st.run.dropped, w.mean_build_ms = st.mean_build_ms, w.fps = st.fps;
+    } catch (const std::exception& e) {
+      std::snprintf(w.error, sizeof w.error, "%s", e.what());
+    }
+    const ssize_t n = ::write(fd[1], &w, sizeof w);
+    ::_exit(n == sizeof w ? 0 : 1);  // the capture thread may still be in libfreenect
+  }
+  ::close(fd[1]);
+  Wire w;
+  const ssize_t n = ::read(fd[0], &w, sizeof w);
+  ::close(fd[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  require(n == sizeof w, "bench --live: the " + method + " replay ended without a result");
+  require(w.error[0] == 0, std::string(w.error));
+  LiveLoopStats st;
+  st.built = w.built, st.skipped = w.skipped, st.run.received = w.received;
+  st.run.dropped = w.dropped, st.mean_build_ms = w.mean_build_ms, st.fps = w.fps;
+  return st;
+}
 
 Json live_report(const BenchConfig& cfg, const Log& log) {
   namespace fs = std::filesystem;
   Json out;
-  if (cfg.cli.empty() || std::system("command -v fakenect > /dev/null 2>&1") != 0) {
-    out["note"] = "fakenect (libfreenect-bin) or the depthnav executable not available";
+  if (!cfg.live_replay) {
+    out["note"] = "no live replay (the depthnav CLI runs it, with fakenect from libfreenect-bin)";
     log("\nlive: skipped (" + out["note"].get<std::string>() + ")");
     return out;
   }
   // 40 distinct frames: fresh Kinect noise and disparity steps each, the camera turning 20
-  // degrees, at a Kinect's 30 fps (fakenect sleeps for the recorded gaps; live drops the frames
-  // that come while one is being built).
+  // degrees, at a Kinect's 30 fps (fakenect sleeps for the recorded gaps; the loop drops the
+  // frames that come while one is being built).
   const fs::path dir =
       fs::temp_directory_path() / ("depthnav_bench_live_" + std::to_string(::getpid()));
   fs::remove_all(dir);
@@ -923,42 +1020,24 @@ Json live_report(const BenchConfig& cfg, const Log& log) {
     frames.push_back(f.depth);
   }
   write_fakenect_dump(dir.string(), frames, up, 1.0 / 30);
-  log("\n### depthnav live under fakenect (40 synthetic table frames at 30 fps, Kinect disparity "
-      "steps, agent on)");
+  log("\n### depthnav live's loop under fakenect (40 synthetic table frames at 30 fps, Kinect "
+      "disparity steps, agent on)");
   log("| method | frames built | dropped | mean build [ms] | frames per second |");
   log("|---|---|---|---|---|");
   for (const std::string& m : cfg.methods) {
     if (m == "unify") continue;  // no agent
     report_progress(cfg, "live under fakenect: " + m);
-    const std::string cmd = "fakenect '" + dir.string() + "' '" + cfg.cli + "' live --frames " +
-                            std::to_string(n) + " --timeout 1 -q --method " + m +
-                            format(
-                                " --agent-radius %g --agent-height %g "
-                                "--step-height %g --max-slope %g 2>&1",
-                                cfg.agent_radius, cfg.agent_height, cfg.agent_climb, cfg.max_slope);
-    FILE* pipe = ::popen(cmd.c_str(), "r");
-    std::string text;
-    if (pipe) {
-      char buf[4096];
-      size_t got;
-      while ((got = std::fread(buf, 1, sizeof buf, pipe)) > 0) text.append(buf, got);
-      ::pclose(pipe);
-    }
-    long long built = 0, written = 0, received = 0, skipped = 0, dropped = 0;
-    double mean = 0, fps = 0;
-    const size_t at = text.find("live: ");
-    if (at == std::string::npos ||
-        std::sscanf(text.c_str() + at,
-                    "live: %lld frames built, %lld navmeshes written, mean build %lf ms, %lf fps; "
-                    "%lld received, %lld skipped, %lld dropped",
-                    &built, &written, &mean, &fps, &received, &skipped, &dropped) != 7) {
-      out[m] = {{"error", text.substr(0, 300)}};
+    try {
+      const LiveLoopStats st = live_loop_in_child(cfg, dir.string(), n, m);
+      out[m] = {
+          {"frames", st.built},    {"received", st.run.received},       {"dropped", st.run.dropped},
+          {"skipped", st.skipped}, {"mean_build_ms", st.mean_build_ms}, {"fps", st.fps}};
+      log(format("| %s | %lld | %lld | %.2f | %.1f |", m.c_str(), static_cast<long long>(st.built),
+                 static_cast<long long>(st.run.dropped), st.mean_build_ms, st.fps));
+    } catch (const Error& e) {
+      out[m] = {{"error", std::string(e.what()).substr(0, 300)}};
       log("| " + m + " | failed | - | - | - |");
-      continue;
     }
-    out[m] = {{"frames", built},    {"received", received},  {"dropped", dropped},
-              {"skipped", skipped}, {"mean_build_ms", mean}, {"fps", fps}};
-    log(format("| %s | %lld | %lld | %.2f | %.1f |", m.c_str(), built, dropped, mean, fps));
   }
   fs::remove_all(dir);
   return out;

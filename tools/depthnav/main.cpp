@@ -16,6 +16,7 @@
 #include <optional>
 #include <sstream>
 
+#include "components.hpp"
 #include "depthnav/bench.hpp"
 #include "depthnav/dataset.hpp"
 #include "depthnav/detour.hpp"
@@ -31,6 +32,7 @@
 
 namespace dn = depthnav;
 namespace fs = std::filesystem;
+namespace comp = depthnav::components;
 
 namespace {
 
@@ -524,7 +526,7 @@ int run_build(const BuildArgs& a, dn::BuildConfig c) {
         ext == ".glb" || ext == ".dae" || ext == ".fbx" || ext == ".3ds") {
       dn::require(encoding == dn::DepthEncoding::kPlain,
                   "--depth-encoding: " + a.input + " is a mesh, not a depth image");
-      surface = dn::load_triangle_mesh(a.input, a.weld);
+      surface = comp::load_triangle_mesh(a.input, a.weld);
       in = dn::InputInfo(a.input, "mesh", 0.0);
       c.camera.intrinsics_from_user = true;  // not used
       // Meshes are in world coordinates; OBJ and most game and CAD tools are Y-up.
@@ -740,8 +742,8 @@ int run_render(const RenderArgs& a) {
     }
   }
   std::vector<std::pair<std::string, std::string>> files;
-  if (!a.camera_png.empty()) files.emplace_back(a.camera_png, dn::render_camera_view(in));
-  if (!a.top_png.empty()) files.emplace_back(a.top_png, dn::render_top_view(in, a.top_width));
+  if (!a.camera_png.empty()) files.emplace_back(a.camera_png, comp::render_camera_view(in));
+  if (!a.top_png.empty()) files.emplace_back(a.top_png, comp::render_top_view(in, a.top_width));
   dn::write_files_atomically(files);
   for (const auto& f : files) std::printf("wrote %s\n", f.first.c_str());
   return 0;
@@ -848,7 +850,7 @@ int run_bench_fusion(const dn::BenchConfig& bench, const std::string& fusion_inp
   std::optional<dn::FusionSequence> given;
   if (!input.empty()) {
     try {
-      given = dn::fusion_sequence(input);
+      given = comp::fusion_sequence(input);
     } catch (const dn::Error& e) {  // a bad folder: exit 2, one line
       throw dn::Error(std::string("--input: ") + e.what());
     }
@@ -856,7 +858,7 @@ int run_bench_fusion(const dn::BenchConfig& bench, const std::string& fusion_inp
   }
   std::vector<dn::FusionSequence> sequences;
   std::vector<std::string> left_out;
-  for (const dn::FusionSequence& s : dn::find_fusion_sequences(bench.data_dir, &left_out)) {
+  for (const dn::FusionSequence& s : comp::find_fusion_sequences(bench.data_dir, &left_out)) {
     std::error_code ec;  // the --input folder is run once, as the user's
     if (!given || !fs::equivalent(s.dir, given->dir, ec)) sequences.push_back(s);
   }
@@ -884,8 +886,8 @@ int run_bench_fusion(const dn::BenchConfig& bench, const std::string& fusion_inp
                  open3d_baseline_error().c_str());
   }
   const std::string json =
-      dn::run_fusion_benches(fb, sequences, with_baseline ? &baseline : nullptr,
-                             [](const std::string& line) { std::printf("%s\n", line.c_str()); });
+      comp::run_fusion_benches(fb, sequences, with_baseline ? &baseline : nullptr,
+                               [](const std::string& line) { std::printf("%s\n", line.c_str()); });
   if (!output.empty()) {
     dn::write_files_atomically(
         {{output, "{\"format\": \"depthnav-bench\", \"fusion\": " + json + "}\n"}});
@@ -940,7 +942,7 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
   const bool progress = !a.quiet && f.verbose;
   // --view: SIGINT and SIGTERM are blocked before the server's threads start (they inherit the
   // mask), so that this thread alone takes them: between frames (stop fusing) and at the end.
-  std::unique_ptr<dn::ViewServer> server;
+  std::unique_ptr<comp::ViewServer> server;
   sigset_t stop_signals;
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGINT);
@@ -948,7 +950,7 @@ int run_fuse(const FuseArgs& f, const BuildArgs& a, dn::BuildConfig c, const dn:
   if (f.view) {
     dn::require(f.port >= 0 && f.port <= 65535, "--port: must be in 0..65535");
     pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
-    server = std::make_unique<dn::ViewServer>(dn::load_view_assets());
+    server = std::make_unique<comp::ViewServer>(comp::load_view_assets());
     server->start(f.port);
     std::printf("depthnav fuse: view on %s\n", server->url().c_str());
     std::fflush(stdout);
@@ -1094,7 +1096,7 @@ int run_view(const ViewArgs& a) {
     dn::require(loaded.depth_scale > 0 || raw,
                 "--depth: the navmesh was not built from a depth image (no depth scale)");
     try {
-      points = dn::view_depth_points(
+      points = comp::view_depth_points(
           loaded,
           dn::load_depth_image(a.depth, raw ? 0.0 : loaded.depth_scale, loaded.depth_encoding));
     } catch (const dn::Error& e) {
@@ -1102,16 +1104,16 @@ int run_view(const ViewArgs& a) {
       throw dn::Error(what.rfind(a.depth, 0) == 0 ? what : a.depth + ": " + what);
     }
   }
-  const dn::ViewAssets assets = dn::load_view_assets();
+  const dn::ViewAssets assets = comp::load_view_assets();
   if (!a.html.empty()) {
-    dn::write_files_atomically({{a.html, dn::view_standalone_html(text, points, assets)}});
+    dn::write_files_atomically({{a.html, comp::view_standalone_html(text, points, assets)}});
     std::printf("wrote %s\n", a.html.c_str());
     return 0;
   }
-  dn::ViewServer server(assets);
+  comp::ViewServer server(assets);
   server.set_points(std::move(points));
   server.publish(text);
-  return dn::serve_view_until_signal(
+  return comp::serve_view_until_signal(
       server, a.port, a.watch ? a.navmesh : std::string(),
       [](const std::string& url) {
         std::printf("depthnav view: serving on %s (127.0.0.1 only; Ctrl-C stops)\n", url.c_str());
@@ -1208,10 +1210,10 @@ int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const LiveArgs& a) {
       a.up.empty() ? std::nullopt : std::optional<dn::Vec3d>(parse_vec3(a.up, "--up"));
   dn::validate(c);
   // --view: every navmesh is pushed to the open pages (server-sent events).
-  std::unique_ptr<dn::ViewServer> server;
+  std::unique_ptr<comp::ViewServer> server;
   if (a.view) {
     dn::require(a.port >= 0 && a.port <= 65535, "--port: must be in 0..65535");
-    server = std::make_unique<dn::ViewServer>(dn::load_view_assets());
+    server = std::make_unique<comp::ViewServer>(comp::load_view_assets());
     server->start(a.port);
     std::printf("depthnav live: view on %s\n", server->url().c_str());
     std::fflush(stdout);
@@ -1315,7 +1317,7 @@ int run_live(const dn::LiveConfig& lc, dn::BuildConfig c, const LiveArgs& a) {
                    ms, rate(), dropped_note(f).c_str());
     }
   };
-  const dn::LiveRun run = dn::run_kinect(lc, [&](const dn::LiveFrame& f) {
+  const dn::LiveRun run = comp::run_kinect(lc, [&](const dn::LiveFrame& f) {
     if (!first_start) first_start = Clock::now();
     if (fuser) {
       fuse_frame(f);
@@ -1677,7 +1679,7 @@ int main(int argc, char** argv) {
       bench_config.input_fy = bench_fy;
       bench_config.input_cx = bench_cx;
       bench_config.input_cy = bench_cy;
-      dn::validate(bench_config);
+      comp::validate(bench_config);
       if (!bench_config.input.empty()) {
         dn::require(fs::exists(bench_config.input), bench_config.input + ": no such file");
         bench_config.input_intrinsics_file = bench_intrinsics;
@@ -1693,12 +1695,11 @@ int main(int argc, char** argv) {
                     "--intrinsics/--fx/--pose/--up/--frame/--depth-scale/--depth-encoding: "
                     "describe --input FILE");
       }
-      dn::validate(bench_config);
-      std::error_code ec;
-      bench_config.cli = fs::read_symlink("/proc/self/exe", ec).string();
+      comp::validate(bench_config);
+      bench_config.live_replay = comp::replay_fakenect;  // bench --live: in this process
       ProgressLine progress("depthnav bench");
       bench_config.progress = [&progress](const std::string& text) { progress.show(text); };
-      const std::string json = dn::run_bench(
+      const std::string json = comp::run_bench(
           bench_config, [&progress](const std::string& line) { progress.print(line); });
       progress.clear();
       if (!bench_output.empty()) {
