@@ -200,7 +200,9 @@ TEST(BenchFusion, ShortSliceCoversEverySharedSequence) {
   const std::map<std::string, bool> known = {{"sevenscenes_redkitchen_f000000-000199", true},
                                              {"tum_fr1_xyz_pair", false},
                                              {"fakenect_dump_20111009_desk_15frames", false}};
-  for (const auto& [name, posed] : known) {
+  for (const auto& entry : known) {
+    const std::string& name = entry.first;  // a plain reference: clang 14 cannot capture a binding
+    const bool posed = entry.second;
     if (!std::filesystem::exists(test::shared_data(name))) continue;
     const auto it = std::find_if(shared.begin(), shared.end(),
                                  [&](const FusionSequence& s) { return s.name == name; });

@@ -504,7 +504,6 @@ TEST(PlanesNavmesh, RealFramesKeepTheContract) {
 }
 
 TEST(PlanesNavmesh, BadInputsAreErrors) {
-  const Intrinsics k;
   BuildConfig c;
   DepthImage zeros{640, 480, std::vector<float>(640 * 480, 0.0f)};
   EXPECT_THROW(build_from_depth(zeros, c), Error);
