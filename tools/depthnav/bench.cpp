@@ -53,7 +53,7 @@ int run_bench_fusion(const BenchArgs& a) {
   fb.agent_climb = bench.agent_climb;
   fb.recast_cell = bench.cell_size == 0.01 ? 0.02 : bench.cell_size;
   std::vector<std::string> left_out;
-  const std::vector<dn::FusionSequence> sequences = dn::fusion_bench_sequences(
+  const std::vector<dn::FusionSequence> sequences = comp::fusion_bench_sequences(
       bench.data_dir, bench.input.empty() ? a.fusion_input : bench.input, left_out);
   for (const dn::FusionSequence& s : sequences) {
     std::printf("bench --fusion: %s (%s, %lld frames, %s)\n", s.dir.c_str(), s.kind.c_str(),
@@ -66,7 +66,7 @@ int run_bench_fusion(const BenchArgs& a) {
   }
   if (!names.empty()) std::printf("bench --fusion: not sequences: %s\n", names.c_str());
   std::string error;
-  const dn::SurfaceFusion baseline = dn::load_open3d_baseline(self_exe(), error);
+  const dn::SurfaceFusion baseline = comp::load_open3d_baseline(self_exe(), error);
   const bool with_baseline = !a.no_baseline && baseline != nullptr;
   if (!a.no_baseline && !baseline) {
     std::fprintf(stderr,
@@ -75,8 +75,8 @@ int run_bench_fusion(const BenchArgs& a) {
                  error.c_str());
   }
   const std::string json =
-      dn::run_fusion_benches(fb, sequences, with_baseline ? &baseline : nullptr,
-                             [](const std::string& line) { std::printf("%s\n", line.c_str()); });
+      comp::run_fusion_benches(fb, sequences, with_baseline ? &baseline : nullptr,
+                               [](const std::string& line) { std::printf("%s\n", line.c_str()); });
   if (!a.output.empty()) {
     dn::write_files_atomically(
         {{a.output, "{\"format\": \"depthnav-bench\", \"fusion\": " + json + "}\n"}});
@@ -99,7 +99,7 @@ dn::BenchConfig bench_config(const BenchArgs& a) {
   b.input_frame = a.frame.value_or(-1);
   b.input_depth_encoding = dn::parse_depth_encoding(a.encoding);
   b.input_fx = a.fx, b.input_fy = a.fy, b.input_cx = a.cx, b.input_cy = a.cy;
-  dn::validate(b);
+  comp::validate(b);
   if (!b.input.empty()) {
     dn::require(fs::exists(b.input), b.input + ": no such file");
     b.input_intrinsics_file = a.intrinsics;
@@ -112,8 +112,8 @@ dn::BenchConfig bench_config(const BenchArgs& a) {
                 "--intrinsics/--fx/--pose/--up/--frame/--depth-scale/--depth-encoding: "
                 "describe --input FILE");
   }
-  dn::validate(b);
-  b.cli = self_exe();
+  comp::validate(b);
+  b.live_replay = comp::replay_fakenect;
   return b;
 }
 
@@ -126,7 +126,7 @@ int run_bench(const BenchArgs& a) {
   ProgressLine progress("depthnav bench");
   b.progress = [&progress](const std::string& text) { progress.show(text); };
   const std::string json =
-      dn::run_bench(b, [&progress](const std::string& line) { progress.print(line); });
+      comp::run_bench(b, [&progress](const std::string& line) { progress.print(line); });
   progress.clear();
   if (!a.output.empty()) {
     dn::write_files_atomically({{a.output, json}});

@@ -24,7 +24,7 @@ dn::InputOptions input_options(const BuildArgs& a, const dn::BuildConfig& c) {
   if (!a.up.empty()) o.up = parse_vec3(a.up, "--up");
   o.up_config = &c;
   o.mesh_loader = [weld = a.weld](const std::string& path) {
-    return dn::load_triangle_mesh(path, weld);
+    return comp::load_triangle_mesh(path, weld);
   };
   return o;
 }

@@ -11,11 +11,14 @@
 #include <utility>
 #include <vector>
 
+#include "components.hpp"
 #include "depthnav/config.hpp"
 #include "depthnav/dataset.hpp"
 #include "depthnav/pipeline.hpp"
 
 namespace dn = depthnav;
+// The optional components (mesh_io, live, view, render, bench), loaded when a command needs them.
+namespace comp = depthnav::components;
 
 namespace depthnav_cli {
 

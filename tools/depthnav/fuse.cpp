@@ -137,7 +137,7 @@ int run_fuse(const FuseArgs& f) {
   const bool progress = !a.quiet && f.verbose;
   // --view: SIGINT and SIGTERM are blocked before the server's threads start (they inherit the
   // mask), so that this thread alone takes them: between frames (stop fusing) and at the end.
-  std::unique_ptr<dn::ViewServer> server;
+  std::unique_ptr<comp::ViewServer> server;
   sigset_t stop_signals;
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGINT);
@@ -145,7 +145,7 @@ int run_fuse(const FuseArgs& f) {
   if (f.view) {
     dn::require(f.port >= 0 && f.port <= 65535, "--port: must be in 0..65535");
     pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
-    server = std::make_unique<dn::ViewServer>(dn::load_view_assets());
+    server = std::make_unique<comp::ViewServer>(comp::load_view_assets());
     server->start(f.port);
     std::printf("depthnav fuse: view on %s\n", server->url().c_str());
     std::fflush(stdout);

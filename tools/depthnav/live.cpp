@@ -40,9 +40,9 @@ struct LiveLoop {
   const LiveArgs& a;
   dn::BuildConfig c;
   std::optional<dn::Vec3d> given_up;
-  std::unique_ptr<dn::ViewServer> server;  // --view: every navmesh is pushed to the pages
-  std::unique_ptr<dn::StreamFuser> fuser;  // --fuse: one navmesh of everything seen
-  dn::FrameBuilder builder;                // one set of buffers for the whole stream
+  std::unique_ptr<comp::ViewServer> server;  // --view: every navmesh is pushed to the pages
+  std::unique_ptr<dn::StreamFuser> fuser;    // --fuse: one navmesh of everything seen
+  dn::FrameBuilder builder;                  // one set of buffers for the whole stream
   int64_t built = 0, written = 0, skipped = 0;
   std::vector<double> build_ms, track_ms, map_ms, navmesh_ms;  // per frame built or fused
   std::optional<Clock::time_point> first_start;                // the first frame's handling began
@@ -187,7 +187,7 @@ int run_live(const LiveArgs& a) {
   dn::validate(c);
   if (a.view) {
     dn::require(a.port >= 0 && a.port <= 65535, "--port: must be in 0..65535");
-    loop.server = std::make_unique<dn::ViewServer>(dn::load_view_assets());
+    loop.server = std::make_unique<comp::ViewServer>(comp::load_view_assets());
     loop.server->start(a.port);
     std::printf("depthnav live: view on %s\n", loop.server->url().c_str());
     std::fflush(stdout);
@@ -197,7 +197,7 @@ int run_live(const LiveArgs& a) {
     b.connect.up = loop.given_up;
     loop.fuser = std::make_unique<dn::StreamFuser>(b, dn::FusionConfig{});
   }
-  const dn::LiveRun run = dn::run_kinect(a.live, [&loop](const dn::LiveFrame& f) {
+  const dn::LiveRun run = comp::run_kinect(a.live, [&loop](const dn::LiveFrame& f) {
     if (!loop.first_start) loop.first_start = Clock::now();
     if (loop.fuser) {
       loop.fuse_frame(f);

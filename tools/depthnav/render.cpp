@@ -51,8 +51,8 @@ int run_render(const RenderArgs& a) {
     }
   }
   std::vector<std::pair<std::string, std::string>> files;
-  if (!a.camera_png.empty()) files.emplace_back(a.camera_png, dn::render_camera_view(in));
-  if (!a.top_png.empty()) files.emplace_back(a.top_png, dn::render_top_view(in, a.top_width));
+  if (!a.camera_png.empty()) files.emplace_back(a.camera_png, comp::render_camera_view(in));
+  if (!a.top_png.empty()) files.emplace_back(a.top_png, comp::render_top_view(in, a.top_width));
   dn::write_files_atomically(files);
   for (const auto& f : files) std::printf("wrote %s\n", f.first.c_str());
   return 0;

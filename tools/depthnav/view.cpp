@@ -28,7 +28,7 @@ int run_view(const ViewArgs& a) {
     dn::require(loaded.depth_scale > 0 || raw,
                 "--depth: the navmesh was not built from a depth image (no depth scale)");
     try {
-      points = dn::view_depth_points(
+      points = comp::view_depth_points(
           loaded,
           dn::load_depth_image(a.depth, raw ? 0.0 : loaded.depth_scale, loaded.depth_encoding));
     } catch (const dn::Error& e) {
@@ -36,16 +36,16 @@ int run_view(const ViewArgs& a) {
       throw dn::Error(what.rfind(a.depth, 0) == 0 ? what : a.depth + ": " + what);
     }
   }
-  const dn::ViewAssets assets = dn::load_view_assets();
+  const dn::ViewAssets assets = comp::load_view_assets();
   if (!a.html.empty()) {
-    dn::write_files_atomically({{a.html, dn::view_standalone_html(text, points, assets)}});
+    dn::write_files_atomically({{a.html, comp::view_standalone_html(text, points, assets)}});
     std::printf("wrote %s\n", a.html.c_str());
     return 0;
   }
-  dn::ViewServer server(assets);
+  comp::ViewServer server(assets);
   server.set_points(std::move(points));
   server.publish(text);
-  return dn::serve_view_until_signal(
+  return comp::serve_view_until_signal(
       server, a.port, a.watch ? a.navmesh : std::string(),
       [](const std::string& url) {
         std::printf("depthnav view: serving on %s (127.0.0.1 only; Ctrl-C stops)\n", url.c_str());
