@@ -60,6 +60,7 @@ add_library(depthnav
   src/io/pose_text.cpp
   src/io/camera_json.cpp
   src/io/navmesh_json.cpp
+  src/io/stats_json.cpp
   src/io/obj_out.cpp
   src/io/adjacency_text.cpp
   src/io/detour_navmesh.cpp

@@ -99,7 +99,7 @@ void BM_RegionsAgent(benchmark::State& state) {
     benchmark::DoNotOptimize(dn::build_regions(m.mesh, m.width, m.camera, in.config.regions,
                                                in.config.unify, connect, &rs, dn::Vec3f::UnitZ()));
   }
-  state.counters["eroded_m2"] = rs.agent.eroded_area;
+  state.counters["eroded_m2"] = rs.agent ? rs.agent->eroded_area : 0.0;
 }
 
 // The whole job of `depthnav build` with `method`: decode the PNG, build, serialise the JSON.
@@ -154,13 +154,16 @@ void BM_PlanesAgentWarm(benchmark::State& state) {
   config.connect.step_height = 0.05;
   dn::FrameBuilder builder;
   builder.build(in.frame.depth, config);  // sizes every buffer
-  dn::StageTimes sum;
+  struct {
+    double cells = 0, planes = 0, labels = 0, polygons = 0, agent = 0, partition = 0, graph = 0;
+  } sum;
   for (auto _ : state) {
     const dn::BuildResult& r = builder.build(in.frame.depth, config);
-    sum.cells += r.stats.ms.cells, sum.planes += r.stats.ms.planes;
-    sum.labels += r.stats.ms.labels, sum.polygons += r.stats.ms.polygons;
-    sum.agent += r.stats.ms.agent, sum.partition += r.stats.ms.partition;
-    sum.graph += r.stats.ms.graph;
+    const dn::StageTimes& ms = r.stats.ms;
+    sum.cells += ms.cells.value_or(0), sum.planes += ms.planes.value_or(0);
+    sum.labels += ms.labels.value_or(0), sum.polygons += ms.polygons.value_or(0);
+    sum.agent += ms.agent.value_or(0), sum.partition += ms.partition.value_or(0);
+    sum.graph += ms.graph;
     benchmark::DoNotOptimize(r.navmesh.polygons.data());
   }
   const double n = static_cast<double>(state.iterations());

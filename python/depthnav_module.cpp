@@ -455,15 +455,8 @@ py::dict stats_dict(const Navmesh& n) {
     const py::object j = py::module_::import("json").attr("loads")(n.loaded_text);
     return j.contains("stats") ? py::dict(j["stats"]) : py::dict();
   }
-  const dn::BuildStats& s = n.result.stats;
-  py::dict d;
-  for (const auto& [name, value] : dn::stats_counts(n.result)) d[name] = value;
-  d["eroded_area"] = s.eroded_area;
-  d["low_clearance_area"] = s.low_clearance_area;
-  py::dict ms;
-  for (const auto& [name, value] : dn::stage_times_list(s.ms)) ms[name] = value;
-  d["stage_ms"] = ms;
-  return d;
+  // The JSON's own block, so that the two cannot differ.
+  return py::dict(py::module_::import("json").attr("loads")(dn::stats_json(n.result)));
 }
 
 py::dict graph_dict(const dn::SearchGraph& g) {
@@ -773,8 +766,10 @@ PYBIND11_MODULE(depthnav, m) {
           },
           "float64 (4, 4) pose of the build, or None")
       .def_property_readonly("stats", &stats_dict,
-                             "dict: the counts of the build and stage_ms (stage wall times "
-                             "[ms], 'load' is the argument conversion), as the JSON's stats")
+                             "dict: the JSON's stats: the counts of every build, one dict per "
+                             "stage that ran ('cells', 'planes', 'labels', 'polygons', "
+                             "'regions', 'unify', 'agent', 'partition') and stage_ms (stage "
+                             "wall times [ms], 'load' is the argument conversion)")
       .def_property_readonly(
           "graph", [](const Navmesh& n) { return graph_dict(n.result.graph); },
           "dict: the edge-as-node search graph: nodes (k, 3) float32 (portal midpoints), "

@@ -32,15 +32,13 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
     r.navmesh =
         build_regions(r.surface, grid_width, camera, config.regions, config.unify, config.connect,
                       &rs, known ? std::optional<Vec3f>(known->up.cast<float>()) : std::nullopt);
-    r.stats.step_regions = rs.step_regions;
-    r.stats.eroded_area = rs.agent.eroded_area;
-    r.stats.low_clearance_area = rs.agent.low_clearance_area;
-    r.stats.dropped_pieces = rs.agent.dropped_pieces;
-    r.stats.slivers = rs.partition.slivers;
-    r.stats.repaired_polygons = rs.partition.repaired;
-    r.stats.failed_polygons = rs.partition.failed;
-    r.stats.ms.unify = ms_since(t);
-    r.stats.regions = rs.regions;
+    // The regions' own time, and the shared agent's and partition's as their stages.
+    r.stats.ms.unify = std::max(0.0, ms_since(t) - rs.agent_ms - rs.partition_ms);
+    if (rs.agent) r.stats.ms.agent = rs.agent_ms;
+    r.stats.ms.partition = rs.partition_ms;
+    r.stats.regions = static_cast<const RegionCounts&>(rs);
+    r.stats.agent = rs.agent;
+    r.stats.partition = rs.partition;
     t = Clock::now();
     estimated.found = rs.estimated_up.found;
     estimated.up = rs.estimated_up.up.cast<float>();
@@ -49,9 +47,8 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
   } else {
     const PolygonSet polygons = unify_surfaces(r.surface, config.unify);
     r.stats.ms.unify = ms_since(t);
-    r.stats.merges = polygons.merges;
-    r.stats.convex_rejections = polygons.convex_rejections;
-    r.stats.plane_rejections = polygons.plane_rejections;
+    r.stats.unify =
+        UnifyStats{polygons.merges, polygons.convex_rejections, polygons.plane_rejections};
     t = Clock::now();
     r.navmesh = connect_polygons(polygons, r.surface, config.unify, config.connect);
     if (!known && camera) estimated = estimate_up(r.navmesh, *camera);
@@ -69,7 +66,7 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
   if (r.up && config.method == Method::kUnify) {
     apply_slope_limit(r.navmesh, *r.up, config.connect.max_slope);
   }
-  r.stats.ms.connect = ms_since(t);
+  if (config.method == Method::kUnify) r.stats.ms.connect = ms_since(t);
   t = Clock::now();
   r.graph = build_search_graph(r.navmesh);
   r.stats.ms.graph = ms_since(t);
@@ -119,19 +116,26 @@ double median_of(std::vector<double> values) {
 StageTimes median_stage_times(const std::vector<StageTimes>& runs) {
   StageTimes out;
   if (runs.empty()) return out;
-  auto median = [&](double StageTimes::*field) {
-    std::vector<double> v;
-    for (const StageTimes& t : runs) v.push_back(t.*field);
+  auto median = [](std::vector<double> v) {
     std::sort(v.begin(), v.end());
     const size_t n = v.size();
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
   };
-  for (double StageTimes::*field :
-       {&StageTimes::load, &StageTimes::filter, &StageTimes::mesh, &StageTimes::unify,
-        &StageTimes::connect, &StageTimes::cells, &StageTimes::planes, &StageTimes::labels,
-        &StageTimes::polygons, &StageTimes::agent, &StageTimes::partition, &StageTimes::graph,
-        &StageTimes::write}) {
-    out.*field = median(field);
+  for (double StageTimes::*field : {&StageTimes::load, &StageTimes::mesh, &StageTimes::unify,
+                                    &StageTimes::graph, &StageTimes::write}) {
+    std::vector<double> v;
+    for (const StageTimes& t : runs) v.push_back(t.*field);
+    out.*field = median(std::move(v));
+  }
+  // A stage that ran: the median of the runs it ran in (every run, for one input and config).
+  for (std::optional<double> StageTimes::*field :
+       {&StageTimes::filter, &StageTimes::connect, &StageTimes::cells, &StageTimes::planes,
+        &StageTimes::labels, &StageTimes::polygons, &StageTimes::agent, &StageTimes::partition}) {
+    std::vector<double> v;
+    for (const StageTimes& t : runs) {
+      if (t.*field) v.push_back(*(t.*field));
+    }
+    if (!v.empty()) out.*field = median(std::move(v));
   }
   return out;
 }

@@ -96,7 +96,7 @@ if(NOT DEPTHNAV_SANITIZE)
   find_program(DEPTHNAV_NPM npm)
   find_program(DEPTHNAV_CHROMIUM chromium)
   set(DEPTHNAV_BROWSER_DIR ${CMAKE_CURRENT_BINARY_DIR}/browser)
-  set(DEPTHNAV_BROWSER_CASES pixels path nopath html live)
+  set(DEPTHNAV_BROWSER_CASES pixels path nopath html stats live)
   if(DEPTHNAV_NODE AND DEPTHNAV_NPM AND DEPTHNAV_CHROMIUM)
     add_test(NAME browser_npm_ci
              COMMAND ${CMAKE_COMMAND} -DNPM=${DEPTHNAV_NPM} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/browser

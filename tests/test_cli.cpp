@@ -234,7 +234,7 @@ TEST_F(Cli, AgentOptionsAreRecorded) {
   const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(json.find("\"agent_radius\":0.05"), std::string::npos);
   EXPECT_NE(json.find("\"step_height\":0.1"), std::string::npos);
-  EXPECT_NE(json.find("\"eroded_area\": "), std::string::npos);
+  EXPECT_NE(json.find("\"agent\": {\"eroded_area\": "), std::string::npos);
 }
 
 TEST_F(Cli, BadSideFiles) {
@@ -316,10 +316,11 @@ TEST_F(Cli, RepeatRecordsTheMedianOfTheWarmRuns) {
   EXPECT_NE(output_.find("median of 3 warm runs"), std::string::npos) << output_;
   const nlohmann::json j = nlohmann::json::parse(read_file(path("r.json")));
   EXPECT_EQ(j["stats"]["repeat"], 4);
-  for (const char* key : {"cells", "planes", "labels", "polygons", "agent", "partition", "graph"}) {
+  for (const char* key : {"cells", "planes", "labels", "polygons", "partition", "graph"}) {
     ASSERT_TRUE(j["stats"]["stage_ms"].contains(key)) << key;
     EXPECT_GE(j["stats"]["stage_ms"][key].get<double>(), 0.0) << key;
   }
+  EXPECT_FALSE(j["stats"]["stage_ms"].contains("agent"));  // no agent option: no agent stage
   EXPECT_GT(j["stats"]["stage_ms"]["cells"].get<double>(), 0.0);
   // The same navmesh as a single build.
   ASSERT_EQ(depthnav(base + "-o " + path("once.json")), 0) << output_;
@@ -346,7 +347,7 @@ TEST_F(Cli, PlanesOptionsAreCheckedAndRecorded) {
   EXPECT_EQ(j["params"]["planes"]["cell_size_px"], 16);
   EXPECT_EQ(j["params"]["planes"]["noise_multiple"], 4.0);
   // 640 x 480 in 16 x 16 cells.
-  EXPECT_EQ(j["stats"]["cells"], 40 * 30);
+  EXPECT_EQ(j["stats"]["cells"]["cells"], 40 * 30);
   EXPECT_EQ(depthnav("validate " + path("p.json")), 0) << output_;
 }
 

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <nlohmann/json.hpp>
+#include <set>
 
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
@@ -78,7 +80,8 @@ TEST(EndToEnd, NoisyTableStaysConvexAndPlanar) {
     const BuildResult r = build_from_depth(c.frame.depth, c.config);
     expect_convex_and_planar(r.navmesh, 2 * c.config.unify.convex_tolerance);
     EXPECT_GT(r.navmesh.components, 0);
-    EXPECT_GT(r.stats.convex_rejections, 0);
+    ASSERT_TRUE(r.stats.unify.has_value());
+    EXPECT_GT(r.stats.unify->convex_rejections, 0);
   }
 }
 
@@ -103,6 +106,89 @@ TEST(EndToEnd, JsonFollowsTheContract) {
     const auto problems = validate_navmesh_json(json, 2 * c.config.unify.convex_tolerance);
     EXPECT_TRUE(problems.empty()) << problems.front();
   }
+}
+
+// The "stats" block names the stages that ran, each with its own object, and only those; the
+// contract's counts stay at the top for every method.
+std::set<std::string> stage_blocks(const nlohmann::json& stats) {
+  std::set<std::string> out;
+  for (const auto& [key, value] : stats.items()) {
+    if (value.is_object() && key != "stage_ms") out.insert(key);
+  }
+  return out;
+}
+
+TEST(EndToEnd, StatsNameTheStagesThatRan) {
+  struct Case {
+    Method method;
+    bool agent;
+    std::set<std::string> blocks;
+  };
+  const std::vector<Case> cases = {
+      {Method::kPlanes, false, {"cells", "planes", "labels", "polygons", "partition"}},
+      {Method::kPlanes, true, {"cells", "planes", "labels", "polygons", "agent", "partition"}},
+      {Method::kRegions, false, {"regions", "partition"}},
+      {Method::kRegions, true, {"regions", "agent", "partition"}},
+      {Method::kUnify, false, {"unify"}}};
+  for (const Case& k : cases) {
+    SceneCase c = test::table_case(true, 1, k.method);
+    if (k.agent) c.config.connect.agent_radius = 0.05;
+    const BuildResult r = build_from_depth(c.frame.depth, c.config);
+    const std::string text = navmesh_json(r, c.config, {"table.png"});
+    const std::string where = std::string(method_name(k.method)) + (k.agent ? " agent" : "");
+    EXPECT_TRUE(validate_navmesh_json(text, 2 * c.config.unify.convex_tolerance).empty()) << where;
+    const nlohmann::json s = nlohmann::json::parse(text)["stats"];
+    EXPECT_EQ(stage_blocks(s), k.blocks) << where;
+    for (const char* key : {"triangles_in", "polygons_out", "convex_rejections", "valid_pixels",
+                            "dropped_components", "dropped_polygons", "graph_nodes", "repeat"}) {
+      EXPECT_TRUE(s[key].is_number_integer()) << where << " " << key;
+    }
+    EXPECT_EQ(s["polygons_out"], r.navmesh.polygons.size()) << where;
+    EXPECT_EQ(s["convex_rejections"],
+              k.method == Method::kUnify ? s["unify"]["convex_rejections"] : nlohmann::json(0))
+        << where;
+    // The library's struct says the same, and stats_json is the file's block.
+    EXPECT_EQ(r.stats.cells.has_value(), k.blocks.count("cells") == 1) << where;
+    EXPECT_EQ(r.stats.agent.has_value(), k.agent) << where;
+    EXPECT_EQ(nlohmann::json::parse(stats_json(r)), s) << where;
+    // stage_ms: the contract's four, the stages that ran, build; no other.
+    std::set<std::string> stages = {"load", "mesh", "unify", "graph", "build"};
+    if (k.method == Method::kPlanes) stages.insert({"cells", "planes", "labels", "polygons"});
+    if (k.method != Method::kPlanes) stages.insert("filter");
+    if (k.method == Method::kUnify) stages.insert("connect");
+    if (k.agent) stages.insert("agent");
+    if (k.method != Method::kUnify) stages.insert("partition");
+    std::set<std::string> got;
+    for (const auto& [key, value] : s["stage_ms"].items()) got.insert(key);
+    EXPECT_EQ(got, stages) << where;
+    if (k.agent) EXPECT_GT(s["agent"]["eroded_area"].get<double>(), 0.0) << where;
+  }
+}
+
+TEST(EndToEnd, ValidatorTakesFlatStatsOfOlderFilesAndChecksStageBlocks) {
+  const SceneCase c = test::table_case(false, 1, Method::kPlanes);
+  const BuildResult r = build_from_depth(c.frame.depth, c.config);
+  nlohmann::ordered_json j = nlohmann::ordered_json::parse(navmesh_json(r, c.config, {"t"}));
+  // A file of before the per-stage blocks: flat counts.
+  nlohmann::ordered_json old = {
+      {"triangles_in", 0},
+      {"polygons_out", r.navmesh.polygons.size()},
+      {"convex_rejections", 0},
+      {"cells", 1200},
+      {"regions", 7},
+      {"eroded_area", 0.0},
+      {"stage_ms", {{"load", 1}, {"mesh", 0}, {"unify", 0}, {"graph", 1}}}};
+  nlohmann::ordered_json flat = j;
+  flat["stats"] = old;
+  EXPECT_TRUE(validate_navmesh_json(flat.dump()).empty()) << validate_navmesh_json(flat.dump())[0];
+  nlohmann::ordered_json broken = j;
+  broken["stats"]["cells"]["cells"] = "many";
+  const auto problems = validate_navmesh_json(broken.dump());
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0], "stats.cells.cells is not a number");
+  nlohmann::ordered_json missing = j;
+  missing["stats"].erase("convex_rejections");
+  EXPECT_FALSE(validate_navmesh_json(missing.dump()).empty());
 }
 
 TEST(EndToEnd, ValidatorCatchesBrokenFiles) {

@@ -114,7 +114,8 @@ void expect_contract(const BuildResult& r, const BuildConfig& c, const std::stri
   EXPECT_EQ(bad_convex, 0) << where;
   EXPECT_EQ(bad_planar, 0) << where;
   EXPECT_EQ(bad_area, 0) << where;
-  EXPECT_EQ(r.stats.failed_polygons, 0) << where;
+  ASSERT_TRUE(r.stats.partition.has_value()) << where;
+  EXPECT_EQ(r.stats.partition->failed, 0) << where;
   const auto problems = validate_navmesh_json(navmesh_json(r, c, {"t"}), 1e-4);
   EXPECT_TRUE(problems.empty()) << where << ": " << (problems.empty() ? "" : problems.front());
 }
@@ -398,12 +399,13 @@ TEST(PlanesPolygons, CreaseVerticesLieOnBothPlanes) {
   c.connect.up = up;  // camera frame (no pose)
   const BuildResult r = build_from_depth(d, c);
   expect_contract(r, c, "ramp");
+  ASSERT_TRUE(r.stats.planes && r.stats.polygons);
+  const PolygonStats& ps = *r.stats.polygons;
   std::printf("ramp: %lld planes, %zu polygons, chains crease %lld shared %lld private %lld\n",
-              static_cast<long long>(r.stats.regions), r.navmesh.polygons.size(),
-              static_cast<long long>(r.stats.crease_chains),
-              static_cast<long long>(r.stats.shared_chains),
-              static_cast<long long>(r.stats.private_chains));
-  EXPECT_GT(r.stats.crease_chains, 0);
+              static_cast<long long>(r.stats.planes->planes), r.navmesh.polygons.size(),
+              static_cast<long long>(ps.crease_chains), static_cast<long long>(ps.shared_chains),
+              static_cast<long long>(ps.private_chains));
+  EXPECT_GT(ps.crease_chains, 0);
   // Shared vertices: on both planes (as fitted: within the fit's noise of the true ones).
   int on_both = 0;
   for (const Portal& portal : r.navmesh.portals) {
@@ -495,7 +497,8 @@ TEST(PlanesNavmesh, RealFramesKeepTheContract) {
       EXPECT_LE(r.navmesh.components, 100) << f.path;
       // Every plane's simplified boundary was repaired on its plane (none fell back to its
       // pixel boundary, which gives thousands of polygons).
-      EXPECT_EQ(r.stats.image_frame_regions, 0) << f.path << (agent ? " agent" : "");
+      ASSERT_TRUE(r.stats.polygons.has_value());
+      EXPECT_EQ(r.stats.polygons->image_frame_regions, 0) << f.path << (agent ? " agent" : "");
       EXPECT_LE(r.navmesh.polygons.size(), 800u) << f.path << (agent ? " agent" : "");
       ++tested;
     }

@@ -271,7 +271,8 @@ TEST(Walkability, AgentRadiusKeepsClearOfDropsAndTheBox) {
       const std::string where = std::string(method_name(method)) + " noise " +
                                 std::to_string(pose.noise) + " seed " + std::to_string(pose.seed) +
                                 " yaw " + std::to_string(pose.yaw);
-      EXPECT_GT(r.stats.eroded_area, 0) << where;
+      ASSERT_TRUE(r.stats.agent.has_value()) << where;
+      EXPECT_GT(r.stats.agent->eroded_area, 0) << where;
       EXPECT_LE(r.navmesh.polygons.size(), 200u) << where;
       // No walkable table-top point within the radius (less 5 mm) of the edge or the box.
       double nearest_edge = INFINITY, nearest_box = INFINITY;

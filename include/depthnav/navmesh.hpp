@@ -1,5 +1,6 @@
 // depthnav: surface unification, the convex test and the navigation mesh (method.md 3-4).
 #pragma once
+#include <optional>
 #include <span>
 
 #include "depthnav/config.hpp"
@@ -59,14 +60,18 @@ void apply_slope_limit(NavMesh& navmesh, const Vec3f& up, double max_slope);
 
 namespace depthnav {
 
-struct RegionStats {
-  int64_t regions = 0;            // planar regions kept
-  int64_t dropped_regions = 0;    // smaller than min_region_triangles
-  int64_t restored_regions = 0;   // whose simplification had to be undone (self-intersection)
-  int64_t step_regions = 0;       // steep regions that are climbable steps
-  PlanesUpEstimate estimated_up;  // when no up was given: the one from the regions
-  AgentStats agent;               // the shared agent stage (planes.hpp)
-  PartitionStats partition;       // the shared convex partition (planes.hpp)
+// What the regions stage itself counted (BuildStats::regions).
+struct RegionCounts {
+  int64_t regions = 0;           // planar regions kept
+  int64_t dropped_regions = 0;   // smaller than min_region_triangles
+  int64_t restored_regions = 0;  // whose simplification had to be undone (self-intersection)
+  int64_t step_regions = 0;      // steep regions that are climbable steps
+};
+struct RegionStats : RegionCounts {
+  PlanesUpEstimate estimated_up;    // when no up was given: the one from the regions
+  std::optional<AgentStats> agent;  // the shared agent stage (planes.hpp), when an option asks
+  PartitionStats partition;         // the shared convex partition (planes.hpp)
+  double agent_ms = 0, partition_ms = 0;  // their wall times (the rest: the regions' own)
 };
 
 // The regions method on a per-frame mesh from `triangulate` (its vertex index is the pixel index,

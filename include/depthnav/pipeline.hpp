@@ -1,6 +1,7 @@
 // depthnav: the whole pipeline, one call per kind of input.
 #pragma once
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -12,63 +13,83 @@
 
 namespace depthnav {
 
-// Wall time of each stage [ms].
+// Wall time of each stage [ms]. The contract's stages (load, mesh, unify, graph; formats.md) are
+// always there, 0 where a method has none; every other stage has a time only when it ran.
 struct StageTimes {
-  double load = 0;     // reading and decoding the input
-  double filter = 0;   // bilateral pre-filter (unify, regions)
-  double mesh = 0;     // back-projection + triangulation + normals (unify, regions)
-  double unify = 0;    // surface unification + convex test, or the regions polygonisation
-  double connect = 0;  // obstacle cuts, disjoint meshes, walkability, vertex clean-up
+  double load = 0;               // reading and decoding the input
+  std::optional<double> filter;  // bilateral pre-filter (unify, regions on frames and clouds)
+  double mesh = 0;               // back-projection + triangulation + normals (unify, regions)
+  double unify = 0;              // surface unification + convex test, or the regions polygonisation
+  std::optional<double> connect;  // obstacle cuts, disjoint meshes, walkability (unify)
   // --method planes:
-  double cells = 0;      // per-cell sums and plane fits (the one pass over every pixel)
-  double planes = 0;     // region growing on the cell graph, merging, up, walkability
-  double labels = 0;     // pixel-exact boundaries and their loops
-  double polygons = 0;   // lifting, creases, conforming simplification
-  double agent = 0;      // clearance and erosion (Clipper)
-  double partition = 0;  // convex partition, links, disjoint meshes
-  double graph = 0;      // search space generation
-  double write = 0;      // serialising and writing outputs
+  std::optional<double> cells;     // per-cell sums and plane fits (the one pass over every pixel)
+  std::optional<double> planes;    // region growing on the cell graph, merging, up, walkability
+  std::optional<double> labels;    // pixel-exact boundaries and their loops
+  std::optional<double> polygons;  // lifting, creases, conforming simplification (the fused map:
+                                   // its whole polygonisation)
+  // The shared back end (planes, regions):
+  std::optional<double> agent;      // clearance and erosion (Clipper), with an agent option
+  std::optional<double> partition;  // convex partition, links, disjoint meshes
+  double graph = 0;                 // search space generation
+  double write = 0;                 // serialising and writing outputs
 
   double total() const {  // the build, without load and write
-    return filter + mesh + unify + connect + cells + planes + labels + polygons + agent +
-           partition + graph;
+    return filter.value_or(0) + mesh + unify + connect.value_or(0) + cells.value_or(0) +
+           planes.value_or(0) + labels.value_or(0) + polygons.value_or(0) + agent.value_or(0) +
+           partition.value_or(0) + graph;
   }
 };
 
-// The median of each stage's time over several builds (--repeat, benchmarks).
+// The median of each stage's time over several builds (--repeat, benchmarks); a stage that ran
+// in none of them has none.
 StageTimes median_stage_times(const std::vector<StageTimes>& runs);
 // The element at n/2 of the sorted values (the upper median of an even count), 0 for none: the
 // per-frame medians that fuse and live print.
 double median_of(std::vector<double> values);
 
-struct BuildStats {
-  int64_t valid_pixels = 0;
-  int64_t triangles_in = 0;  // polygons before unification
-  int64_t polygons_out = 0;
+// What the stages of --method planes before the polygons counted (planes.hpp).
+struct CellStats {
+  int64_t cells = 0;         // cells of the grid
+  int64_t planar_cells = 0;  // those found planar
+};
+struct PlaneStats {
+  int64_t planes = 0;         // planes grown on the cell graph (the fused map: its map planes)
+  int64_t merged_planes = 0;  // planes merged into a coplanar one across a gap
+};
+struct LabelStats {
+  int64_t refined_pixels = 0;         // pixels resolved one by one
+  int64_t pinch_pixels = 0;           // set to none to keep boundaries simple
+  int64_t dropped_islands = 0;        // loops of < 16 pixels left out...
+  int64_t dropped_island_pixels = 0;  // ...and their pixels
+  int64_t filled_holes = 0;           // holes of < 16 pixels filled
+};
+// What the published method's unification counted (--method unify).
+struct UnifyStats {
   int64_t merges = 0;
-  int64_t convex_rejections = 0;
-  int64_t plane_rejections = 0;
-  int64_t regions = 0;       // planar regions (--method regions)
-  int64_t step_regions = 0;  // climbable steps found by --step-height
-  // --method planes (see planes.hpp for what each stage counts):
-  int64_t cells = 0, planar_cells = 0;  // cells of the grid, and those found planar
-  int64_t merged_planes = 0;            // planes merged into a coplanar one across a gap
-  int64_t refined_pixels = 0;           // pixels resolved one by one
-  int64_t pinch_pixels = 0;             // set to none to keep boundaries simple
-  int64_t dropped_islands = 0;          // loops of < 16 pixels left out...
-  int64_t dropped_island_pixels = 0;    // ...and their pixels
-  int64_t filled_holes = 0;             // holes of < 16 pixels filled
-  int64_t crease_chains = 0, shared_chains = 0, private_chains = 0;  // boundary chains
-  int64_t restored_chains = 0, unshared_chains = 0;  // repairs that kept the loops simple
-  int64_t image_frame_regions = 0;                   // regions partitioned in the image (fallback)
-  double eroded_area = 0;         // [m^2] walkable area removed by --agent-radius
-  double low_clearance_area = 0;  // [m^2] walkable area removed by --agent-height
-  int64_t dropped_pieces = 0;     // walkable pieces under 1 mm^2 left by the erosion
-  int64_t slivers = 0;            // polygons under 1 mm^2 left out
-  int64_t repaired_polygons = 0;  // touching rings partitioned shrunk by 2 um
-  int64_t failed_polygons = 0;    // refused by the exact partition (left out; a bug)
-  int64_t repeat = 1;             // builds of this input (--repeat); times: warm medians
+  int64_t convex_rejections = 0;  // merges refused: the union was not convex
+  int64_t plane_rejections = 0;   // merges refused: the union was not planar
+};
+
+// What a build counted: the counts every method has, then one struct per stage that ran (none:
+// the stage did not run). The JSON's "stats" block lists the same (formats.md, stats_json).
+//   --method planes:  cells, planes, labels, polygons, agent (with an agent option), partition
+//   --method regions: regions, agent (with an agent option), partition
+//   --method unify:   unify (and connect)
+//   the fused map:    planes (its map planes), agent (with an agent option), partition
+struct BuildStats {
+  int64_t valid_pixels = 0;  // depth readings (clouds: valid points; meshes: 0)
+  int64_t triangles_in = 0;  // triangles of the per-frame mesh (regions, unify; planes: 0)
+  int64_t polygons_out = 0;
+  int64_t repeat = 1;  // builds of this input (--repeat); times: warm medians
   StageTimes ms;
+  std::optional<CellStats> cells;
+  std::optional<PlaneStats> planes;
+  std::optional<LabelStats> labels;
+  std::optional<PolygonStats> polygons;  // planes.hpp
+  std::optional<RegionCounts> regions;   // navmesh.hpp
+  std::optional<UnifyStats> unify;
+  std::optional<AgentStats> agent;          // planes.hpp
+  std::optional<PartitionStats> partition;  // planes.hpp
 };
 
 struct BuildResult {
@@ -147,9 +168,13 @@ struct InputInfo {
   double timestamp = 0;    // datasets: its timestamp [s]
 };
 
-// The integer counts of a build as the JSON's "stats" block names and orders them (formats.md),
-// and each stage's time [ms] as "stats.stage_ms" does ("build" last: StageTimes::total()).
-std::vector<std::pair<const char*, int64_t>> stats_counts(const BuildResult& result);
+// The JSON's "stats" block of a build (formats.md), as write_navmesh_json writes it: the counts
+// every method has (triangles_in, polygons_out, convex_rejections, valid_pixels,
+// dropped_components, dropped_polygons, graph_nodes, repeat, timings_recorded), one object per
+// stage that ran (BuildStats), and "stage_ms". With record_timings = false the times are 0.
+std::string stats_json(const BuildResult& result, bool record_timings = true);
+// Each stage's time [ms] as "stats.stage_ms" lists it: the contract's stages and those that ran,
+// in pipeline order, "build" last (StageTimes::total()).
 std::vector<std::pair<const char*, double>> stage_times_list(const StageTimes& times);
 
 // Serialises a build as navmesh JSON (formats.md, "depthnav-navmesh" version 1), streaming it to

@@ -76,6 +76,22 @@ def test_regions_small_frame_is_the_clis(tmp_path):
     assert saved_json(nm, tmp_path / "py.json") == ref.read_bytes()
 
 
+def test_stats_name_the_stages_that_ran(frame):
+    planes = depthnav.build(frame["depth"], pose=frame["pose"]).stats
+    assert {"cells", "planes", "labels", "polygons", "partition"} <= planes.keys()
+    assert not {"agent", "regions", "unify"} & planes.keys()
+    assert planes["convex_rejections"] == 0 and "agent" not in planes["stage_ms"]
+    agent = depthnav.build(frame["depth"], pose=frame["pose"], **AGENT_PY).stats
+    assert agent["agent"]["eroded_area"] > 0 and agent["stage_ms"]["agent"] >= 0
+    regions = depthnav.build(frame["depth"], pose=frame["pose"], method="regions").stats
+    assert {"regions", "partition"} <= regions.keys() and "cells" not in regions
+    assert regions["regions"]["regions"] > 0
+    unify = depthnav.build(frame["depth"], pose=frame["pose"], method="unify").stats
+    assert unify["unify"]["convex_rejections"] == unify["convex_rejections"]
+    assert not {"cells", "planes", "regions", "partition"} & unify.keys()
+    assert unify["triangles_in"] > 0 and unify["stage_ms"]["connect"] >= 0
+
+
 def test_synth_is_the_clis_frame(frame):
     s = depthnav.synth("table", noise=True)
     assert s["depth"].shape == (480, 640) and s["depth"].dtype == np.float32
@@ -113,8 +129,10 @@ def test_navmesh_arrays(frame):
     assert 2 * len(g["edges"]) == sum(len(a) for a in ref["graph"]["adjacency"])
     assert g["node_polygons"].tolist() == [n["polygons"] for n in ref["graph"]["nodes"]]
     s = nm.stats
-    for key in ("polygons_out", "graph_nodes", "cells", "planar_cells", "valid_pixels"):
+    for key in ("polygons_out", "graph_nodes", "valid_pixels", "cells", "planes", "labels",
+                "polygons", "agent", "partition"):
         assert s[key] == ref["stats"][key], key
+    assert s["cells"]["cells"] > s["cells"]["planar_cells"] > 0
     assert s["stage_ms"]["build"] > 0 and s["stage_ms"]["load"] > 0
     assert nm.intrinsics.fx == 530 and nm.intrinsics.width == 640
     assert np.array_equal(nm.camera_to_world, frame["pose"])

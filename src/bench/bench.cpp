@@ -561,11 +561,18 @@ void report_progress(const BenchConfig& cfg, const std::string& text) {
 
 // The stages a method reports, by name.
 std::vector<std::pair<const char*, double>> stage_list(const BuildResult& r) {
-  const StageTimes& t = r.stats.ms;
-  return {{"filter", t.filter},       {"mesh", t.mesh},         {"unify_or_regions", t.unify},
-          {"connect", t.connect},     {"cells", t.cells},       {"planes", t.planes},
-          {"labels", t.labels},       {"polygons", t.polygons}, {"agent", t.agent},
-          {"partition", t.partition}, {"graph", t.graph}};
+  const StageTimes& t = r.stats.ms;  // every stage, 0 where it did not run (one table per report)
+  return {{"filter", t.filter.value_or(0)},
+          {"mesh", t.mesh},
+          {"unify_or_regions", t.unify},
+          {"connect", t.connect.value_or(0)},
+          {"cells", t.cells.value_or(0)},
+          {"planes", t.planes.value_or(0)},
+          {"labels", t.labels.value_or(0)},
+          {"polygons", t.polygons.value_or(0)},
+          {"agent", t.agent.value_or(0)},
+          {"partition", t.partition.value_or(0)},
+          {"graph", t.graph}};
 }
 
 int64_t walkable_polygons(const NavMesh& m) {

@@ -805,12 +805,19 @@ const FusedNavMesh& MapFuser::Impl::update_navmesh() {
   r.up = up.cast<float>();
   r.up_source = up_source;
   r.up_confidence = 1;
+  // What the map ran: its planes, the agent (with an option), the convex partition; their time
+  // is the polygonisation's (the "fusion" block says more).
   r.stats = BuildStats{};
-  r.stats.regions = st.planes;
   r.stats.polygons_out = st.polygons;
-  r.stats.eroded_area = st.eroded_area;
-  r.stats.dropped_pieces = st.dropped_pieces;
-  r.stats.failed_polygons = st.failed_polygons;
+  r.stats.planes = PlaneStats{st.planes, 0};
+  if (radius > 0 || use_blocked) {
+    AgentStats& agent = r.stats.agent.emplace();
+    agent.eroded_area = st.eroded_area;
+    agent.dropped_pieces = st.dropped_pieces;
+  }
+  PartitionStats& partition = r.stats.partition.emplace();
+  partition.polygons = st.polygons;
+  partition.failed = st.failed_polygons;
   r.stats.ms.polygons = st.polygons_ms;
   r.stats.ms.graph = st.graph_ms;
   require(!nm.polygons.empty(), "empty navmesh: the map has no surface seen in " +

@@ -9,6 +9,7 @@
 #include "depthnav/graph.hpp"
 #include "depthnav/navmesh.hpp"
 #include "depthnav/pipeline.hpp"
+#include "io/stats_json.hpp"
 #include "io/text_writer.hpp"
 #include "navmesh/geometry.hpp"
 
@@ -77,49 +78,6 @@ nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input)
 }
 
 }  // namespace
-
-std::vector<std::pair<const char*, int64_t>> stats_counts(const BuildResult& r) {
-  const BuildStats& s = r.stats;
-  const NavMesh& m = r.navmesh;
-  return {{"triangles_in", s.triangles_in},
-          {"polygons_out", s.polygons_out},
-          {"convex_rejections", s.convex_rejections},
-          {"plane_rejections", s.plane_rejections},
-          {"merges", s.merges},
-          {"regions", s.regions},
-          {"step_regions", s.step_regions},
-          {"valid_pixels", s.valid_pixels},
-          {"dropped_components", m.dropped_components},
-          {"dropped_polygons", m.dropped_polygons},
-          {"graph_nodes", static_cast<int64_t>(r.graph.nodes.size())},
-          {"cells", s.cells},
-          {"planar_cells", s.planar_cells},
-          {"merged_planes", s.merged_planes},
-          {"refined_pixels", s.refined_pixels},
-          {"pinch_pixels", s.pinch_pixels},
-          {"dropped_islands", s.dropped_islands},
-          {"dropped_island_pixels", s.dropped_island_pixels},
-          {"filled_holes", s.filled_holes},
-          {"crease_chains", s.crease_chains},
-          {"shared_chains", s.shared_chains},
-          {"private_chains", s.private_chains},
-          {"restored_chains", s.restored_chains},
-          {"unshared_chains", s.unshared_chains},
-          {"image_frame_regions", s.image_frame_regions},
-          {"dropped_pieces", s.dropped_pieces},
-          {"slivers", s.slivers},
-          {"repaired_polygons", s.repaired_polygons},
-          {"failed_polygons", s.failed_polygons},
-          {"repeat", s.repeat}};
-}
-
-std::vector<std::pair<const char*, double>> stage_times_list(const StageTimes& t) {
-  return {{"load", t.load},     {"filter", t.filter},       {"mesh", t.mesh},
-          {"unify", t.unify},   {"connect", t.connect},     {"cells", t.cells},
-          {"planes", t.planes}, {"labels", t.labels},       {"polygons", t.polygons},
-          {"agent", t.agent},   {"partition", t.partition}, {"graph", t.graph},
-          {"build", t.total()}};
-}
 
 void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildConfig& config,
                         const InputInfo& input, bool record_timings) {
@@ -204,34 +162,8 @@ void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildC
     w.int_list(r.graph.neighbors(static_cast<int32_t>(i)));
   }
   w.raw(r.graph.nodes.empty() ? "]},\n" : "\n  ]},\n");
-  const BuildStats& s = r.stats;
-  const auto counts = stats_counts(r);
-  w.raw("  \"stats\": {");
-  for (const auto& [name, value] : counts) {
-    w.raw('"');
-    w.raw(name);
-    w.raw("\": ");
-    w.number(value);
-    w.raw(", ");
-  }
-  w.raw("\"eroded_area\": ");
-  w.number(s.eroded_area);
-  w.raw(", \"low_clearance_area\": ");
-  w.number(s.low_clearance_area);
-  w.raw(", ");
-  w.raw(record_timings ? "\"timings_recorded\": true" : "\"timings_recorded\": false");
-  w.raw(",\n    \"stage_ms\": {");
-  const auto stages = stage_times_list(s.ms);
-  bool first = true;
-  for (const auto& [name, ms] : stages) {
-    if (!first) w.raw(", ");
-    first = false;
-    w.raw('"');
-    w.raw(name);
-    w.raw("\": ");
-    w.number(record_timings ? std::round(ms * 1000.0) / 1000.0 : 0.0);
-  }
-  w.raw("}}");
+  w.raw("  \"stats\": ");
+  detail::write_stats_json(w, r, record_timings);
   if (!extras.block_name.empty()) {
     w.raw(",\n  \"");
     w.raw(extras.block_name);
@@ -411,6 +343,13 @@ std::vector<std::string> validate_parsed(const nlohmann::json& j, double toleran
       fail(std::string("stats.") + key + " missing");
   }
   if (s.value("polygons_out", -1) != pcount) fail("stats.polygons_out differs from polygon count");
+  // One object of counts per stage that ran (older files list flat counts: those stay valid).
+  for (const auto& [stage, counts] : s.items()) {
+    if (stage == "stage_ms" || !counts.is_object()) continue;
+    for (const auto& [name, value] : counts.items()) {
+      if (!value.is_number()) fail("stats." + stage + "." + name + " is not a number");
+    }
+  }
   if (!s.contains("stage_ms") || !s["stage_ms"].is_object()) {
     fail("stats.stage_ms missing");
   } else {

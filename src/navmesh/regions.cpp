@@ -4,6 +4,7 @@
 // polygon in the image is convex on its plane (a perspective map keeps convexity).
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -659,9 +660,13 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::option
   restore_crossing_regions(regions, grid_width, mesh.vertices, keep, st);
   // The shared back end: the agent, convex polygons, links and disjoint meshes.
   PlanarPolygons pp = planar_regions(regions, walk, keep, position, u, unify.phi_obstacle);
+  using Clock = std::chrono::steady_clock;
+  auto t = Clock::now();
   if (u && agent) {
     apply_agent(mesh_clearance_geometry(mesh, grid_width, region), connect,
-                config.max_simplification_error, pp, st.agent);
+                config.max_simplification_error, pp, st.agent.emplace());
+    st.agent_ms = std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+    t = Clock::now();
   }
   BuildConfig partition_config;
   partition_config.regions = config;
@@ -669,6 +674,7 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::option
   partition_config.connect = connect;
   NavMesh out;
   partition_planar_polygons(pp, partition_config, out, st.partition);
+  st.partition_ms = std::chrono::duration<double, std::milli>(Clock::now() - t).count();
   return out;
 }
 

@@ -68,8 +68,9 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
   auto t = Clock::now();
   // 1. Cells.
   compute_cells(*depth, k, config.planes, range, cells);
-  r.stats.cells = static_cast<int64_t>(cells.state.size());
-  r.stats.planar_cells = std::count(cells.state.begin(), cells.state.end(), CellState::kPlanar);
+  CellStats& cs = r.stats.cells.emplace();
+  cs.cells = static_cast<int64_t>(cells.state.size());
+  cs.planar_cells = std::count(cells.state.begin(), cells.state.end(), CellState::kPlanar);
   r.stats.ms.cells = lap_ms(t);
   // 2. Planes, up, walkability.
   grow_planes(cells, config.planes, planes);
@@ -77,11 +78,9 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
           "empty navmesh: no planar surface (no " + std::to_string(config.planes.min_region_cells) +
               " neighbouring cells of " + std::to_string(config.planes.cell_size) + "x" +
               std::to_string(config.planes.cell_size) +
-              " pixels fit a plane within the sensor noise (" +
-              std::to_string(r.stats.planar_cells) + " planar cells of " +
-              std::to_string(r.stats.cells) + "))");
-  r.stats.regions = static_cast<int64_t>(planes.planes.size());
-  r.stats.merged_planes = planes.merged;
+              " pixels fit a plane within the sensor noise (" + std::to_string(cs.planar_cells) +
+              " planar cells of " + std::to_string(cs.cells) + "))");
+  r.stats.planes = PlaneStats{static_cast<int64_t>(planes.planes.size()), planes.merged};
   // Up in the camera frame: given (a world vector, mapped back with the pose), the world +Z of a
   // posed frame, or estimated from the planes.
   const std::optional<Mat4d>& pose = config.camera.camera_to_world;
@@ -112,38 +111,22 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
   refine_labels(*depth, k, cells, planes, classes, config.planes,
                 up_camera ? config.connect.step_height : 0.0, labels);
   trace_region_loops(labels, loops);
-  r.stats.refined_pixels = labels.refined_pixels;
-  r.stats.pinch_pixels = labels.pinch_pixels;
-  r.stats.dropped_islands = labels.dropped_islands + loops.dropped_islands;
-  r.stats.dropped_island_pixels = labels.dropped_island_pixels + loops.dropped_island_pixels;
-  r.stats.filled_holes = loops.filled_holes;
+  r.stats.labels = LabelStats{
+      labels.refined_pixels, labels.pinch_pixels, labels.dropped_islands + loops.dropped_islands,
+      labels.dropped_island_pixels + loops.dropped_island_pixels, loops.filled_holes};
   r.stats.ms.labels = lap_ms(t);
   // 4. Planar polygons: creases, shared chains, steps, simplification.
-  PolygonStats ps;
-  make_planar_polygons(loops, labels, planes, classes, k, up_camera, config, polygons, ps);
-  r.stats.crease_chains = ps.crease_chains;
-  r.stats.shared_chains = ps.shared_chains;
-  r.stats.private_chains = ps.private_chains;
-  r.stats.restored_chains = ps.restored_chains;
-  r.stats.unshared_chains = ps.unshared_chains;
-  r.stats.image_frame_regions = ps.image_frame_regions;
-  r.stats.step_regions = ps.step_planes;
+  make_planar_polygons(loops, labels, planes, classes, k, up_camera, config, polygons,
+                       r.stats.polygons.emplace());
   r.stats.ms.polygons = lap_ms(t);
   // 5. The agent.
   if (up_camera && wants_agent) {
-    AgentStats as;
-    apply_agent(*depth, k, labels, agent, config.regions.max_simplification_error, polygons, as);
-    r.stats.eroded_area = as.eroded_area;
-    r.stats.low_clearance_area = as.low_clearance_area;
-    r.stats.dropped_pieces = as.dropped_pieces;
+    apply_agent(*depth, k, labels, agent, config.regions.max_simplification_error, polygons,
+                r.stats.agent.emplace());
+    r.stats.ms.agent = lap_ms(t);
   }
-  r.stats.ms.agent = lap_ms(t);
   // 6. Convex polygons, links, disjoint meshes.
-  PartitionStats pt;
-  partition_planar_polygons(polygons, config, r.navmesh, pt);
-  r.stats.slivers = pt.slivers;
-  r.stats.repaired_polygons = pt.repaired;
-  r.stats.failed_polygons = pt.failed;
+  partition_planar_polygons(polygons, config, r.navmesh, r.stats.partition.emplace());
   r.stats.polygons_out = static_cast<int64_t>(r.navmesh.polygons.size());
   require(!r.navmesh.polygons.empty(),
           "empty navmesh: every surface found (" + std::to_string(planes.planes.size()) +

@@ -181,6 +181,9 @@ function unconnected(nav) {
   return [centroid(nav, top), centroid(nav, floor)];
 }
 
+// The per-stage groups of the page's counts table, in order.
+const stageGroups = (page) => page.$$eval('#counts th', (hs) => hs.map((h) => h.textContent));
+
 const cases = {
   // Walkable pixels in the mesh colours where the polygons project.
   async pixels(b, dir) {
@@ -212,6 +215,7 @@ const cases = {
       assert(components.size >= 2, 'floor and table top both seen');
       const panel = await page.$eval('#summary', (e) => e.textContent);
       assert(panel.includes('up source') && panel.includes('pose'), panel);
+      assert.deepStrictEqual(await stageGroups(page), ['cells', 'planes', 'labels', 'polygons', 'partition']);
       assert.deepStrictEqual(page.errors, []);
     } finally { await stop(server); }
   },
@@ -284,6 +288,40 @@ const cases = {
     console.log('html: ' + compared + ' more pairs, largest length difference ' + worst.toExponential(2) + ' m');
     assert(worst < 1e-3);
     assert.deepStrictEqual(page.errors, []);
+  },
+
+  // The counts panel groups the stages that ran, as the file names them; none of another method.
+  async stats(b, dir) {
+    const png = path.join(dir, 'table.png'), gt = path.join(dir, 'table_gt.json');
+    cli(['synth', 'table', '-o', png, '--ground-truth', gt]);
+    const want = {
+      regions: [['--agent-radius', '0.05'], ['regions', 'agent', 'partition']],
+      unify: [[], ['unify']],
+    };
+    for (const method of Object.keys(want)) {
+      const json = path.join(dir, method + '.json'), html = path.join(dir, method + '.html');
+      cli(['build', png, '--pose', gt, '--method', method, ...want[method][0], '-o', json, '-q']);
+      cli(['view', json, '--html', html]);
+      const stats = JSON.parse(fs.readFileSync(json, 'utf8')).stats;
+      const page = await open(b, 'file://' + html);
+      const groups = await stageGroups(page);
+      console.log('stats: ' + method + ' shows ' + groups.join(', '));
+      assert.deepStrictEqual(groups, want[method][1]);
+      const counts = await page.$eval('#counts', (e) => e.textContent);
+      const summary = await page.$eval('#summary', (e) => e.textContent);
+      const stages = await page.$eval('#stages', (e) => e.textContent);
+      if (method === 'unify') {
+        assert(counts.includes('convex rejections' + stats.unify.convex_rejections), counts);
+        assert(!stages.includes('cells') && stages.includes('connect'), stages);
+      } else {
+        assert(counts.includes('regions' + stats.regions.regions), counts);
+        assert(stages.includes('agent') && !stages.includes('connect'), stages);
+      }
+      assert(!summary.includes('convex rejections') && !summary.includes('merges'), summary);
+      assert(summary.includes('graph nodes') && summary.includes('valid pixels'), summary);
+      assert.deepStrictEqual(page.errors, []);
+      await page.close();
+    }
   },
 
   // A new navmesh (depthnav view --watch, the file replaced) reaches the open page by SSE.

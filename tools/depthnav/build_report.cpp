@@ -1,6 +1,7 @@
 // depthnav command-line tool: build's flags into the library's config, and its outputs, notes
 // and summary lines (build and fuse).
 #include <cstdio>
+#include <string>
 
 #include "common.hpp"
 #include "depthnav/detour.hpp"
@@ -54,32 +55,31 @@ void check_build_args(const BuildArgs& a) {
 void print_notes(const dn::BuildResult& r, const dn::BuildConfig& c) {
   const dn::BuildStats& s = r.stats;
   print_dropped_components(r.navmesh, c);
-  if (c.method == dn::Method::kPlanes) {
-    if (s.dropped_islands > 0) {
-      std::fprintf(stderr,
-                   "depthnav: note: left out %lld plane pieces of fewer than 16 pixels (%lld "
-                   "pixels)\n",
-                   static_cast<long long>(s.dropped_islands),
-                   static_cast<long long>(s.dropped_island_pixels));
-    }
+  if (s.labels && s.labels->dropped_islands > 0) {
+    std::fprintf(stderr,
+                 "depthnav: note: left out %lld plane pieces of fewer than 16 pixels (%lld "
+                 "pixels)\n",
+                 static_cast<long long>(s.labels->dropped_islands),
+                 static_cast<long long>(s.labels->dropped_island_pixels));
   }
-  if (c.method == dn::Method::kPlanes || c.method == dn::Method::kRegions) {  // the shared stages
-    if (s.slivers > 0 || s.dropped_pieces > 0) {
-      std::fprintf(stderr, "depthnav: note: left out %lld polygons under 1 mm^2\n",
-                   static_cast<long long>(s.slivers + s.dropped_pieces));
-    }
-    if (s.failed_polygons > 0) {
-      std::fprintf(stderr,
-                   "depthnav: note: left out %lld polygons the convex partition refused (a bug: "
-                   "please report it with this input)\n",
-                   static_cast<long long>(s.failed_polygons));
-    }
-    if (s.image_frame_regions > 0) {
-      std::fprintf(stderr,
-                   "depthnav: note: %lld planes kept their pixel boundaries (their simplified "
-                   "loops could not be made simple)\n",
-                   static_cast<long long>(s.image_frame_regions));
-    }
+  // The shared stages (planes, regions).
+  const int64_t slivers = s.partition ? s.partition->slivers : 0;
+  const int64_t pieces = s.agent ? s.agent->dropped_pieces : 0;
+  if (slivers + pieces > 0) {
+    std::fprintf(stderr, "depthnav: note: left out %lld polygons under 1 mm^2\n",
+                 static_cast<long long>(slivers + pieces));
+  }
+  if (s.partition && s.partition->failed > 0) {
+    std::fprintf(stderr,
+                 "depthnav: note: left out %lld polygons the convex partition refused (a bug: "
+                 "please report it with this input)\n",
+                 static_cast<long long>(s.partition->failed));
+  }
+  if (s.polygons && s.polygons->image_frame_regions > 0) {
+    std::fprintf(stderr,
+                 "depthnav: note: %lld planes kept their pixel boundaries (their simplified "
+                 "loops could not be made simple)\n",
+                 static_cast<long long>(s.polygons->image_frame_regions));
   }
   if (r.up_source == dn::UpSource::kEstimated && !r.up_note.empty()) {
     std::fprintf(stderr, "depthnav: note: the estimated up vector is weak: %s (give --up)\n",
@@ -87,16 +87,35 @@ void print_notes(const dn::BuildResult& r, const dn::BuildConfig& c) {
   }
 }
 
+namespace {
+
+// "time [ms]: ..." with the stages that ran (planes: no mesh, no unification).
+void print_times(const dn::BuildStats& s, const dn::BuildConfig& c, double write_ms) {
+  std::string line = "time [ms]:";
+  for (const auto& [name, ms] : dn::stage_times_list(s.ms)) {
+    const std::string stage = name;
+    if (stage == "build") break;
+    if (c.method == dn::Method::kPlanes && (stage == "mesh" || stage == "unify")) continue;
+    char part[64];
+    std::snprintf(part, sizeof(part), " %s %.2f,",
+                  stage == "unify" && s.regions ? "regions" : stage.c_str(), ms);
+    line += part;
+  }
+  std::printf(
+      "%s write %.1f; build %.2f%s\n", line.c_str(), write_ms, s.ms.total(),
+      s.repeat > 1 ? (" (median of " + std::to_string(s.repeat - 1) + " warm runs)").c_str() : "");
+}
+
+}  // namespace
+
 void print_summary(const dn::BuildResult& r, const dn::BuildConfig& c, double write_ms) {
   const dn::BuildStats& s = r.stats;
-  const bool regions = c.method == dn::Method::kRegions;
-  if (c.method == dn::Method::kPlanes) {
+  if (s.cells && s.planes) {
     std::printf(
         "method planes: cells %lld (%lld planar), planes %lld, polygons out %lld, disjoint meshes "
-        "%d "
-        "(%d smaller dropped), graph nodes %zu\n",
-        static_cast<long long>(s.cells), static_cast<long long>(s.planar_cells),
-        static_cast<long long>(s.regions), static_cast<long long>(s.polygons_out),
+        "%d (%d smaller dropped), graph nodes %zu\n",
+        static_cast<long long>(s.cells->cells), static_cast<long long>(s.cells->planar_cells),
+        static_cast<long long>(s.planes->planes), static_cast<long long>(s.polygons_out),
         r.navmesh.components, r.navmesh.dropped_components, r.graph.nodes.size());
   } else {
     std::printf(
@@ -111,39 +130,27 @@ void print_summary(const dn::BuildResult& r, const dn::BuildConfig& c, double wr
     if (r.up_source == dn::UpSource::kEstimated) std::printf(", confidence %.2f", r.up_confidence);
     std::printf("\n");
   }
-  if (c.method == dn::Method::kPlanes || regions) {
-    const dn::ConnectConfig& k = c.connect;
-    if (k.agent_radius > 0 || k.agent_height > 0 || k.step_height > 0) {
-      std::printf(
-          "agent: radius %.3f m eroded %.3f m^2, height %.3f m left out %.3f m^2, step %.3f m "
-          "found %lld steps\n",
-          k.agent_radius, s.eroded_area, k.agent_height, s.low_clearance_area, k.step_height,
-          static_cast<long long>(s.step_regions));
-    }
-  }
-  if (c.method == dn::Method::kPlanes) {
+  const dn::ConnectConfig& k = c.connect;
+  if ((s.polygons || s.regions) &&
+      (k.agent_radius > 0 || k.agent_height > 0 || k.step_height > 0)) {
+    const dn::AgentStats agent = s.agent.value_or(dn::AgentStats{});
+    const int64_t steps = s.polygons ? s.polygons->step_planes : s.regions->step_regions;
     std::printf(
-        "time [ms]: load %.1f, cells %.2f, planes %.2f, labels %.2f, polygons %.2f, agent "
-        "%.2f, partition %.2f, graph %.2f, write %.1f; build %.2f%s\n",
-        s.ms.load, s.ms.cells, s.ms.planes, s.ms.labels, s.ms.polygons, s.ms.agent, s.ms.partition,
-        s.ms.graph, write_ms, s.ms.total(),
-        s.repeat > 1 ? (" (median of " + std::to_string(s.repeat - 1) + " warm runs)").c_str()
-                     : "");
-    return;
+        "agent: radius %.3f m eroded %.3f m^2, height %.3f m left out %.3f m^2, step %.3f m "
+        "found %lld steps\n",
+        k.agent_radius, agent.eroded_area, k.agent_height, agent.low_clearance_area, k.step_height,
+        static_cast<long long>(steps));
   }
-  if (regions) {
-    std::printf("method regions: %lld planar regions\n", static_cast<long long>(s.regions));
-  } else {
+  if (s.regions) {
+    std::printf("method regions: %lld planar regions\n",
+                static_cast<long long>(s.regions->regions));
+  } else if (s.unify) {
     std::printf("method unify: merges %lld, convex rejections %lld, planarity rejections %lld\n",
-                static_cast<long long>(s.merges), static_cast<long long>(s.convex_rejections),
-                static_cast<long long>(s.plane_rejections));
+                static_cast<long long>(s.unify->merges),
+                static_cast<long long>(s.unify->convex_rejections),
+                static_cast<long long>(s.unify->plane_rejections));
   }
-  std::printf(
-      "time [ms]: load %.1f, filter %.1f, mesh %.1f, %s %.1f, connect %.1f, graph %.1f, "
-      "write %.1f, total %.1f\n",
-      s.ms.load, s.ms.filter, s.ms.mesh, regions ? "regions" : "unify", s.ms.unify, s.ms.connect,
-      s.ms.graph, write_ms,
-      s.ms.load + s.ms.filter + s.ms.mesh + s.ms.unify + s.ms.connect + s.ms.graph + write_ms);
+  print_times(s, c, write_ms);
 }
 
 double write_outputs(const dn::BuildResult& r, const dn::BuildConfig& c, const dn::InputInfo& in,

@@ -526,6 +526,12 @@
     controls.addEventListener('change', render);
   }
 
+  function heading(table, name) {
+    const tr = document.createElement('tr'), th = document.createElement('th');
+    th.colSpan = 2; th.textContent = name;
+    tr.appendChild(th); table.appendChild(tr);
+  }
+
   function row(table, name, value) {
     const tr = document.createElement('tr');
     const a = document.createElement('td'), b = document.createElement('td');
@@ -550,7 +556,21 @@
     row(t, 'graph edges', box.graphEdges);
     if (V.pointCount) row(t, 'depth points', V.pointCount);
     const stats = nav.stats || {};
-    Object.keys(stats).forEach((k) => { if (typeof stats[k] === 'number') row(t, k.replace(/_/g, ' '), stats[k]); });
+    // One object of counts per stage that ran (older files: flat counts, shown as they are).
+    const blocks = Object.keys(stats).filter((k) => k !== 'stage_ms' && stats[k] !== null && typeof stats[k] === 'object');
+    Object.keys(stats).forEach((k) => {
+      // The contract's convex_rejections stays at the top of every file; unify's block has it.
+      if (blocks.length && k === 'convex_rejections') return;
+      if (typeof stats[k] === 'number') row(t, k.replace(/_/g, ' '), stats[k]);
+    });
+    const c = $('counts');
+    c.textContent = '';
+    $('counts-title').hidden = !blocks.length;
+    const count = (v) => Number.isInteger(v) ? v : Number(v).toPrecision(4);
+    blocks.forEach((b) => {
+      heading(c, b);
+      Object.keys(stats[b]).forEach((k) => row(c, k.replace(/_/g, ' '), count(stats[b][k])));
+    });
     const ms = stats.stage_ms || {};
     Object.keys(ms).forEach((k) => row(s, k, Number(ms[k]).toFixed(2)));
   }
