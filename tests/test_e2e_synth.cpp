@@ -161,7 +161,9 @@ TEST(EndToEnd, StatsNameTheStagesThatRan) {
     std::set<std::string> got;
     for (const auto& [key, value] : s["stage_ms"].items()) got.insert(key);
     EXPECT_EQ(got, stages) << where;
-    if (k.agent) EXPECT_GT(s["agent"]["eroded_area"].get<double>(), 0.0) << where;
+    if (k.agent) {
+      EXPECT_GT(s["agent"]["eroded_area"].get<double>(), 0.0) << where;
+    }
   }
 }
 
