@@ -283,6 +283,7 @@ TEST(Meshes, CorridorOfLargeTrianglesKeepsItsFloorLessTheRadius) {
   const double expected = full - (1 + 2 * r0) * (1.2 - 2 * r0);
   EXPECT_LT(under, expected + 0.01) << "clearance under the slab";
   EXPECT_GT(under, expected - 2 * 0.02 * (6 - 2 * r0)) << "clearance under the slab";
-  EXPECT_GT(low.stats.low_clearance_area, 0.9);
+  ASSERT_TRUE(low.stats.agent.has_value());
+  EXPECT_GT(low.stats.agent->low_clearance_area, 0.9);
   EXPECT_EQ(walkable_meshes(low.navmesh), 2);
 }
