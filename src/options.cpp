@@ -537,7 +537,8 @@ bool zero_outside(const OptionSpec& spec) {
   return spec.zero_means && !within(spec.limits, 0);
 }
 
-// Three finite numbers "X,Y,Z".
+}  // namespace
+
 Vec3d parse_vec3(std::string_view text, const std::string& flag) {
   std::stringstream ss{std::string(text)};
   std::string part;
@@ -558,8 +559,6 @@ Vec3d parse_vec3(std::string_view text, const std::string& flag) {
           flag + ": expected three finite numbers X,Y,Z, got '" + std::string(text) + "'");
   return {values[0], values[1], values[2]};
 }
-
-}  // namespace
 
 std::span<const OptionSpec> build_options() {
   return kOptions;

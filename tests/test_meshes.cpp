@@ -242,8 +242,8 @@ TEST(Meshes, CorridorOfLargeTrianglesKeepsItsFloorLessTheRadius) {
     m.t.push_back({base, base + 1, base + 2});
     m.t.push_back({base, base + 2, base + 3});
   };
-  quad({0, 0, 0}, {0, 0, 1.2f}, {6, 0, 1.2f}, {6, 0, 0});  // floor, normal +y
-  quad({0, 0, 0}, {6, 0, 0}, {6, 2, 0}, {0, 2, 0});        // wall at z = 0, facing +z
+  quad({0, 0, 0}, {0, 0, 1.2f}, {6, 0, 1.2f}, {6, 0, 0});        // floor, normal +y
+  quad({0, 0, 0}, {6, 0, 0}, {6, 2, 0}, {0, 2, 0});              // wall at z = 0, facing +z
   quad({0, 0, 1.2f}, {0, 2, 1.2f}, {6, 2, 1.2f}, {6, 0, 1.2f});  // wall at z = 1.2, facing -z
   const Mesh corridor = m;
   quad({1, 0.8f, 0}, {2, 0.8f, 0}, {2, 0.8f, 1.2f}, {1, 0.8f, 1.2f});  // slab, facing -y

@@ -76,6 +76,10 @@ struct OptionSpec {
   void (*set)(BuildConfig& config, const OptionValue& value);  // value of the option's type
 };
 
+// "X,Y,Z" -> three finite numbers; throws Error naming `flag` for anything else (the one parser
+// of vector options: --up, --from, --to).
+Vec3d parse_vec3(std::string_view text, const std::string& flag);
+
 // Every option, in the CLI's --help order.
 std::span<const OptionSpec> build_options();
 

@@ -347,18 +347,14 @@ void frame_clearance_geometry(const DepthImage& depth, const Intrinsics& intrins
 // connected walkable surface's ground plane (across up), with Clipper (integer coordinates,
 // 1 um): clearance first (overhead geometry, other than the surface's own regions, between
 // max(step_height, 5 cm) and agent_height above a walkable polygon is rasterised at 2 cm and
-// subtracted; triangles are sampled every 1 cm over their ground projection and along their
-// edges), then erosion by agent_radius: the surface's union is offset inwards (round joins) and
-// each walkable region is intersected with it, so edges between connected walkable regions do not
-// erode, as Recast's rcErodeWalkableArea. Steps are part of the union and are not eroded
-// themselves. Needs up. The eroded outline is simplified within min(max_error, 5 mm) inwards and
-// 3 mm outwards.
+// subtracted; a triangle blocks the cell centres its ground projection covers and the points
+// along its edges every half cell), then erosion by agent_radius: the surface's union is offset
+// inwards (round joins) and each walkable region is intersected with it, so edges between connected
+// walkable regions do not erode, as Recast's rcErodeWalkableArea. Steps are part of the union and
+// are not eroded themselves. Needs up. The eroded outline is simplified within min(max_error, 5 mm)
+// inwards and 3 mm outwards.
 void apply_agent(const ClearanceGeometry& overhead, const ConnectConfig& agent, double max_error,
                  PlanarPolygons& polygons, AgentStats& stats);
-// The same on a depth frame: its clearance geometry is frame_clearance_geometry's.
-void apply_agent(const DepthImage& depth, const Intrinsics& intrinsics, const LabelImage& labels,
-                 const ConnectConfig& agent, double max_error, PlanarPolygons& polygons,
-                 AgentStats& stats);
 
 // ---- Stage 8: convex polygons ----
 

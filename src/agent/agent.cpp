@@ -278,27 +278,6 @@ struct Ground {
   }
 };
 
-// The overhead geometry in ground coordinates: its points, and its triangles (corners).
-struct GroundGeometry {
-  std::vector<GroundPoint> points;
-  std::vector<std::array<GroundPoint, 3>> triangles;
-};
-
-GroundGeometry to_ground(const ClearanceGeometry& g, const Ground& ground) {
-  GroundGeometry out;
-  out.points.reserve(g.points.size());
-  for (size_t i = 0; i < g.points.size(); ++i) {
-    out.points.push_back(ground(g.points[i], g.point_region[i]));
-  }
-  out.triangles.reserve(g.triangles.size());
-  for (size_t t = 0; t < g.triangles.size(); ++t) {
-    std::array<GroundPoint, 3> q;
-    for (int i = 0; i < 3; ++i) q[i] = ground(g.triangles[t][i], g.triangle_region[t]);
-    out.triangles.push_back(q);
-  }
-  return out;
-}
-
 // The clearance grid of one surface: which cells have overhead geometry between `gap` and
 // `height` above the surface's highest plane below them.
 class ClearanceGrid {
@@ -326,9 +305,11 @@ class ClearanceGrid {
     ny = static_cast<int>((y1 - y0) / cell) + 1;
     blocked.assign(static_cast<size_t>(nx) * ny, 0);
     // Buckets of the planes below (a surface of a mesh may have hundreds): 64 x 64 at most.
-    bucket_ = std::max(cell, std::max(x1 - x0, y1 - y0) / 64);
-    bx_ = static_cast<int>((x1 - x0) / bucket_) + 1,
-    by_ = static_cast<int>((y1 - y0) / bucket_) + 1;
+    // A frame's surface has a few planes: one bucket, no index to build.
+    const int per_side = under_.size() <= 8 ? 1 : 64;
+    bucket_ = std::max(cell, std::max(x1 - x0, y1 - y0) / per_side) * (1 + 1e-9);
+    bx_ = std::min(per_side, static_cast<int>((x1 - x0) / bucket_) + 1),
+    by_ = std::min(per_side, static_cast<int>((y1 - y0) / bucket_) + 1);
     buckets_.assign(static_cast<size_t>(bx_) * by_, {});
     for (size_t i = 0; i < under_.size(); ++i) {
       const Under& un = under_[i];
@@ -428,16 +409,21 @@ class ClearanceGrid {
 //    between `gap` and agent_height above the surface's plane below it, as clockwise squares
 //    (holes) in the surface's frame.
 cl::Paths clearance_blocks(const SurfaceFrame& sf, const Surface& s, const Ground& g,
-                           const GroundGeometry& overhead, double gap, double height,
+                           const std::vector<GroundPoint>& points,
+                           const ClearanceGeometry& overhead, double gap, double height,
                            std::vector<uint8_t>& in_surface, AgentStats& stats) {
   for (const int32_t r : s.walkable) in_surface[r] = 1;
   for (const int32_t r : s.steps) in_surface[r] = 1;
   ClearanceGrid grid(sf, s, g, gap, height);
-  for (const GroundPoint& q : overhead.points) {
-    if (q.region < 0 || !in_surface[q.region]) grid.add(q.x, q.y, q.h, stats);
+  auto blocks_surface = [&](int32_t region) { return region < 0 || !in_surface[region]; };
+  for (const GroundPoint& q : points) {
+    if (blocks_surface(q.region)) grid.add(q.x, q.y, q.h, stats);
   }
-  for (const auto& t : overhead.triangles) {
-    if (t[0].region < 0 || !in_surface[t[0].region]) grid.add(t, stats);
+  for (size_t t = 0; t < overhead.triangles.size(); ++t) {
+    if (!blocks_surface(overhead.triangle_region[t])) continue;
+    std::array<GroundPoint, 3> q;
+    for (int i = 0; i < 3; ++i) q[i] = g(overhead.triangles[t][i], overhead.triangle_region[t]);
+    grid.add(q, stats);
   }
   for (const int32_t r : s.walkable) in_surface[r] = 0;
   for (const int32_t r : s.steps) in_surface[r] = 0;
@@ -669,14 +655,6 @@ void frame_clearance_geometry(const DepthImage& depth, const Intrinsics& k,
   }
 }
 
-void apply_agent(const DepthImage& depth, const Intrinsics& k, const LabelImage& labels,
-                 const ConnectConfig& agent, double max_error, PlanarPolygons& pp,
-                 AgentStats& stats) {
-  ClearanceGeometry overhead;
-  if (agent.agent_height > 0) frame_clearance_geometry(depth, k, labels, overhead);
-  apply_agent(overhead, agent, max_error, pp, stats);
-}
-
 void apply_agent(const ClearanceGeometry& overhead, const ConnectConfig& agent, double max_error,
                  PlanarPolygons& pp, AgentStats& stats) {
   stats = AgentStats{};
@@ -692,8 +670,15 @@ void apply_agent(const ClearanceGeometry& overhead, const ConnectConfig& agent, 
   RingsOf rings_of(n_regions);
   for (int32_t r = 0; r < pp.rings(); ++r) rings_of[pp.ring_region[r]].push_back(r);
   const std::map<int32_t, Surface> surfaces = find_surfaces(pp, rings_of);
-  GroundGeometry points;
-  if (agent.agent_height > 0) points = to_ground(overhead, g);
+  // The overhead points in ground coordinates, once for every surface (triangles are converted
+  // per surface, after its box test).
+  std::vector<GroundPoint> points;
+  if (agent.agent_height > 0) {
+    points.reserve(overhead.points.size());
+    for (size_t i = 0; i < overhead.points.size(); ++i) {
+      points.push_back(g(overhead.points[i], overhead.point_region[i]));
+    }
+  }
   const double gap = std::max(agent.step_height, kMinClearanceGap);
   NewRings fresh;
   std::vector<uint8_t> replaced(n_regions, 0), in_surface(n_regions, 0);
@@ -711,7 +696,7 @@ void apply_agent(const ClearanceGeometry& overhead, const ConnectConfig& agent, 
     const double before = area_m2(u);  // too narrow for the agent: counted as eroded
     if (agent.agent_height > 0 && !u.empty()) {
       const cl::Paths blocks =
-          clearance_blocks(sf, s, g, points, gap, agent.agent_height, in_surface, stats);
+          clearance_blocks(sf, s, g, points, overhead, gap, agent.agent_height, in_surface, stats);
       if (!blocks.empty()) {  // the union less the blocked cells (their edges erode too)
         cl::Clipper cut;
         cut.AddPaths(u, cl::ptSubject, true);

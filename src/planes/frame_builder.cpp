@@ -28,6 +28,7 @@ struct FrameBuilder::Impl {
   LabelImage labels;
   RegionLoops loops;
   PlanarPolygons polygons;
+  ClearanceGeometry clearance;  // the agent's overhead points (every other pixel)
 
   void build_planes(const DepthImage& depth, const BuildConfig& config);
 };
@@ -121,7 +122,9 @@ void FrameBuilder::Impl::build_planes(const DepthImage& depth_in, const BuildCon
   r.stats.ms.polygons = lap_ms(t);
   // 5. The agent.
   if (up_camera && wants_agent) {
-    apply_agent(*depth, k, labels, agent, config.regions.max_simplification_error, polygons,
+    clearance.clear();
+    if (agent.agent_height > 0) frame_clearance_geometry(*depth, k, labels, clearance);
+    apply_agent(clearance, agent, config.regions.max_simplification_error, polygons,
                 r.stats.agent.emplace());
     r.stats.ms.agent = lap_ms(t);
   }

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <sstream>
 
 #include "depthnav/error.hpp"
 #include "option_table.hpp"
@@ -17,26 +16,6 @@ namespace depthnav_cli {
 
 double ms_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-dn::Vec3d parse_vec3(const std::string& text, const std::string& option) {
-  std::stringstream ss(text);
-  std::string part;
-  std::vector<double> values;
-  while (std::getline(ss, part, ',')) {
-    size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(part, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    dn::require(used > 0 && used == part.size() && std::isfinite(v),
-                option + ": expected three finite numbers X,Y,Z, got '" + text + "'");
-    values.push_back(v);
-  }
-  dn::require(values.size() == 3, option + ": expected three numbers X,Y,Z, got '" + text + "'");
-  return {values[0], values[1], values[2]};
 }
 
 const CLI::Validator non_negative_integer(

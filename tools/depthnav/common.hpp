@@ -14,6 +14,7 @@
 #include "components.hpp"
 #include "depthnav/config.hpp"
 #include "depthnav/dataset.hpp"
+#include "depthnav/options.hpp"
 #include "depthnav/pipeline.hpp"
 
 namespace dn = depthnav;
@@ -25,8 +26,8 @@ namespace depthnav_cli {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point start);
 
-// "X,Y,Z" -> a vector; throws Error naming `option` for anything else.
-dn::Vec3d parse_vec3(const std::string& text, const std::string& option);
+// "X,Y,Z" -> a vector; throws Error naming the option for anything else (the library's parser).
+using dn::parse_vec3;
 
 // For unsigned options: CLI11 would take "-1" as 2^64 - 1.
 extern const CLI::Validator non_negative_integer;
