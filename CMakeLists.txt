@@ -109,6 +109,7 @@ add_library(depthnav_core STATIC
   src/fusion/convert.cpp
   src/planes/frame_builder.cpp
   src/agent/agent.cpp
+  src/agent/raster.cpp
   src/graph/search_graph.cpp
   src/path/locate.cpp
   src/path/astar.cpp

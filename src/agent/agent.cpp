@@ -6,9 +6,11 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <polyclipping/clipper.hpp>
 #include <unordered_map>
 
+#include "agent/raster.hpp"
 #include "depthnav/error.hpp"
 #include "depthnav/planes.hpp"
 #include "navmesh/simplify.hpp"
@@ -18,18 +20,23 @@ namespace depthnav {
 namespace {
 
 namespace cl = ClipperLib;
+using Vec2d = Eigen::Vector2d;
 using detail::IPoint;
 
 constexpr double kClearanceCell = 0.02;    // [m] occupancy grid of the clearance test
 constexpr double kMinClearanceGap = 0.05;  // [m] geometry nearer the surface is the surface
 constexpr double kStepBand = 0.01;         // [m] half-width of a step's footprint in the union
-// [m] round joins are polygons whose chords cut at most this far into the agent's circle.
-constexpr double kArcTolerance = 0.0015;
 // [m] before the erosion, the outline may move this far inwards and outwards when simplified
 constexpr double kPreErosionInward = 0.01;
 constexpr double kPreErosionOutward = 0.0005;
-constexpr double kOpening = 0.01;   // [m] see the erosion
-constexpr double kMinPiece = 1e-6;  // [m^2] smaller pieces left by the erosion go
+constexpr double kMinRasterCell = 0.005;
+// The erosion's raster: distances to the outline are exact at cell centres, and linear between
+// them (an arc of radius r between centres c apart is off by c^2 / 8r: 1 mm for 5 cm and 2 cm).
+constexpr double kCellsPerRadius = 2.5;
+constexpr double kMaxRasterCells = 2.5e5;  // a piece's raster is coarser than that  // [m] the
+                                           // erosion's raster: at least this coarse
+constexpr double kOpening = 0.01;          // [m] see the erosion
+constexpr double kMinPiece = 1e-6;         // [m^2] smaller pieces left by the erosion go
 // [m] simplified eroded edges move at most this far outwards (towards the obstacle)
 constexpr double kErodedEdgeError = 0.003;
 // [m] ...and at most this far inwards (paths round obstacles stay within 1% of the shortest)
@@ -406,12 +413,11 @@ class ClearanceGrid {
 };
 
 // 2. Clearance: cells (2 cm, or coarser for surfaces over 80 m across) with overhead geometry
-//    between `gap` and agent_height above the surface's plane below it, as clockwise squares
-//    (holes) in the surface's frame.
-cl::Paths clearance_blocks(const SurfaceFrame& sf, const Surface& s, const Ground& g,
-                           const std::vector<GroundPoint>& points,
-                           const ClearanceGeometry& overhead, double gap, double height,
-                           std::vector<uint8_t>& in_surface, AgentStats& stats) {
+//    between `gap` and agent_height above the surface's plane below it.
+ClearanceGrid clearance_grid(const SurfaceFrame& sf, const Surface& s, const Ground& g,
+                             const std::vector<GroundPoint>& points,
+                             const ClearanceGeometry& overhead, double gap, double height,
+                             std::vector<uint8_t>& in_surface, AgentStats& stats) {
   for (const int32_t r : s.walkable) in_surface[r] = 1;
   for (const int32_t r : s.steps) in_surface[r] = 1;
   ClearanceGrid grid(sf, s, g, gap, height);
@@ -427,6 +433,12 @@ cl::Paths clearance_blocks(const SurfaceFrame& sf, const Surface& s, const Groun
   }
   for (const int32_t r : s.walkable) in_surface[r] = 0;
   for (const int32_t r : s.steps) in_surface[r] = 0;
+  return grid;
+}
+
+// The blocked cells of the grid as clockwise squares (holes) in the surface's frame: the
+// clearance of an agent without a radius (the outline is cut exactly, not rasterised).
+cl::Paths clearance_blocks(const SurfaceFrame& sf, const Ground& g, const ClearanceGrid& grid) {
   // Blocked runs of each row, merged with equal runs of the rows below, as squares.
   const int nx = grid.nx, ny = grid.ny;
   const std::vector<uint8_t>& blocked = grid.blocked;
@@ -471,29 +483,171 @@ cl::Paths clearance_blocks(const SurfaceFrame& sf, const Surface& s, const Groun
   return blocks;
 }
 
-// 3. The outline eroded by the radius. It first loses its pixel staircases (the offset's cost
-//    grows with its vertices and their self-overlaps): shrinking by up to kPreErosionInward,
-//    growing by at most kPreErosionOutward. Then an opening: slivers and spikes narrower than
-//    2 kOpening (noise along the outline, no room to move) go, and what stays is exactly the
-//    erosion by the radius there. The eroded outline (arcs, offset staircases) is simplified: at
-//    most kErodedEdgeError towards what it keeps clear of, min(max_error, kErodedInward) away
-//    from it; then made simple again.
-cl::Paths erode_outline(cl::Paths u, double radius, double max_error) {
-  for (cl::Path& path : u) {
-    path = simplify_ring(path, kPreErosionInward / detail::kGridUnit,
-                         kPreErosionOutward / detail::kGridUnit);
+// The exact distance [m] from (x, y) to the outline `loops` (1 um) and the blocked cells of the
+// grid within `reach` of it.
+double distance_to_boundary(double x, double y, const std::vector<std::vector<IPoint>>& loops,
+                            const detail::FreeSpace& grid, double reach) {
+  double best = reach;
+  for (const auto& loop : loops) {
+    for (size_t k = 0, n = loop.size(); k < n; ++k) {
+      const double ax = loop[k][0] * detail::kGridUnit, ay = loop[k][1] * detail::kGridUnit;
+      const double bx = loop[(k + 1) % n][0] * detail::kGridUnit;
+      const double by = loop[(k + 1) % n][1] * detail::kGridUnit;
+      if (std::min(ax, bx) > x + best || std::max(ax, bx) < x - best ||
+          std::min(ay, by) > y + best || std::max(ay, by) < y - best) {
+        continue;
+      }
+      const double dx = bx - ax, dy = by - ay, len2 = dx * dx + dy * dy;
+      const double t =
+          len2 > 0 ? std::clamp(((x - ax) * dx + (y - ay) * dy) / len2, 0.0, 1.0) : 0.0;
+      best = std::min(best, std::hypot(x - ax - t * dx, y - ay - t * dy));
+    }
   }
-  cl::Paths e;
-  cl::ClipperOffset offset(2.0, kArcTolerance / detail::kGridUnit);
-  offset.AddPaths(u, cl::jtRound, cl::etClosedPolygon);
-  offset.Execute(e, -(radius + kOpening) / detail::kGridUnit);
-  cl::ClipperOffset open(2.0, kArcTolerance / detail::kGridUnit);
-  open.AddPaths(e, cl::jtRound, cl::etClosedPolygon);
-  e.clear();
-  open.Execute(e, kOpening / detail::kGridUnit);
+  const double c = grid.cell;
+  const int i0 = std::max(0, static_cast<int>((x - best - grid.x0) / c));
+  const int i1 = std::min(grid.nx - 1, static_cast<int>((x + best - grid.x0) / c));
+  const int j0 = std::max(0, static_cast<int>((y - best - grid.y0) / c));
+  const int j1 = std::min(grid.ny - 1, static_cast<int>((y + best - grid.y0) / c));
+  for (int j = j0; j <= j1; ++j) {
+    for (int i = i0; i <= i1; ++i) {
+      if (grid.free[static_cast<size_t>(j) * grid.nx + i] != detail::FreeSpace::kBlocked) continue;
+      const double lx = grid.x0 + i * c, ly = grid.y0 + j * c;
+      best = std::min(best, std::hypot(std::max({0.0, lx - x, x - lx - c}),
+                                       std::max({0.0, ly - y, y - ly - c})));
+    }
+  }
+  return best;
+}
+
+// The contour cuts a convex corner of the eroded outline across the cell it lies in (the field
+// is linear between centres, the distance is not there). A short edge between two left turns
+// whose neighbours' lines meet beyond it is replaced by that point where the point keeps the
+// radius from the outline (exactly: then the corner is the erosion's own).
+void sharpen_corners(cl::Path& path, const std::vector<std::vector<IPoint>>& loops,
+                     const detail::FreeSpace& grid, double radius) {
+  const size_t n = path.size();
+  if (n < 5) return;
+  const double c = grid.cell;
+  auto at = [&](size_t i) {
+    const cl::IntPoint& q = path[i % n];
+    return Vec2d(q.X * detail::kGridUnit, q.Y * detail::kGridUnit);
+  };
+  auto cross = [](const Vec2d& a, const Vec2d& b) { return a.x() * b.y() - a.y() * b.x(); };
+  std::vector<uint8_t> drop(n, 0);
+  std::vector<std::pair<size_t, cl::IntPoint>> moved;
+  for (size_t i = 0; i < n; ++i) {
+    const size_t k = i + n;  // the chamfer is k -> k + 1
+    if (drop[k % n] || drop[(k + 1) % n] || drop[(k - 1) % n]) continue;
+    const Vec2d p0 = at(k - 1), a = at(k), b = at(k + 1), p3 = at(k + 2);
+    const Vec2d u = a - p0, w = p3 - b, ab = b - a;
+    if (ab.norm() > 1.5 * c || u.norm() < ab.norm() || w.norm() < ab.norm()) continue;
+    if (cross(u, ab) <= 0 || cross(ab, w) <= 0) continue;  // both turns to the left
+    const double den = cross(u, w);
+    if (std::abs(den) < 1e-12) continue;
+    const double t = cross(b - a, w) / den;  // X = a + t u
+    const Vec2d x = a + t * u;
+    if (t <= 0 || (x - a).norm() > 2 * c || (x - b).norm() > 2 * c) continue;
+    if (distance_to_boundary(x.x(), x.y(), loops, grid, radius + 2 * c) < radius - 1e-5) continue;
+    drop[(k + 1) % n] = 1;
+    moved.emplace_back(k % n, cl::IntPoint(std::llround(x.x() / detail::kGridUnit),
+                                           std::llround(x.y() / detail::kGridUnit)));
+  }
+  if (moved.empty()) return;
+  for (const auto& [i, q] : moved) path[i] = q;
+  cl::Path kept;
+  for (size_t i = 0; i < n; ++i) {
+    if (!drop[i]) kept.push_back(path[i]);
+  }
+  path.swap(kept);
+}
+
+// One piece of a surface's outline (an outer loop and the holes directly in it) eroded on its
+// own raster (agent/raster.hpp); pieces are disjoint, so erosions of their union are the union
+// of theirs. The cell is radius / kCellsPerRadius (2 cm for 5 cm), coarser where a piece would
+// need more than kMaxRasterCells. The loops it traces go to `e`.
+void erode_piece(const cl::Paths& piece, const ClearanceGrid* clearance, const Vec3d& origin,
+                 const Ground& g, double radius, double max_error, detail::ErosionScratch& scratch,
+                 double& low_clearance_area, cl::Paths& e) {
+  std::vector<std::vector<IPoint>> loops;
+  const Box b = box_of(piece[0]);  // the outer loop's box holds its holes
+  for (const cl::Path& path : piece) {
+    loops.emplace_back();
+    for (const cl::IntPoint& q : path) loops.back().push_back({q.X, q.Y});
+  }
+  const double w = static_cast<double>(b.x1 - b.x0) * detail::kGridUnit;
+  const double h = static_cast<double>(b.y1 - b.y0) * detail::kGridUnit;
+  const double cell =
+      std::max({kMinRasterCell, radius / kCellsPerRadius, std::sqrt(w * h / kMaxRasterCells)});
+  detail::FreeSpace& grid = scratch.grid;
+  grid.rasterise(loops, cell);
+  if (clearance) {  // the surface's frame is the ground frame shifted by the origin
+    const ClearanceGrid& c = *clearance;
+    const double ox = origin.dot(g.ax), oy = origin.dot(g.ay);
+    int64_t blocked = 0;
+    for (int j = 0; j < grid.ny; ++j) {
+      const double y = grid.centre_y(j) + oy;
+      if (y < c.y0 || y > c.y1) continue;
+      const int cy = std::clamp(static_cast<int>((y - c.y0) / c.cell), 0, c.ny - 1);
+      for (int i = 0; i < grid.nx; ++i) {
+        uint8_t& f = grid.free[static_cast<size_t>(j) * grid.nx + i];
+        const double x = grid.centre_x(i) + ox;
+        if (!f || x < c.x0 || x > c.x1) continue;
+        const int cx = std::clamp(static_cast<int>((x - c.x0) / c.cell), 0, c.nx - 1);
+        if (c.blocked[static_cast<size_t>(cy) * c.nx + cx])
+          f = detail::FreeSpace::kBlocked, ++blocked;
+      }
+    }
+    low_clearance_area += static_cast<double>(blocked) * cell * cell;
+  }
+  detail::erode_free_space(grid, loops, radius, kOpening, scratch);
   const double in = std::min(max_error, kErodedInward) / detail::kGridUnit;
   const double out = kErodedEdgeError / detail::kGridUnit;
-  for (cl::Path& path : e) path = simplify_ring(path, in, out);
+  for (const std::vector<IPoint>& loop : detail::contour_loops(grid, scratch.field)) {
+    cl::Path path;
+    path.reserve(loop.size());
+    for (const IPoint& q : loop) path.push_back(to_clipper(q));
+    path = simplify_ring(path, in, out);
+    sharpen_corners(path, loops, grid, radius);
+    if (path.size() >= 3) e.push_back(std::move(path));
+  }
+}
+
+// 3. The outline eroded by the radius. It first loses its pixel staircases (they would stay in
+//    the eroded outline as wiggles, and each wiggle as polygons): shrinking by up to
+//    kPreErosionInward, growing by at most kPreErosionOutward. Then each piece on its raster
+//    (erode_piece): its free cells less those without clearance, their exact distance to the
+//    outline and to those cells, and an opening (slivers and spikes narrower than 2 kOpening go: noise along
+//    the outline, no room to move). The traced loops are simplified: at most kErodedEdgeError
+//    towards what they keep clear of, min(max_error, kErodedInward) away from it, and their
+//    convex corners, which the contour cuts, restored; then made simple.
+cl::Paths erode_outline(cl::Paths u, const ClearanceGrid* clearance, const Vec3d& origin,
+                        const Ground& g, double radius, double max_error,
+                        detail::ErosionScratch& scratch, double& low_clearance_area) {
+  std::vector<size_t> outers;
+  std::vector<double> area(u.size());
+  for (size_t i = 0; i < u.size(); ++i) {
+    u[i] = simplify_ring(u[i], kPreErosionInward / detail::kGridUnit,
+                         kPreErosionOutward / detail::kGridUnit);
+    area[i] = cl::Area(u[i]);
+    if (area[i] > 0) outers.push_back(i);
+  }
+  std::vector<cl::Paths> pieces(outers.size());
+  for (size_t k = 0; k < outers.size(); ++k) pieces[k].push_back(u[outers[k]]);
+  for (size_t i = 0; i < u.size(); ++i) {  // a hole joins the smallest outer loop holding it
+    if (area[i] >= 0 || u[i].empty()) continue;
+    size_t best = outers.size();
+    for (size_t k = 0; k < outers.size(); ++k) {
+      if (cl::PointInPolygon(u[i][0], u[outers[k]]) != 0 &&
+          (best == outers.size() || area[outers[k]] < area[outers[best]])) {
+        best = k;
+      }
+    }
+    if (best < outers.size()) pieces[best].push_back(u[i]);
+  }
+  cl::Paths e;
+  for (const cl::Paths& piece : pieces) {
+    erode_piece(piece, clearance, origin, g, radius, max_error, scratch, low_clearance_area, e);
+  }
   cl::Clipper clean;
   clean.AddPaths(e, cl::ptSubject, true);
   clean.Execute(cl::ctUnion, e, cl::pftNonZero, cl::pftNonZero);
@@ -681,6 +835,8 @@ void apply_agent(const ClearanceGeometry& overhead, const ConnectConfig& agent, 
   }
   const double gap = std::max(agent.step_height, kMinClearanceGap);
   NewRings fresh;
+  // The raster's buffers stay with the thread from build to build (a live loop's page faults).
+  thread_local detail::ErosionScratch scratch;
   std::vector<uint8_t> replaced(n_regions, 0), in_surface(n_regions, 0);
   std::vector<int32_t> step_regions, cut_vertices;  // steps of clipped surfaces; new vertices
   for (const auto& [root, s] : surfaces) {
@@ -694,22 +850,30 @@ void apply_agent(const ClearanceGeometry& overhead, const ConnectConfig& agent, 
     const double whole = area_m2(u);
     if (radius > 0) drop_narrow_pieces(u, radius);
     const double before = area_m2(u);  // too narrow for the agent: counted as eroded
+    std::optional<ClearanceGrid> clearance;
     if (agent.agent_height > 0 && !u.empty()) {
-      const cl::Paths blocks =
-          clearance_blocks(sf, s, g, points, overhead, gap, agent.agent_height, in_surface, stats);
-      if (!blocks.empty()) {  // the union less the blocked cells (their edges erode too)
+      clearance.emplace(
+          clearance_grid(sf, s, g, points, overhead, gap, agent.agent_height, in_surface, stats));
+    }
+    cl::Paths e;
+    if (radius > 0) {
+      double low = 0;
+      e = erode_outline(std::move(u), clearance ? &*clearance : nullptr, sf.F.origin, g, radius,
+                        max_error, scratch, low);
+      stats.low_clearance_area += low;
+      stats.eroded_area += std::max(0.0, whole - before) + std::max(0.0, before - low - area_m2(e));
+    } else {
+      if (clearance) {  // the union less the blocked cells
+        const cl::Paths blocks = clearance_blocks(sf, g, *clearance);
         cl::Clipper cut;
         cut.AddPaths(u, cl::ptSubject, true);
         cut.AddPaths(blocks, cl::ptSubject, true);
-        cl::Paths rest;
-        cut.Execute(cl::ctUnion, rest, cl::pftPositive, cl::pftPositive);
-        u.swap(rest);
+        cut.Execute(cl::ctUnion, e, cl::pftPositive, cl::pftPositive);
+      } else {
+        e = u;
       }
+      stats.low_clearance_area += std::max(0.0, before - area_m2(e));
     }
-    const double cleared = area_m2(u);
-    stats.low_clearance_area += std::max(0.0, before - cleared);
-    const cl::Paths e = radius > 0 ? erode_outline(std::move(u), radius, max_error) : u;
-    stats.eroded_area += std::max(0.0, whole - before) + std::max(0.0, cleared - area_m2(e));
     step_regions.insert(step_regions.end(), s.steps.begin(), s.steps.end());
     clip_walkable_regions(sf, s, e, pp, fresh, replaced, cut_vertices, stats);
   }
