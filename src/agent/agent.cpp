@@ -1,7 +1,8 @@
 // Stage 7: the agent on planar polygons (any planar front end). In the ground plane of each
-// connected walkable surface, with Clipper: what hangs lower than the agent over the surface is
-// cut out (clearance), and the surface shrinks by the agent's radius from every edge that is not a
-// walkable connection (erosion, as Recast's rcErodeWalkableArea).
+// connected walkable surface: what hangs lower than the agent over the surface is cut out
+// (clearance), and the surface shrinks by the agent's radius from every edge that is not a
+// walkable connection (erosion, as Recast's rcErodeWalkableArea), on a raster of the surface
+// with exact distances (raster.hpp); Clipper clips each region to what is left.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -616,10 +617,10 @@ void erode_piece(const cl::Paths& piece, const ClearanceGrid* clearance, const V
 //    the eroded outline as wiggles, and each wiggle as polygons): shrinking by up to
 //    kPreErosionInward, growing by at most kPreErosionOutward. Then each piece on its raster
 //    (erode_piece): its free cells less those without clearance, their exact distance to the
-//    outline and to those cells, and an opening (slivers and spikes narrower than 2 kOpening go: noise along
-//    the outline, no room to move). The traced loops are simplified: at most kErodedEdgeError
-//    towards what they keep clear of, min(max_error, kErodedInward) away from it, and their
-//    convex corners, which the contour cuts, restored; then made simple.
+//    outline and to those cells, and an opening (slivers and spikes narrower than 2 kOpening go:
+//    noise along the outline, no room to move). The traced loops are simplified: at most
+//    kErodedEdgeError towards what they keep clear of, min(max_error, kErodedInward) away from it,
+//    and their convex corners, which the contour cuts, restored; then made simple.
 cl::Paths erode_outline(cl::Paths u, const ClearanceGrid* clearance, const Vec3d& origin,
                         const Ground& g, double radius, double max_error,
                         detail::ErosionScratch& scratch, double& low_clearance_area) {
