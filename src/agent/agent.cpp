@@ -603,7 +603,7 @@ void erode_piece(const cl::Paths& piece, const ClearanceGrid* clearance, const V
   detail::erode_free_space(grid, loops, radius, kOpening, scratch);
   const double in = std::min(max_error, kErodedInward) / detail::kGridUnit;
   const double out = kErodedEdgeError / detail::kGridUnit;
-  for (const std::vector<IPoint>& loop : detail::contour_loops(grid, scratch.field)) {
+  for (const std::vector<IPoint>& loop : detail::contour_loops(grid, scratch.field, scratch.band)) {
     cl::Path path;
     path.reserve(loop.size());
     for (const IPoint& q : loop) path.push_back(to_clipper(q));

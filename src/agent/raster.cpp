@@ -78,42 +78,6 @@ void FreeSpace::rasterise(const std::vector<std::vector<IPoint>>& loops, double 
   }
 }
 
-void distance_transform(const std::vector<uint8_t>& seed, int nx, int ny, int cap,
-                        ErosionScratch& s, std::vector<int16_t>& d2) {
-  require(cap >= 0 && cap <= kMaxDistanceCap, "agent raster: distance cap out of range");
-  const size_t cells = static_cast<size_t>(nx) * ny;
-  const int far = cap + 1;
-  // Along the rows: (distance to the nearest seed in the row, at most `far`)^2.
-  s.h2.resize(cells);
-  for (int j = 0; j < ny; ++j) {
-    const uint8_t* in = seed.data() + static_cast<size_t>(j) * nx;
-    int16_t* h2 = s.h2.data() + static_cast<size_t>(j) * nx;
-    int run = far;
-    for (int i = 0; i < nx; ++i) {
-      run = in[i] ? 0 : std::min(run + 1, far);
-      h2[i] = static_cast<int16_t>(run);
-    }
-    run = far;
-    for (int i = nx - 1; i >= 0; --i) {
-      run = in[i] ? 0 : std::min(run + 1, far);
-      const int h = std::min<int>(h2[i], run);
-      h2[i] = static_cast<int16_t>(h * h);
-    }
-  }
-  // Across them: the least dx^2 + dy^2 over the rows within the cap (contiguous, vectorised).
-  d2.resize(cells);
-  const int16_t none = static_cast<int16_t>(2 * far * far);
-  for (int j = 0; j < ny; ++j) {
-    int16_t* best = d2.data() + static_cast<size_t>(j) * nx;
-    std::fill(best, best + nx, none);
-    for (int dy = std::max(-cap, -j); dy <= std::min(cap, ny - 1 - j); ++dy) {
-      const int16_t* h2 = s.h2.data() + static_cast<size_t>(j + dy) * nx;
-      const int16_t add = static_cast<int16_t>(dy * dy);
-      for (int i = 0; i < nx; ++i) best[i] = std::min<int16_t>(best[i], h2[i] + add);
-    }
-  }
-}
-
 void boundary_distance(const FreeSpace& grid, const std::vector<std::vector<IPoint>>& loops,
                        double cap, std::vector<float>& d2) {
   const size_t cells = grid.free.size();
@@ -183,62 +147,75 @@ void erode_free_space(const FreeSpace& grid, const std::vector<std::vector<IPoin
                       double radius, double opening, ErosionScratch& s) {
   const size_t cells = grid.free.size();
   const double c = grid.cell;
-  boundary_distance(grid, loops, radius + opening + 2 * c, s.dist2);
+  const double cap = radius + opening + 2 * c;
+  boundary_distance(grid, loops, cap, s.dist2);
+  // The field, and the band of cells near its zero (where the contour and the opening work).
+  const double reach = opening + (std::sqrt(2.0) + 3) * c;
+  const float cap2 = static_cast<float>(cap * cap);
   s.field.resize(cells);
+  s.band.clear();
   for (size_t k = 0; k < cells; ++k) {
-    const double d = std::sqrt(static_cast<double>(s.dist2[k]));
-    s.field[k] = static_cast<float>(grid.free[k] == FreeSpace::kFree ? d - radius : -radius - d);
+    const float d2 = s.dist2[k];
+    const double d = d2 < cap2 ? std::sqrt(static_cast<double>(d2)) : cap;
+    const double f = grid.free[k] == FreeSpace::kFree ? d - radius : -radius - d;
+    s.field[k] = static_cast<float>(f);
+    if (std::abs(f) < reach) s.band.push_back(static_cast<int32_t>(k));
   }
   if (opening <= 0) return;
   // The opening: the core (centres at least radius + opening clear) grown back by `opening`.
   // The core's centres lie up to a cell diagonal inside its true edge, so the grown core reaches
   // sqrt(2) cells further; where it covers the eroded boundary that stays the erosion's (exact);
-  // elsewhere (slivers, spikes) it is the grown core's.
-  s.seeds.resize(cells);
-  for (size_t k = 0; k < cells; ++k) s.seeds[k] = s.field[k] >= opening;
-  const double rho = opening / c;
-  distance_transform(s.seeds, grid.nx, grid.ny, static_cast<int>(std::ceil(rho)) + 3, s, s.d2);
-  static const std::vector<float> root = [] {  // sqrt of every squared distance there can be
-    std::vector<float> r(2 * (kMaxDistanceCap + 1) * (kMaxDistanceCap + 1) + 1);
-    for (size_t k = 0; k < r.size(); ++k) r[k] = std::sqrt(static_cast<float>(k));
-    return r;
-  }();
-  const float grown = static_cast<float>(opening + std::sqrt(2.0) * c), cf = static_cast<float>(c);
-  for (size_t k = 0; k < cells; ++k) {
-    s.field[k] = std::min(s.field[k], grown - cf * root[s.d2[k]]);
+  // elsewhere (slivers, spikes) it is the grown core's. Only cells less than that reach clear
+  // can change: each looks for the nearest core centre around it.
+  const double grown = opening + std::sqrt(2.0) * c;
+  const int w = static_cast<int>(std::ceil(grown / c));
+  s.changed.clear();
+  for (const int32_t k : s.band) {
+    const float f = s.field[k];
+    if (!(f > 0 && f < grown)) continue;
+    const int i = k % grid.nx, j = k / grid.nx;
+    int best = 2 * (w + 1) * (w + 1);
+    for (int dj = std::max(-w, -j); dj <= std::min(w, grid.ny - 1 - j); ++dj) {
+      const float* row = s.field.data() + static_cast<size_t>(j + dj) * grid.nx;
+      for (int di = std::max(-w, -i); di <= std::min(w, grid.nx - 1 - i); ++di) {
+        if (row[i + di] >= opening) best = std::min(best, di * di + dj * dj);
+      }
+    }
+    const double g = grown - c * std::sqrt(static_cast<double>(best));
+    if (g < f) s.changed.emplace_back(k, static_cast<float>(g));
   }
+  for (const auto& [k, g] : s.changed) s.field[k] = g;
 }
 
 std::vector<std::vector<IPoint>> contour_loops(const FreeSpace& grid,
-                                               const std::vector<float>& field) {
+                                               const std::vector<float>& field,
+                                               const std::vector<int32_t>& band) {
   const int nx = grid.nx, ny = grid.ny;
   auto at = [&](int i, int j) { return field[static_cast<size_t>(j) * nx + i]; };
   // Edges between centres: 2 (j nx + i) runs to (i + 1, j), + 1 runs to (i, j + 1).
   auto h_edge = [&](int i, int j) { return 2 * (static_cast<int64_t>(j) * nx + i); };
   auto v_edge = [&](int i, int j) { return 2 * (static_cast<int64_t>(j) * nx + i) + 1; };
   std::vector<std::pair<int64_t, int64_t>> next;  // crossing edge -> the next one along a loop
-  for (int j = 0; j + 1 < ny; ++j) {
-    for (int i = 0; i + 1 < nx; ++i) {
-      // Corners counter-clockwise from the lower left; edge k runs from corner k to k + 1.
-      const float f[4] = {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)};
-      const bool in[4] = {f[0] > 0, f[1] > 0, f[2] > 0, f[3] > 0};
-      if (in[0] == in[1] && in[1] == in[2] && in[2] == in[3]) continue;
-      const int64_t edge[4] = {h_edge(i, j), v_edge(i + 1, j), h_edge(i, j + 1), v_edge(i, j)};
-      int exits[2], entries[2], n_exits = 0, n_entries = 0;
-      for (int k = 0; k < 4; ++k) {
-        if (in[k] && !in[(k + 1) % 4]) exits[n_exits++] = k;
-        if (!in[k] && in[(k + 1) % 4]) entries[n_entries++] = k;
-      }
-      if (n_exits == 1) {  // inside on the left: from the edge it leaves by to the one it enters
-        next.emplace_back(edge[exits[0]], edge[entries[0]]);
-        continue;
-      }
-      // A saddle: exits at k and k + 2, entries at k + 1 and k + 3 (mod 4).
-      const bool join = f[0] + f[1] + f[2] + f[3] > 0;
-      for (const int e : exits) {
-        next.emplace_back(edge[e], edge[(e + (join ? 1 : 3)) % 4]);
-      }
+  for (const int32_t k : band) {
+    const int i = k % nx, j = k / nx;
+    if (i + 1 >= nx || j + 1 >= ny) continue;
+    // Corners counter-clockwise from the lower left; edge k runs from corner k to k + 1.
+    const float f[4] = {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)};
+    const bool in[4] = {f[0] > 0, f[1] > 0, f[2] > 0, f[3] > 0};
+    if (in[0] == in[1] && in[1] == in[2] && in[2] == in[3]) continue;
+    const int64_t edge[4] = {h_edge(i, j), v_edge(i + 1, j), h_edge(i, j + 1), v_edge(i, j)};
+    int exits[2], entries[2], n_exits = 0, n_entries = 0;
+    for (int e = 0; e < 4; ++e) {
+      if (in[e] && !in[(e + 1) % 4]) exits[n_exits++] = e;
+      if (!in[e] && in[(e + 1) % 4]) entries[n_entries++] = e;
     }
+    if (n_exits == 1) {  // inside on the left: from the edge it leaves by to the one it enters
+      next.emplace_back(edge[exits[0]], edge[entries[0]]);
+      continue;
+    }
+    // A saddle: exits at e and e + 2, entries at e + 1 and e + 3 (mod 4).
+    const bool join = f[0] + f[1] + f[2] + f[3] > 0;
+    for (const int e : exits) next.emplace_back(edge[e], edge[(e + (join ? 1 : 3)) % 4]);
   }
   std::sort(next.begin(), next.end());
   auto point_on = [&](int64_t e) {

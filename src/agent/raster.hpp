@@ -1,13 +1,15 @@
 // The agent's raster (not public API): a walkable surface's free space on a square grid in its
-// ground frame, eroded by the agent's radius with an exact Euclidean distance transform (as
-// Recast's rcErodeWalkableArea on its heightfield, but Euclidean and sub-cell), then traced back
-// into loops. Costs O(cells) per surface; a 4 x 4 m floor at 1 cm is 160,000 cells.
+// ground frame, eroded by the agent's radius (as Recast's rcErodeWalkableArea on its
+// heightfield, but with exact distances to the outline: sub-cell), then traced back into loops.
+// One pass over the cells, the rest O(perimeter x radius / cell^2); a 4 x 4 m floor at 2 cm is
+// 40,000 cells.
 //
-//   outline (loops, 1 um) --rasterise--> free cells --blocked cells (clearance)-->
-//   distance to the nearest non-free cell --threshold (radius) + opening--> field >= 0 inside
-//   --contour (marching squares, interpolated)--> loops (1 um), region on their left
+//   outline (loops, 1 um) --rasterise--> free cells --cells without clearance--> blocked
+//   --exact distance to the outline and the blocked cells, less the radius, opened--> field
+//   (> 0 inside) --contour (marching squares, interpolated)--> loops (1 um), region on the left
 #pragma once
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "planes/frames.hpp"
@@ -32,12 +34,10 @@ struct FreeSpace {
 // Scratch of the erosion, kept by the caller from surface to surface.
 struct ErosionScratch {
   FreeSpace grid;
-  std::vector<int16_t> d2, h2;
   std::vector<float> dist2, field;
-  std::vector<uint8_t> seeds;
+  std::vector<int32_t> band;  // cells near the field's zero, in increasing order
+  std::vector<std::pair<int32_t, float>> changed;
 };
-
-constexpr int kMaxDistanceCap = 90;  // [cells] squared distances stay within int16
 
 // Squared distance [m^2] from each cell centre to the nearest edge of `loops` (1 um units, the
 // outline rasterised) or blocked cell (a square) next to a free one, exact up to `cap` [m]; cap^2
@@ -49,22 +49,18 @@ void boundary_distance(const FreeSpace& grid, const std::vector<std::vector<IPoi
 // The free space eroded by `radius` and opened by `opening` (parts narrower than 2 `opening`
 // after the erosion go) [m], as a field on the cell centres: > 0 where the agent's centre may
 // stand, interpolating to 0 on the eroded boundary (exact distances to the outline: the eroded
-// edge is as straight as the outline's).
+// edge is as straight as the outline's); s.band lists the cells where it may cross 0. One pass
+// over the cells; the opening and the contour work on the band only.
 void erode_free_space(const FreeSpace& grid, const std::vector<std::vector<IPoint>>& loops,
                       double radius, double opening, ErosionScratch& s);
 
-// Squared Euclidean distance, in cells, from every cell to the nearest cell with seed != 0, exact
-// up to `cap` cells (at most kMaxDistanceCap): the distance along each row, then the least dx^2 +
-// dy^2 over the 2 cap + 1 rows around. Cells with no seed within the cap get at least (cap + 1)^2.
-// O(cells x cap), in loops the compiler vectorises.
-void distance_transform(const std::vector<uint8_t>& seed, int nx, int ny, int cap,
-                        ErosionScratch& s, std::vector<int16_t>& d2);
-
-// The loops where `field` (on the cell centres of `grid`) crosses 0, the positive side on their
+// The loops where `field` (on the cell centres of `grid`) crosses 0 in the squares whose lower
+// left corner is in `band` (every square where it crosses), the positive side on their
 // left (outer loops counter-clockwise), in 1 um units of the grid's frame. Crossings are
 // interpolated linearly along the edges between centres; a saddle joins the positive corners
 // when the mean of its four values is positive.
 std::vector<std::vector<IPoint>> contour_loops(const FreeSpace& grid,
-                                               const std::vector<float>& field);
+                                               const std::vector<float>& field,
+                                               const std::vector<int32_t>& band);
 
 }  // namespace depthnav::detail
