@@ -301,11 +301,16 @@ class ClearanceGrid {
           const Vec3d& p = pp.vertices[pp.ring_vertices[i]];
           un.x0 = std::min(un.x0, p.dot(g.ax)), un.x1 = std::max(un.x1, p.dot(g.ax));
           un.y0 = std::min(un.y0, p.dot(g.ay)), un.y1 = std::max(un.y1, p.dot(g.ay));
-          h0_ = std::min(h0_, p.dot(g.up)), h1_ = std::max(h1_, p.dot(g.up));
         }
       }
       x0 = std::min(x0, un.x0), x1 = std::max(x1, un.x1);
       y0 = std::min(y0, un.y0), y1 = std::max(y1, un.y1);
+      for (const double x : {un.x0, un.x1}) {  // the plane's heights over its box
+        for (const double y : {un.y0, un.y1}) {
+          const double t = plane_height(un.plane, x, y);
+          if (std::isfinite(t)) t0_ = std::min(t0_, t), t1_ = std::max(t1_, t);
+        }
+      }
       under_.push_back(un);
     }
     cell = std::max(kClearanceCell, std::max(x1 - x0, y1 - y0) / 4096);
@@ -332,16 +337,13 @@ class ClearanceGrid {
   // A point of overhead geometry: blocks its cell if it hangs between gap and height over the
   // highest plane of the surface below it (whose box holds it).
   void add(double x, double y, double h, AgentStats& stats) {
-    if (x < x0 || x > x1 || y < y0 || y > y1) return;
+    if (x < x0 || x > x1 || y < y0 || y > y1 || h < t0_ - 0.02 || h >= t1_ + height_) return;
     double above_min = INFINITY;
     for (const int32_t i : buckets_[static_cast<size_t>(bucket_y(y)) * bx_ + bucket_x(x)]) {
       const Under& un = under_[i];
       if (x < un.x0 || x > un.x1 || y < un.y0 || y > un.y1) continue;
-      const double facing = un.plane.normal.dot(g_.up);
-      if (std::abs(facing) < 1e-6) continue;
-      // The plane's height at (x, y): n.(x ax + y ay + t up) + d = 0.
-      const double t =
-          -(un.plane.d + x * un.plane.normal.dot(g_.ax) + y * un.plane.normal.dot(g_.ay)) / facing;
+      const double t = plane_height(un.plane, x, y);
+      if (!std::isfinite(t)) continue;
       const double above = h - t;
       if (above >= -0.02 && above < above_min) above_min = above;
     }
@@ -360,7 +362,7 @@ class ClearanceGrid {
     const auto [xl, xh] = std::minmax({q[0].x, q[1].x, q[2].x});
     const auto [yl, yh] = std::minmax({q[0].y, q[1].y, q[2].y});
     const auto [hl, hh] = std::minmax({q[0].h, q[1].h, q[2].h});
-    if (xh < x0 || xl > x1 || yh < y0 || yl > y1 || hh < h0_ - 0.02 || hl > h1_ + height_) return;
+    if (xh < x0 || xl > x1 || yh < y0 || yl > y1 || hh < t0_ - 0.02 || hl > t1_ + height_) return;
     for (int i = 0; i < 3; ++i) {
       const GroundPoint& a = q[i];
       const GroundPoint& b = q[(i + 1) % 3];
@@ -400,6 +402,12 @@ class ClearanceGrid {
     Plane plane;
     double x0, x1, y0, y1;
   };
+  // The plane's height at (x, y): n.(x ax + y ay + t up) + d = 0; not finite when vertical.
+  double plane_height(const Plane& p, double x, double y) const {
+    const double facing = p.normal.dot(g_.up);
+    if (std::abs(facing) < 1e-6) return NAN;
+    return -(p.d + x * p.normal.dot(g_.ax) + y * p.normal.dot(g_.ay)) / facing;
+  }
   int bucket_x(double x) const {
     return std::clamp(static_cast<int>((x - x0) / bucket_), 0, bx_ - 1);
   }
@@ -407,7 +415,8 @@ class ClearanceGrid {
     return std::clamp(static_cast<int>((y - y0) / bucket_), 0, by_ - 1);
   }
   Ground g_;
-  double gap_, height_, h0_ = INFINITY, h1_ = -INFINITY, bucket_ = 1;
+  double gap_, height_, bucket_ = 1;
+  double t0_ = INFINITY, t1_ = -INFINITY;  // [m] the planes' heights over their boxes
   int bx_ = 1, by_ = 1;
   std::vector<Under> under_;
   std::vector<std::vector<int32_t>> buckets_;
@@ -827,7 +836,8 @@ void apply_agent(const ClearanceGeometry& overhead, const ConnectConfig& agent, 
   const std::map<int32_t, Surface> surfaces = find_surfaces(pp, rings_of);
   // The overhead points in ground coordinates, once for every surface (triangles are converted
   // per surface, after its box test).
-  std::vector<GroundPoint> points;
+  thread_local std::vector<GroundPoint> points;  // kept from build to build, as the raster's
+  points.clear();
   if (agent.agent_height > 0) {
     points.reserve(overhead.points.size());
     for (size_t i = 0; i < overhead.points.size(); ++i) {
