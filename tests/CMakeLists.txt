@@ -17,7 +17,7 @@ target_compile_definitions(depthnav_test_support PUBLIC
   DEPTHNAV_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   DEPTHNAV_CLI="$<TARGET_FILE:depthnav_cli>")
 
-foreach(name geometry thesis_fixture surface io e2e_synth real_data path walkable regions cli bench export datasets pcd live meshes render floor partition planes fusion track view input)
+foreach(name geometry thesis_fixture surface io e2e_synth real_data path walkable regions cli bench export datasets pcd live meshes render floor partition planes fusion track view input agent_raster)
   add_executable(test_${name} test_${name}.cpp)
   target_link_libraries(test_${name} PRIVATE depthnav_test_support GTest::gtest_main)
   target_compile_options(test_${name} PRIVATE ${DEPTHNAV_WARNINGS})
@@ -48,6 +48,7 @@ add_dependencies(test_view depthnav_cli)
 
 target_include_directories(test_partition PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(test_planes PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(test_agent_raster PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 # The Open3D baseline (only where its library is built: Open3D found, no sanitizers).
 if(TARGET depthnav_open3d)
