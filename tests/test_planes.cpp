@@ -636,3 +636,25 @@ TEST(PlanesReal, GrazingPlanesKeepTheirVerticesNearTheirPoints) {
     EXPECT_LT(farthest, 5.0) << "frame " << index << " (its depths reach 3.6 m)";
   }
 }
+
+// --threads N: the cell pass and the labels in bands of cell rows give the same file, byte for
+// byte, as one thread (a real frame with the agent, and odd band splits of its 48 cell rows).
+TEST(PlanesThreads, AnyNumberOfThreadsGivesTheSameFile) {
+  const std::string path = test::shared_data("tum_fr1_xyz_pair/depth/1305031102.160407.png");
+  if (path.empty()) GTEST_SKIP() << "shared data not present";
+  const DepthImage d = load_depth_png(path, 5000);
+  BuildConfig c;
+  c.camera.intrinsics = {640, 480, 517.3, 516.5, 318.6, 255.3};
+  c.camera.intrinsics_from_user = true;
+  c.connect.agent_radius = 0.05;
+  c.connect.agent_height = 1.0;
+  c.connect.step_height = 0.05;
+  const std::string one = navmesh_json(build_from_depth(d, c), c, InputInfo{}, false);
+  EXPECT_GT(one.size(), 10000u);
+  for (const int threads : {2, 3, 7, 64}) {
+    c.planes.threads = threads;
+    EXPECT_EQ(navmesh_json(build_from_depth(d, c), c, InputInfo{}, false), one) << threads;
+  }
+  c.planes.threads = 0;
+  EXPECT_THROW(build_from_depth(d, c), Error);  // --threads: 1..64
+}

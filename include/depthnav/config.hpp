@@ -98,6 +98,9 @@ struct PlanesConfig {
   // Kinect v1 depth steps: an 11-bit disparity unit is about disparity_step * z^2 metres deep;
   // quantisation adds step^2 / 12 to the noise variance. 0 = a sensor without steps.
   double disparity_step = 0.0031;  // [1/m] [Limit: 0..0.1]
+  // Threads for the cell pass and the per-pixel labels (bands of cell rows); the output is the
+  // same, bit for bit, for any number. Not recorded in the output's params. [Limit: 1..64]
+  int threads = 1;
 };
 
 enum class Method { kUnify, kRegions, kPlanes };

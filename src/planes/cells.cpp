@@ -7,6 +7,7 @@
 #include "depthnav/error.hpp"
 #include "depthnav/planes.hpp"
 #include "depthnav/surface.hpp"
+#include "planes/bands.hpp"
 
 namespace depthnav {
 
@@ -87,37 +88,20 @@ namespace {
 // sin(5 degrees): a cell's plane must face its viewing ray by more than this.
 constexpr double kSinMinViewAngle = 0.0871557;
 
-}  // namespace
-
-void compute_cells(const DepthImage& depth, const Intrinsics& k, const PlanesConfig& config,
-                   const TriangulateConfig& range, CellGrid& g) {
-  const int w = depth.width, h = depth.height, cs = config.cell_size;
-  require(w > 0 && h > 0 && depth.depth.size() == static_cast<size_t>(w) * h,
-          "depth image is empty");
-  require(cs >= 1, "--cell-size-px: must be >= 1");
-  g.width = w, g.height = h, g.cell_size = cs;
-  g.fx = k.fx, g.fy = k.fy;
-  g.cols = (w + cs - 1) / cs;
-  g.rows = (h + cs - 1) / cs;
-  const size_t n = static_cast<size_t>(g.cols) * g.rows;
-  g.sums.assign(n, PointSums{});
-  g.pixels.assign(n, 0);
-  g.plane.assign(n, Plane{});
-  g.mse.assign(n, 0.0f);
-  g.noise.assign(n, 0.0f);
-  g.state.assign(n, CellState::kEmpty);
-  g.valid_pixels = 0;
+// Pixel rows v0..v1-1 (whole cell rows) into their cells: depth edges and point sums. x = z tx,
+// y = z ty with ty constant along a row: per row segment of a cell, six sums of z and tx give
+// all nine of the points (Sx = S(z tx), Sxy = ty S(z^2 tx), ...). A depth edge inside a cell: two
+// 4-neighbours with readings whose depths differ by more than max_depth_jump of the nearer (as
+// the triangulation cuts there). Points on both sides of an occlusion can fit a plane that
+// bridges the gap; such cells are not planar.
+void sum_rows(const DepthImage& depth, const Intrinsics& k, const TriangulateConfig& range,
+              CellGrid& g, int v0, int v1) {
+  const int w = depth.width, cs = g.cell_size;
+  const float jump = static_cast<float>(range.max_depth_jump);
   const double lo = range.min_depth;
   const double hi = range.max_depth > 0 ? range.max_depth : INFINITY;
   const double inv_fx = 1.0 / k.fx, inv_fy = 1.0 / k.fy;
-  // x = z tx, y = z ty with ty constant along a row: per row segment of a cell, six sums of
-  // z and tx give all nine of the points (Sx = S(z tx), Sxy = ty S(z^2 tx), ...).
-  // A depth edge inside a cell: two 4-neighbours with readings whose depths differ by more than
-  // max_depth_jump of the nearer (as the triangulation cuts there). Points on both sides of an
-  // occlusion can fit a plane that bridges the gap; such cells are not planar.
-  g.edge.assign(n, 0);
-  const float jump = static_cast<float>(range.max_depth_jump);
-  for (int v = 0; v < h; ++v) {
+  for (int v = v0; v < v1; ++v) {
     const float* row = depth.depth.data() + static_cast<size_t>(v) * w;
     const float* above = v % cs ? row - w : nullptr;  // the row above within the same cell
     uint8_t* edge_row = g.edge.data() + static_cast<size_t>(v / cs) * g.cols;
@@ -137,7 +121,7 @@ void compute_cells(const DepthImage& depth, const Intrinsics& k, const PlanesCon
       edge_row[c] |= edge;
     }
   }
-  for (int v = 0; v < h; ++v) {
+  for (int v = v0; v < v1; ++v) {
     const float* row = depth.depth.data() + static_cast<size_t>(v) * w;
     const double ty = (v - k.cy) * inv_fy;
     PointSums* cell_row = g.sums.data() + static_cast<size_t>(v / cs) * g.cols;
@@ -169,14 +153,21 @@ void compute_cells(const DepthImage& depth, const Intrinsics& k, const PlanesCon
       s.zz += szz;
     }
   }
-  const double k2 = config.noise_multiple * config.noise_multiple;
-  for (int j = 0; j < g.rows; ++j) {
+}
+
+// The plane fit and the planarity test of cell rows j0..j1-1; returns their pixels with a
+// reading.
+int64_t fit_cells(CellGrid& g, const PlanesConfig& config, double k2, int j0, int j1, int w,
+                  int h) {
+  const int cs = g.cell_size;
+  int64_t valid = 0;
+  for (int j = j0; j < j1; ++j) {
     for (int i = 0; i < g.cols; ++i) {
       const int idx = g.index(i, j);
       const int pw = std::min(cs, w - i * cs), ph = std::min(cs, h - j * cs);
       g.pixels[idx] = pw * ph;
       const PointSums& s = g.sums[idx];
-      g.valid_pixels += static_cast<int64_t>(s.n);
+      valid += static_cast<int64_t>(s.n);
       if (s.n < 6 || s.n < config.min_valid_fraction * pw * ph) continue;
       const double sigma = depth_noise_sigma(s.z / s.n, config.disparity_step);
       g.noise[idx] = static_cast<float>(sigma * sigma);
@@ -195,6 +186,38 @@ void compute_cells(const DepthImage& depth, const Intrinsics& k, const PlanesCon
                          : CellState::kNonPlanar;
     }
   }
+  return valid;
+}
+
+}  // namespace
+
+void compute_cells(const DepthImage& depth, const Intrinsics& k, const PlanesConfig& config,
+                   const TriangulateConfig& range, CellGrid& g) {
+  const int w = depth.width, h = depth.height, cs = config.cell_size;
+  require(w > 0 && h > 0 && depth.depth.size() == static_cast<size_t>(w) * h,
+          "depth image is empty");
+  require(cs >= 1, "--cell-size-px: must be >= 1");
+  g.width = w, g.height = h, g.cell_size = cs;
+  g.fx = k.fx, g.fy = k.fy;
+  g.cols = (w + cs - 1) / cs;
+  g.rows = (h + cs - 1) / cs;
+  const size_t n = static_cast<size_t>(g.cols) * g.rows;
+  g.sums.assign(n, PointSums{});
+  g.pixels.assign(n, 0);
+  g.plane.assign(n, Plane{});
+  g.mse.assign(n, 0.0f);
+  g.noise.assign(n, 0.0f);
+  g.state.assign(n, CellState::kEmpty);
+  g.valid_pixels = 0;
+  g.edge.assign(n, 0);
+  const double k2 = config.noise_multiple * config.noise_multiple;
+  std::vector<int64_t> valid(static_cast<size_t>(std::max(1, config.threads)), 0);
+  // Bands of cell rows: each writes only its cells.
+  detail::for_each_band(config.threads, g.rows, [&](int band, int j0, int j1) {
+    sum_rows(depth, k, range, g, j0 * cs, std::min(h, j1 * cs));
+    valid[band] = fit_cells(g, config, k2, j0, j1, w, h);
+  });
+  for (const int64_t v : valid) g.valid_pixels += v;
 }
 
 }  // namespace depthnav

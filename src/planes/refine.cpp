@@ -7,6 +7,7 @@
 
 #include "depthnav/planes.hpp"
 #include "depthnav/surface.hpp"
+#include "planes/bands.hpp"
 
 namespace depthnav {
 namespace {
@@ -75,135 +76,148 @@ void refine_labels(const DepthImage& depth, const Intrinsics& k, const CellGrid&
   };
   const double k2 = config.noise_multiple * config.noise_multiple;
   const double step = config.disparity_step;
-  std::vector<Candidate> cand;
-  std::vector<double> seen_sign;  // per candidate pair, see below
-  std::vector<int32_t> refined_cells;
-  for (int j = 0; j < g.rows; ++j) {
-    for (int i = 0; i < g.cols; ++i) {
-      const int32_t own = cl[g.index(i, j)];
-      // The planes of the 3x3 cell neighbourhood.
-      std::array<int32_t, 9> around;
-      int na = 0;
-      bool unassigned_near = false, walk_near = false;
-      for (int dj = -1; dj <= 1; ++dj) {
-        for (int di = -1; di <= 1; ++di) {
-          const int ii = i + di, jj = j + dj;
-          if (ii < 0 || jj < 0 || ii >= g.cols || jj >= g.rows) continue;
-          const int32_t p = cl[g.index(ii, jj)];
-          if (p < 0) {
-            unassigned_near = true;
-            continue;
-          }
-          walk_near = walk_near || walkable(p);
-          if (std::find(around.begin(), around.begin() + na, p) == around.begin() + na) {
-            around[na++] = p;
-          }
-        }
-      }
-      const int u0 = i * cs, v0 = j * cs, u1 = std::min(w, u0 + cs), v1 = std::min(h, v0 + cs);
-      bool block = false;
-      if (own >= 0) {
-        // A cell whose points hug its plane (within 2 sigma on average) holds no depth edge and
-        // no other surface beyond the noise: it stays a block even next to another plane.
-        // Its own normal must agree too: near a crease the other plane's pixels fit within the
-        // noise on average, but tilt the cell's fit.
-        // And no neighbouring plane may fit it within the noise: near a crease both do, and its
-        // pixels must be decided one by one.
-        const int32_t ci = g.index(i, j);
-        const Plane& pl = set.planes[own].plane;
-        bool pure = g.state[ci] == CellState::kPlanar &&
-                    g.plane[ci].normal.dot(pl.normal) >= kPureCos &&
-                    mean_squared_distance(g.sums[ci], pl) <= kPureMultiple2 * g.noise[ci];
-        for (int c = 0; c < na && pure; ++c) {
-          if (around[c] == own) continue;
-          pure = mean_squared_distance(g.sums[ci], set.planes[around[c]].plane) > k2 * g.noise[ci];
-        }
-        block = (na == 1 && !unassigned_near) || (!walkable(own) && !walk_near) ||
-                (pure && !unassigned_near);
-      } else if (!walk_near) {
-        for (int v = v0; v < v1; ++v) {
-          std::fill(out.label.begin() + static_cast<size_t>(v) * w + u0,
-                    out.label.begin() + static_cast<size_t>(v) * w + u1, -1);
-        }
-        continue;
-      }
-      if (block) {
-        out.cell_block[g.index(i, j)] = own;
-        for (int v = v0; v < v1; ++v) {
-          std::fill(out.label.begin() + static_cast<size_t>(v) * w + u0,
-                    out.label.begin() + static_cast<size_t>(v) * w + u1, own);
-        }
-        continue;
-      }
-      refined_cells.push_back(g.index(i, j));
-      cand.clear();
-      for (int c = 0; c < na; ++c) {
-        const Plane& pl = set.planes[around[c]].plane;
-        cand.push_back({around[c], pl.normal, pl.d});
-      }
-      // seen_sign[x * na + y]: convexity(cand x, cand y).
-      seen_sign.assign(static_cast<size_t>(na) * na, 0.0);
-      for (int x = 0; x < na; ++x) {
-        for (int y = x + 1; y < na; ++y) {
-          const double v = convexity(i, j, around[x], around[y]);
-          seen_sign[static_cast<size_t>(x) * na + y] = v;
-          seen_sign[static_cast<size_t>(y) * na + x] = v;  // symmetric: convex or concave
-        }
-      }
-      double zp[9];
-      for (int v = v0; v < v1; ++v) {
-        const double ty = (v - k.cy) / k.fy;
-        const float* row = depth.depth.data() + static_cast<size_t>(v) * w;
-        int32_t* lrow = out.label.data() + static_cast<size_t>(v) * w;
-        for (int u = u0; u < u1; ++u) {
-          const double z = row[u];
-          int32_t best = -1;
-          if (z > 0) {
-            const double tx = (u - k.cx) / k.fx;
-            const double tol2 = k2 * depth_noise_variance(z, step);
-            int x = -1;  // the candidate chosen so far
-            for (int c = 0; c < na; ++c) {
-              const Candidate& cd = cand[c];
-              const double facing = cd.normal.x() * tx + cd.normal.y() * ty + cd.normal.z();
-              zp[c] = std::abs(facing) < 1e-9 ? -1.0 : -cd.d / facing;
-              if (!(zp[c] > 0)) continue;
-              const double r = z - zp[c];
-              if (r * r > tol2) continue;
-              if (x < 0) {
-                x = c;
-                continue;
-              }
-              // Both fit: the crease decides (see convexity), else the smaller residual.
-              const double sign = seen_sign[static_cast<size_t>(c) * na + x];
-              const bool take =
-                  sign != 0 ? (sign > 0) == (zp[c] > zp[x]) : std::abs(r) < std::abs(z - zp[x]);
-              if (take) x = c;
+  // Bands of cell rows on threads (each writes only its cells' pixels), their refined cells
+  // joined in band order.
+  std::vector<std::vector<int32_t>> band_cells(static_cast<size_t>(std::max(1, config.threads)));
+  std::vector<int64_t> band_pixels(band_cells.size(), 0);
+  detail::for_each_band(config.threads, g.rows, [&](int band, int j0, int j1) {
+    std::vector<Candidate> cand;
+    std::vector<double> seen_sign;  // per candidate pair, see below
+    std::vector<int32_t>& refined = band_cells[band];
+    int64_t& pixels = band_pixels[band];
+    for (int j = j0; j < j1; ++j) {
+      for (int i = 0; i < g.cols; ++i) {
+        const int32_t own = cl[g.index(i, j)];
+        // The planes of the 3x3 cell neighbourhood.
+        std::array<int32_t, 9> around;
+        int na = 0;
+        bool unassigned_near = false, walk_near = false;
+        for (int dj = -1; dj <= 1; ++dj) {
+          for (int di = -1; di <= 1; ++di) {
+            const int ii = i + di, jj = j + dj;
+            if (ii < 0 || jj < 0 || ii >= g.cols || jj >= g.rows) continue;
+            const int32_t p = cl[g.index(ii, jj)];
+            if (p < 0) {
+              unassigned_near = true;
+              continue;
             }
-            if (x >= 0) {
-              best = cand[x].plane;
-            } else if (climb > 0) {
-              // Low clutter (a cable, the edge of a mat): no plane fits, but a walkable one lies
-              // less than the step height below the point: it is that plane's, as Recast's
-              // walkable climb makes it.
-              const Vec3d p = z * Vec3d(tx, ty, 1.0);
-              double lowest = INFINITY;
+            walk_near = walk_near || walkable(p);
+            if (std::find(around.begin(), around.begin() + na, p) == around.begin() + na) {
+              around[na++] = p;
+            }
+          }
+        }
+        const int u0 = i * cs, v0 = j * cs, u1 = std::min(w, u0 + cs), v1 = std::min(h, v0 + cs);
+        bool block = false;
+        if (own >= 0) {
+          // A cell whose points hug its plane (within 2 sigma on average) holds no depth edge and
+          // no other surface beyond the noise: it stays a block even next to another plane.
+          // Its own normal must agree too: near a crease the other plane's pixels fit within the
+          // noise on average, but tilt the cell's fit.
+          // And no neighbouring plane may fit it within the noise: near a crease both do, and its
+          // pixels must be decided one by one.
+          const int32_t ci = g.index(i, j);
+          const Plane& pl = set.planes[own].plane;
+          bool pure = g.state[ci] == CellState::kPlanar &&
+                      g.plane[ci].normal.dot(pl.normal) >= kPureCos &&
+                      mean_squared_distance(g.sums[ci], pl) <= kPureMultiple2 * g.noise[ci];
+          for (int c = 0; c < na && pure; ++c) {
+            if (around[c] == own) continue;
+            pure =
+                mean_squared_distance(g.sums[ci], set.planes[around[c]].plane) > k2 * g.noise[ci];
+          }
+          block = (na == 1 && !unassigned_near) || (!walkable(own) && !walk_near) ||
+                  (pure && !unassigned_near);
+        } else if (!walk_near) {
+          for (int v = v0; v < v1; ++v) {
+            std::fill(out.label.begin() + static_cast<size_t>(v) * w + u0,
+                      out.label.begin() + static_cast<size_t>(v) * w + u1, -1);
+          }
+          continue;
+        }
+        if (block) {
+          out.cell_block[g.index(i, j)] = own;
+          for (int v = v0; v < v1; ++v) {
+            std::fill(out.label.begin() + static_cast<size_t>(v) * w + u0,
+                      out.label.begin() + static_cast<size_t>(v) * w + u1, own);
+          }
+          continue;
+        }
+        refined.push_back(g.index(i, j));
+        cand.clear();
+        for (int c = 0; c < na; ++c) {
+          const Plane& pl = set.planes[around[c]].plane;
+          cand.push_back({around[c], pl.normal, pl.d});
+        }
+        // seen_sign[x * na + y]: convexity(cand x, cand y).
+        seen_sign.assign(static_cast<size_t>(na) * na, 0.0);
+        for (int x = 0; x < na; ++x) {
+          for (int y = x + 1; y < na; ++y) {
+            const double v = convexity(i, j, around[x], around[y]);
+            seen_sign[static_cast<size_t>(x) * na + y] = v;
+            seen_sign[static_cast<size_t>(y) * na + x] = v;  // symmetric: convex or concave
+          }
+        }
+        double zp[9];
+        for (int v = v0; v < v1; ++v) {
+          const double ty = (v - k.cy) / k.fy;
+          const float* row = depth.depth.data() + static_cast<size_t>(v) * w;
+          int32_t* lrow = out.label.data() + static_cast<size_t>(v) * w;
+          for (int u = u0; u < u1; ++u) {
+            const double z = row[u];
+            int32_t best = -1;
+            if (z > 0) {
+              const double tx = (u - k.cx) / k.fx;
+              const double tol2 = k2 * depth_noise_variance(z, step);
+              int x = -1;  // the candidate chosen so far
               for (int c = 0; c < na; ++c) {
-                if (classes[cand[c].plane] != PlaneClass::kWalkable || !(zp[c] > 0)) continue;
-                const double above = cand[c].normal.dot(p) + cand[c].d;
-                const double below_tol =
-                    std::sqrt(tol2) * std::abs(cand[c].normal.dot(p)) / p.norm();
-                if (above >= -below_tol && above <= climb && above < lowest) {
-                  lowest = above;
-                  best = cand[c].plane;
+                const Candidate& cd = cand[c];
+                const double facing = cd.normal.x() * tx + cd.normal.y() * ty + cd.normal.z();
+                zp[c] = std::abs(facing) < 1e-9 ? -1.0 : -cd.d / facing;
+                if (!(zp[c] > 0)) continue;
+                const double r = z - zp[c];
+                if (r * r > tol2) continue;
+                if (x < 0) {
+                  x = c;
+                  continue;
+                }
+                // Both fit: the crease decides (see convexity), else the smaller residual.
+                const double sign = seen_sign[static_cast<size_t>(c) * na + x];
+                const bool take =
+                    sign != 0 ? (sign > 0) == (zp[c] > zp[x]) : std::abs(r) < std::abs(z - zp[x]);
+                if (take) x = c;
+              }
+              if (x >= 0) {
+                best = cand[x].plane;
+              } else if (climb > 0) {
+                // Low clutter (a cable, the edge of a mat): no plane fits, but a walkable one lies
+                // less than the step height below the point: it is that plane's, as Recast's
+                // walkable climb makes it.
+                const Vec3d p = z * Vec3d(tx, ty, 1.0);
+                double lowest = INFINITY;
+                for (int c = 0; c < na; ++c) {
+                  if (classes[cand[c].plane] != PlaneClass::kWalkable || !(zp[c] > 0)) continue;
+                  const double above = cand[c].normal.dot(p) + cand[c].d;
+                  const double below_tol =
+                      std::sqrt(tol2) * std::abs(cand[c].normal.dot(p)) / p.norm();
+                  if (above >= -below_tol && above <= climb && above < lowest) {
+                    lowest = above;
+                    best = cand[c].plane;
+                  }
                 }
               }
             }
+            lrow[u] = best;
           }
-          lrow[u] = best;
         }
+        pixels += static_cast<int64_t>(u1 - u0) * (v1 - v0);
       }
-      out.refined_pixels += static_cast<int64_t>(u1 - u0) * (v1 - v0);
     }
+  });
+  std::vector<int32_t> refined_cells;
+  for (size_t b = 0; b < band_cells.size(); ++b) {
+    refined_cells.insert(refined_cells.end(), band_cells[b].begin(), band_cells[b].end());
+    out.refined_pixels += band_pixels[b];
   }
   // A pixel left out between three or four neighbours of one plane (a noise outlier inside it)
   // joins that plane.
