@@ -10,11 +10,14 @@ find_package(Python3 3.8 REQUIRED COMPONENTS Interpreter Development.Module NumP
 set(PYBIND11_FINDPYTHON ON)  # pybind11 uses the Python3 found above
 find_package(pybind11 2.6 CONFIG REQUIRED)
 
-pybind11_add_module(depthnav_python MODULE depthnav_module.cpp)
+pybind11_add_module(depthnav_python MODULE depthnav_module.cpp convert.cpp fusion_bindings.cpp)
 set_target_properties(depthnav_python PROPERTIES
   OUTPUT_NAME depthnav
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/module)
-target_link_libraries(depthnav_python PRIVATE depthnav_core)
+# The bench component for the floor fit (floor.hpp) only; --as-needed keeps its Recast out of the
+# module's dependencies when nothing of it is linked in.
+target_link_libraries(depthnav_python PRIVATE depthnav_core depthnav_bench)
+target_link_options(depthnav_python PRIVATE -Wl,--as-needed)
 target_compile_options(depthnav_python PRIVATE ${DEPTHNAV_WARNINGS})
 target_compile_definitions(depthnav_python PRIVATE DEPTHNAV_VERSION="${PROJECT_VERSION}")
 
@@ -52,4 +55,10 @@ add_test(NAME python_example_plot
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/plot_navmesh.py
                  --output ${CMAKE_CURRENT_BINARY_DIR}/example-out/python_example.png)
 set_tests_properties(python_example_plot PROPERTIES TIMEOUT 120 ENVIRONMENT
+  "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}/module;MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
+# The fusion example on the shared redkitchen sequence (every 10th frame, to stay fast).
+add_test(NAME python_example_fuse
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/fuse_redkitchen.py
+                 --every 10 -o ${CMAKE_CURRENT_BINARY_DIR}/example-out/redkitchen.png)
+set_tests_properties(python_example_fuse PROPERTIES TIMEOUT 120 ENVIRONMENT
   "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}/module;MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")

@@ -1,8 +1,6 @@
 // depthnav for Python (pybind11): a thin wrapper of the public C++ API (include/depthnav/).
 // Arguments are converted here; everything else is the library's. Errors of the library
 // (depthnav::Error) become depthnav.Error, a subclass of ValueError, with the same message.
-#include <pybind11/numpy.h>
-#include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
 #include <chrono>
@@ -18,6 +16,7 @@
 #include <variant>
 #include <vector>
 
+#include "bindings.hpp"
 #include "depthnav/config.hpp"
 #include "depthnav/dataset.hpp"
 #include "depthnav/detour.hpp"
@@ -29,9 +28,53 @@
 #include "depthnav/pipeline.hpp"
 #include "depthnav/synth.hpp"
 
-namespace py = pybind11;
-namespace dn = depthnav;
+using namespace depthnav_py;
 using namespace pybind11::literals;
+
+namespace depthnav_py {
+
+// Copies what a Navmesh keeps of a builder's result (not the per-frame surface).
+void copy_result(const dn::BuildResult& from, dn::BuildResult& to) {
+  to.navmesh = from.navmesh;
+  to.graph = from.graph;
+  to.stats = from.stats;
+  to.up = from.up;
+  to.up_source = from.up_source;
+  to.up_confidence = from.up_confidence;
+  to.up_note = from.up_note;
+}
+
+void Navmesh::set_fused(const dn::FusedNavMesh& f, const dn::BuildConfig& c,
+                        const dn::InputInfo& in, int64_t frames) {
+  copy_result(f.result, result);
+  config = c;
+  input = in;
+  frame = "world";
+  intrinsics = c.camera.intrinsics;
+  camera_to_world.reset();  // the map's world frame
+  FusedRecord& r = fused.emplace();
+  r.polygon_ids = f.polygon_ids;
+  r.polygon_planes = f.polygon_plane;
+  r.stats = f.stats;
+  r.frames = frames;
+}
+
+void Navmesh::write_json(const dn::TextSink& sink, bool reproducible) const {
+  if (loaded) {
+    sink(loaded_text);
+  } else if (fused) {
+    dn::FusedNavMesh f;  // the library's writer takes the fused map's struct
+    copy_result(result, f.result);
+    f.polygon_ids = fused->polygon_ids;
+    f.polygon_plane = fused->polygon_planes;
+    f.stats = fused->stats;
+    sink(dn::fused_navmesh_json(f, config, input, fused->frames, !reproducible));
+  } else {
+    dn::write_navmesh_json(sink, result, config, input, !reproducible);
+  }
+}
+
+}  // namespace depthnav_py
 
 #ifndef DEPTHNAV_VERSION
 #define DEPTHNAV_VERSION "unknown"
@@ -40,108 +83,6 @@ using namespace pybind11::literals;
 namespace {
 
 using Clock = std::chrono::steady_clock;
-static_assert(sizeof(dn::Vec3f) == 3 * sizeof(float), "Vec3f must be three packed floats");
-
-std::string type_name(py::handle v) {
-  return Py_TYPE(v.ptr())->tp_name;
-}
-
-std::string shape_text(const py::array& a) {
-  std::string s = "(";
-  for (py::ssize_t i = 0; i < a.ndim(); ++i) {
-    if (i) s += ", ";
-    s += std::to_string(a.shape(i));
-  }
-  return s + (a.ndim() == 1 ? ",)" : ")");
-}
-
-// A path argument: str or os.PathLike.
-std::string fspath(py::handle v, const char* what) {
-  if (py::isinstance<py::str>(v)) return v.cast<std::string>();
-  try {
-    return py::module_::import("os").attr("fspath")(v).cast<std::string>();
-  } catch (const py::error_already_set&) {
-    throw py::type_error(std::string(what) + ": expected a path (str or os.PathLike), got " +
-                         type_name(v));
-  }
-}
-
-template <class T>
-T cast_value(py::handle v, const std::string& name) {
-  try {
-    return v.cast<T>();
-  } catch (const py::cast_error&) {
-    const char* expected = std::is_same_v<T, bool>          ? "a bool"
-                           : std::is_same_v<T, std::string> ? "a str"
-                           : std::is_integral_v<T>          ? "an int"
-                                                            : "a number";
-    throw py::type_error(name + ": expected " + expected + ", got " + type_name(v));
-  }
-}
-
-// Three numbers (a sequence or an array of 3).
-dn::Vec3d vec3(py::handle v, const std::string& name) {
-  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(v);
-  if (!a) {
-    PyErr_Clear();
-    throw py::type_error(name + ": expected three numbers X, Y, Z, got " + type_name(v));
-  }
-  if (a.size() != 3 || a.ndim() != 1) {
-    throw py::value_error(name + ": expected three numbers X, Y, Z, got shape " + shape_text(a));
-  }
-  return {a.data()[0], a.data()[1], a.data()[2]};
-}
-
-template <class T>
-py::array_t<T> array_of(std::vector<py::ssize_t> shape, const T* data) {
-  py::array_t<T> out(shape);
-  if (out.size() > 0) std::memcpy(out.mutable_data(), data, sizeof(T) * out.size());
-  return out;
-}
-
-py::array_t<float> points_array(const std::vector<dn::Vec3f>& points) {
-  return array_of<float>({static_cast<py::ssize_t>(points.size()), 3},
-                         points.empty() ? nullptr : points.front().data());
-}
-
-py::array_t<double> matrix_array(const dn::Mat4d& m) {
-  py::array_t<double> out({4, 4});
-  auto w = out.mutable_unchecked<2>();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) w(r, c) = m(r, c);
-  return out;
-}
-
-// ---- build options: the library's table (depthnav/options.hpp), keywords = flags without "--",
-// dashes as underscores ----
-
-// A keyword's value into the BuildConfig: converted by the option's type (TypeError naming the
-// keyword), then within the option's limits (depthnav.Error, a ValueError, naming the keyword and
-// the CLI's flag).
-void set_keyword(dn::BuildConfig& c, const dn::OptionSpec& spec, const std::string& name,
-                 py::handle v) {
-  dn::OptionValue value;
-  switch (spec.type) {
-    case dn::OptionType::kReal:
-      value = cast_value<double>(v, name);
-      break;
-    case dn::OptionType::kInt:
-      value = cast_value<int>(v, name);
-      break;
-    case dn::OptionType::kFlag:
-      value = cast_value<bool>(v, name);
-      break;
-    case dn::OptionType::kChoice:
-      value = cast_value<std::string>(v, name);
-      break;
-    case dn::OptionType::kVec3:
-      value = v.is_none() ? std::optional<dn::Vec3d>() : std::optional<dn::Vec3d>(vec3(v, name));
-      break;
-  }
-  const std::string problem = dn::option_problem(spec, value);
-  if (!problem.empty()) throw dn::Error(name + " (" + spec.flag + "): " + problem);
-  dn::set_option(c, spec, value);
-}
 
 // A value of the table as Python shows it (the docstring's defaults, build_options()).
 py::object option_object(const dn::OptionValue& value) {
@@ -198,15 +139,6 @@ py::list build_options_list() {
   return out;
 }
 
-// Keywords about the frame and its camera (not BuildConfig fields one to one).
-struct FrameOptions {
-  double depth_scale = 1000.0;
-  std::optional<std::string> camera;
-  std::optional<double> fx, fy, cx, cy;
-  std::string input = "<array>";
-  std::string input_kind = "array";
-};
-
 const char* const kFrameOptionHelp[][2] = {
     {"depth_scale", "uint16 depth: units per metre (1000 = mm; 5000 = TUM); recorded in params"},
     {"camera",
@@ -221,164 +153,6 @@ const char* const kFrameOptionHelp[][2] = {
      "its kind, recorded as params.input_kind (default 'array'; 'depth-png' for "
      "a frame read from a depth PNG, as the CLI writes)"},
 };
-
-// Splits **options into the frame options and the BuildConfig; unknown names raise TypeError.
-void parse_options(const py::kwargs& kwargs, const char* function, dn::BuildConfig& c,
-                   FrameOptions& f) {
-  for (const auto& item : kwargs) {
-    const std::string name = item.first.cast<std::string>();
-    const py::handle v = item.second;
-    auto number_or_none = [&](std::optional<double>& slot) {
-      slot.reset();
-      if (!v.is_none()) slot = cast_value<double>(v, name);
-    };
-    if (name == "depth_scale") {
-      f.depth_scale = cast_value<double>(v, name);
-    } else if (name == "camera") {
-      if (v.is_none()) {
-        f.camera.reset();
-      } else {
-        f.camera = cast_value<std::string>(v, name);
-      }
-    } else if (name == "fx") {
-      number_or_none(f.fx);
-    } else if (name == "fy") {
-      number_or_none(f.fy);
-    } else if (name == "cx") {
-      number_or_none(f.cx);
-    } else if (name == "cy") {
-      number_or_none(f.cy);
-    } else if (name == "input") {
-      f.input = cast_value<std::string>(v, name);
-    } else if (name == "input_kind") {
-      f.input_kind = cast_value<std::string>(v, name);
-    } else if (const dn::OptionSpec* spec = dn::find_option_keyword(name)) {
-      set_keyword(c, *spec, name, v);
-    } else {
-      throw py::type_error(std::string(function) + "() got an unexpected keyword argument '" +
-                           name + "'");
-    }
-  }
-}
-
-// numpy depth (uint16 units of depth_scale, or float metres) -> DepthImage. Any layout: strided,
-// negative-stride and non-native byte order arrays are copied through numpy first.
-void to_depth_image(py::handle obj, double depth_scale, dn::DepthImage& out) {
-  if (!py::isinstance<py::array>(obj)) {
-    throw py::type_error("depth: expected a numpy array (height, width), got " + type_name(obj));
-  }
-  const auto a = py::reinterpret_borrow<py::array>(obj);
-  if (a.ndim() != 2) {
-    throw py::value_error("depth: expected a 2-D array (height, width), got shape " +
-                          shape_text(a));
-  }
-  if (a.shape(0) == 0 || a.shape(1) == 0) {
-    throw py::value_error("depth: the array is empty (shape " + shape_text(a) + ")");
-  }
-  if (a.shape(0) > 16384 || a.shape(1) > 16384) {
-    throw py::value_error("depth: at most 16384 x 16384 pixels, got shape " + shape_text(a));
-  }
-  const int h = static_cast<int>(a.shape(0)), w = static_cast<int>(a.shape(1));
-  const char kind = a.dtype().kind();
-  const py::ssize_t size = a.dtype().itemsize();
-  if (kind == 'u' && size == 2) {
-    const auto u = py::array_t<uint16_t, py::array::c_style | py::array::forcecast>::ensure(a);
-    if (!u) throw py::error_already_set();
-    out = dn::depth_from_units({u.data(), static_cast<size_t>(u.size())}, w, h, depth_scale);
-  } else if (kind == 'f') {
-    dn::require(std::isfinite(depth_scale) && depth_scale > 0,
-                "--depth-scale: must be a positive number of units per metre");
-    const auto f = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(a);
-    if (!f) throw py::error_already_set();
-    out.width = w;
-    out.height = h;
-    out.depth.assign(f.data(), f.data() + f.size());
-  } else {
-    throw py::value_error(
-        "depth: expected uint16 values (units of depth_scale) or float32 "
-        "metres, got dtype " +
-        py::str(a.dtype()).cast<std::string>());
-  }
-}
-
-dn::Intrinsics intrinsics_from_dict(const py::dict& d, int width, int height) {
-  dn::Intrinsics k;
-  k.width = width;
-  k.height = height;
-  bool seen[4] = {false, false, false, false};
-  for (const auto& item : d) {
-    const std::string key = py::str(item.first).cast<std::string>();
-    const std::string name = "intrinsics['" + key + "']";
-    if (key == "width") {
-      k.width = cast_value<int>(item.second, name);
-    } else if (key == "height") {
-      k.height = cast_value<int>(item.second, name);
-    } else if (key == "fx") {
-      k.fx = cast_value<double>(item.second, name), seen[0] = true;
-    } else if (key == "fy") {
-      k.fy = cast_value<double>(item.second, name), seen[1] = true;
-    } else if (key == "cx") {
-      k.cx = cast_value<double>(item.second, name), seen[2] = true;
-    } else if (key == "cy") {
-      k.cy = cast_value<double>(item.second, name), seen[3] = true;
-    } else {
-      throw py::value_error("intrinsics: unknown key '" + key +
-                            "' (expected fx, fy, cx, cy and optionally width, height)");
-    }
-  }
-  const char* names[4] = {"fx", "fy", "cx", "cy"};
-  for (int i = 0; i < 4; ++i) {
-    if (!seen[i]) throw py::value_error(std::string("intrinsics: missing '") + names[i] + "'");
-  }
-  return k;
-}
-
-// The camera of a build: intrinsics (dict, Intrinsics, path of an intrinsics JSON, or None),
-// then the preset, then the defaults; fx/fy/cx/cy override single values: the CLI's rule
-// (resolve_camera), the arguments turned into its CameraChoice.
-void set_camera(dn::BuildConfig& c, const FrameOptions& f, py::handle intrinsics, py::handle pose,
-                int width, int height) {
-  dn::CameraConfig& cam = c.camera;
-  dn::CameraChoice choice;
-  if (!intrinsics.is_none()) {
-    if (py::isinstance<dn::Intrinsics>(intrinsics)) {
-      choice.intrinsics = intrinsics.cast<dn::Intrinsics>();
-    } else if (py::isinstance<py::dict>(intrinsics)) {
-      choice.intrinsics =
-          intrinsics_from_dict(py::reinterpret_borrow<py::dict>(intrinsics), width, height);
-    } else if (py::isinstance<py::str>(intrinsics) || py::hasattr(intrinsics, "__fspath__")) {
-      choice.intrinsics_file = fspath(intrinsics, "intrinsics");
-    } else {
-      throw py::type_error(
-          "intrinsics: expected a dict (fx, fy, cx, cy[, width, height]), an Intrinsics, the "
-          "path of an intrinsics JSON or 3x3 text or None, got " +
-          type_name(intrinsics));
-    }
-  }
-  if (f.camera) choice.preset = *f.camera;
-  choice.fx = f.fx, choice.fy = f.fy, choice.cx = f.cx, choice.cy = f.cy;
-  dn::resolve_camera(cam, choice, width, height, f.input);
-  if (pose.is_none()) {
-    cam.camera_to_world.reset();
-  } else if (py::isinstance<py::str>(pose) || py::hasattr(pose, "__fspath__")) {
-    cam.camera_to_world = dn::load_pose(fspath(pose, "pose"));
-  } else {
-    const auto m = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(pose);
-    if (!m) {
-      PyErr_Clear();
-      throw py::type_error("pose: expected a 4x4 camera-to-world matrix, got " + type_name(pose));
-    }
-    if (m.ndim() != 2 || m.shape(0) != 4 || m.shape(1) != 4) {
-      throw py::value_error("pose: expected a 4x4 camera-to-world matrix, got shape " +
-                            shape_text(m));
-    }
-    dn::Mat4d t;
-    for (int r = 0; r < 4; ++r)
-      for (int col = 0; col < 4; ++col) t(r, col) = m.at(r, col);
-    dn::check_pose(t, "pose");
-    cam.camera_to_world = t;
-  }
-}
 
 // Everything one build needs, converted from Python while the GIL is held.
 struct Request {
@@ -398,56 +172,6 @@ Request make_request(py::handle depth, py::handle intrinsics, py::handle pose,
   r.input = dn::InputInfo(f.input, f.input_kind, f.depth_scale);
   r.convert_ms = std::chrono::duration<double, std::milli>(Clock::now() - t).count();
   return r;
-}
-
-// ---- results ----
-
-struct Path {
-  bool found = false;
-  std::optional<double> length;
-  py::array_t<float> points;
-  py::array_t<int32_t> polygons;
-  int64_t expanded = 0;
-  double micros = 0;
-};
-
-// A navigation mesh: owns its data (a copy of a FrameBuilder's result, or a load_json's).
-struct Navmesh {
-  dn::BuildResult result;  // navmesh, graph, up, stats (the per-frame surface is not kept)
-  dn::BuildConfig config;
-  dn::InputInfo input;
-  bool loaded = false;
-  std::string loaded_path, loaded_text;  // load_json: the file and its text
-  std::string frame = "camera";          // "camera" or "world"
-  std::optional<dn::Intrinsics> intrinsics;
-  std::optional<dn::Mat4d> camera_to_world;
-  std::unique_ptr<dn::PathIndex> index;  // built at the first path query
-  std::mutex index_mutex;
-
-  Navmesh() = default;
-  Navmesh(const Navmesh&) = delete;
-  Navmesh& operator=(const Navmesh&) = delete;
-
-  void set_built(const dn::BuildConfig& c, const dn::InputInfo& in) {
-    config = c;
-    input = in;
-    frame = c.camera.camera_to_world ? "world" : "camera";
-    intrinsics = c.camera.intrinsics;
-    camera_to_world = c.camera.camera_to_world;
-  }
-
-  const dn::PathIndex& path_index() {
-    std::lock_guard<std::mutex> lock(index_mutex);
-    if (!index) {
-      index = std::make_unique<dn::PathIndex>(dn::build_path_index(result.navmesh, result.up));
-    }
-    return *index;
-  }
-};
-
-void write_one(const std::string& path, std::function<void(const dn::TextSink&)> produce) {
-  py::gil_scoped_release release;
-  dn::write_files_atomically({dn::OutputFile{path, std::move(produce)}});
 }
 
 py::dict stats_dict(const Navmesh& n) {
@@ -485,15 +209,32 @@ py::dict graph_dict(const dn::SearchGraph& g) {
   return d;
 }
 
-// Copies what a Navmesh keeps of a builder's result (not the per-frame surface).
-void copy_result(const dn::BuildResult& from, dn::BuildResult& to) {
-  to.navmesh = from.navmesh;
-  to.graph = from.graph;
-  to.stats = from.stats;
-  to.up = from.up;
-  to.up_source = from.up_source;
-  to.up_confidence = from.up_confidence;
-  to.up_note = from.up_note;
+// Navmesh.fusion: the JSON's fusion block, and fuse()'s record of the sequence.
+py::object fusion_dict(const Navmesh& n) {
+  if (!n.fused) return py::none();
+  const FusedRecord& r = *n.fused;
+  const dn::MapNavMeshStats& s = r.stats;
+  py::dict d("frames"_a = r.frames, "planes"_a = s.planes, "surfaces"_a = s.surfaces,
+             "steps"_a = s.steps, "rebuilt_planes"_a = s.rebuilt_planes,
+             "rebuilt_tiles"_a = s.rebuilt_tiles, "kept_tiles"_a = s.kept_tiles,
+             "kept_planes"_a = s.kept_planes, "new_ids"_a = s.new_ids, "kept_ids"_a = s.kept_ids,
+             "restored_rings"_a = s.restored_rings, "polygons_ms"_a = s.polygons_ms,
+             "graph_ms"_a = s.graph_ms);
+  if (!r.kind.empty()) {
+    d["kind"] = r.kind;
+    d["integrated"] = r.frames;
+    d["skipped"] = r.skipped;
+    d["unregistered"] = r.unregistered;
+    d["notes"] = r.notes;
+    d["remarks"] = r.remarks;
+    d["poses"] = matrices_array(r.poses);
+    d["pose_frames"] =
+        array_of<int64_t>({static_cast<py::ssize_t>(r.pose_frames.size())}, r.pose_frames.data());
+    d["memory_bytes"] = r.memory_bytes;
+    d["up"] = array_of<double>({3}, r.up.data());
+    d["up_source"] = dn::up_source_name(r.up_source);
+  }
+  return d;
 }
 
 // A FrameBuilder and its depth buffer; one build at a time.
@@ -808,20 +549,47 @@ PYBIND11_MODULE(depthnav, m) {
       .def(
           "save_json",
           [](const Navmesh& n, py::handle path, bool reproducible) {
-            const std::string file = fspath(path, "path");
-            if (n.loaded) {
-              write_one(file, [&n](const dn::TextSink& sink) { sink(n.loaded_text); });
-              return;
-            }
-            write_one(file, [&n, reproducible](const dn::TextSink& sink) {
-              dn::write_navmesh_json(sink, n.result, n.config, n.input, !reproducible);
+            write_one(fspath(path, "path"), [&n, reproducible](const dn::TextSink& sink) {
+              n.write_json(sink, reproducible);
             });
           },
           "path"_a, "reproducible"_a = false,
           "Writes navmesh JSON (formats.md), the bytes `depthnav build` writes for the same "
           "frame and options (give input=/input_kind= to build to record the same params; "
           "reproducible=True: stage times as 0, like --reproducible). A loaded navmesh writes "
-          "the text it was read from. Atomic: a temporary file renamed into place.")
+          "the text it was read from; a fused navmesh (fuse, MapFuser) the bytes `depthnav "
+          "fuse` writes. Atomic: a temporary file renamed into place.")
+      .def(
+          "to_json",
+          [](const Navmesh& n, bool reproducible) {
+            std::string text;
+            n.write_json([&text](std::string_view s) { text.append(s); }, reproducible);
+            return text;
+          },
+          "reproducible"_a = false, "The text save_json writes, as a str.")
+      .def_property_readonly(
+          "polygon_ids",
+          [](const Navmesh& n) -> py::object {
+            if (!n.fused) return py::none();
+            const auto& v = n.fused->polygon_ids;
+            return array_of<int64_t>({static_cast<py::ssize_t>(v.size())}, v.data());
+          },
+          "int64 (m,): a fused navmesh's stable polygon ids (an id stays with a polygon while "
+          "its plane's cells do not change); None for a single frame's")
+      .def_property_readonly(
+          "polygon_planes",
+          [](const Navmesh& n) -> py::object {
+            if (!n.fused) return py::none();
+            const auto& v = n.fused->polygon_planes;
+            return array_of<int64_t>({static_cast<py::ssize_t>(v.size())}, v.data());
+          },
+          "int64 (m,): a fused navmesh's map plane id of each polygon; None for a frame's")
+      .def_property_readonly(
+          "fusion", &fusion_dict,
+          "dict for a fused navmesh (None otherwise): the JSON's fusion "
+          "block (frames, planes, surfaces, ...) and, from fuse(), the "
+          "sequence: kind, integrated, skipped, unregistered, notes, "
+          "remarks, poses (n, 4, 4), pose_frames, memory_bytes, up (float64), up_source")
       .def(
           "save_obj",
           [](const Navmesh& n, py::handle path) {
@@ -1098,4 +866,6 @@ PYBIND11_MODULE(depthnav, m) {
       "quantisation; disparity: 11-bit disparity steps. camera_height [m] and pitch [deg] "
       "default per scene. Note: the CLI's PNG stores millimetres, so build a frame written by "
       "`depthnav synth` from its PNG (load_depth_png) to compare with the CLI.");
+
+  register_fusion(m);
 }
