@@ -9,7 +9,7 @@ PACKAGES := cmake g++ clang libclang-rt-14-dev make pkg-config libeigen3-dev lib
             libgtest-dev libbenchmark-dev librecast-dev liblzf-dev libfreenect-dev \
             libfreenect-bin libassimp-dev libcairo2-dev libpolyclipping-dev \
             pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib \
-            libopen3d-dev libcpp-httplib-dev libjs-three chromium
+            libopen3d-dev libcpp-httplib-dev libjs-three chromium python3-venv godot3-server
 # depthnav view's browser tests drive chromium with puppeteer-core (npm): Debian's nodejs and npm
 # unless node and npm are already there (e.g. NodeSource's node, which bundles npm).
 NODE_PACKAGES := $(if $(and $(shell command -v node 2>/dev/null),$(shell command -v npm 2>/dev/null)),,nodejs npm)

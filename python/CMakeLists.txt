@@ -62,3 +62,18 @@ add_test(NAME python_example_fuse
                  --every 10 -o ${CMAKE_CURRENT_BINARY_DIR}/example-out/redkitchen.png)
 set_tests_properties(python_example_fuse PROPERTIES TIMEOUT 120 ENVIRONMENT
   "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}/module;MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
+# pip install . and pip wheel . into fresh venvs, offline, reusing this build tree (seconds: the
+# module is already built). Needs python3-venv (make deps).
+add_test(NAME python_pip_install
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/pip_install_check.py
+                 --source ${PROJECT_SOURCE_DIR} --build-dir ${PROJECT_BINARY_DIR}
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/pip-test --python ${Python3_EXECUTABLE})
+set_tests_properties(python_pip_install PROPERTIES TIMEOUT 300
+                     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+# The Godot add-on (integrations/godot/) against depthnav's path query, headless with
+# godot3-server (make deps installs it; without it the test is skipped, saying so).
+add_test(NAME godot_paths
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/integrations/godot/tests/godot_paths.py
+                 --cli $<TARGET_FILE:depthnav_cli> --work ${CMAKE_CURRENT_BINARY_DIR}/godot-test)
+set_tests_properties(godot_paths PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 ENVIRONMENT
+  "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}/module;PYTHONDONTWRITEBYTECODE=1")
