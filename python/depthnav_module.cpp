@@ -220,6 +220,11 @@ py::object fusion_dict(const Navmesh& n) {
              "kept_planes"_a = s.kept_planes, "new_ids"_a = s.new_ids, "kept_ids"_a = s.kept_ids,
              "restored_rings"_a = s.restored_rings, "polygons_ms"_a = s.polygons_ms,
              "graph_ms"_a = s.graph_ms);
+  // What was left out (the CLI's notes on stderr): nothing is dropped silently.
+  d["failed_polygons"] = s.failed_polygons;
+  d["dropped_pieces"] = s.dropped_pieces;
+  d["dropped_components"] = n.result.navmesh.dropped_components;
+  d["dropped_polygons"] = n.result.navmesh.dropped_polygons;
   if (!r.kind.empty()) {
     d["kind"] = r.kind;
     d["integrated"] = r.frames;

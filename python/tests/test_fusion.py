@@ -60,6 +60,7 @@ def test_fuse_tracked_trajectory_is_the_clis(tmp_path):
     f = nm.fusion
     assert f["kind"] == "3dmatch" and f["integrated"] + f["skipped"] == 6
     assert f["poses"].shape == (f["integrated"], 4, 4)
+    assert {"dropped_pieces", "failed_polygons", "dropped_components"} <= set(f)
     # The same tracker from Python, on the frames as arrays, from the dataset's first pose.
     frames = [depthnav.load_dataset_frame(KITCHEN, frame=i) for i in range(6)]
     t = depthnav.track([fr["depth"] for fr in frames], frames[0]["intrinsics"],
