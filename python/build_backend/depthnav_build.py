@@ -153,7 +153,14 @@ def _build_module(config_settings, build_dir=None):
     if not jobs.isdigit() or int(jobs) < 1:
         raise BuildError(f"depthnav build: jobs: expected a positive integer, got {jobs!r}")
     build_dir = os.path.abspath(build_dir)
-    if not os.path.exists(os.path.join(build_dir, "CMakeCache.txt")):
+    cache = os.path.join(build_dir, "CMakeCache.txt")
+    if os.path.exists(cache):  # a folder of another checkout would build that one's sources
+        with open(cache, errors="replace") as f:
+            home = re.search(r"^CMAKE_HOME_DIRECTORY:INTERNAL=(.*)$", f.read(), re.M)
+        if home and os.path.realpath(home.group(1)) != os.path.realpath(ROOT):
+            raise BuildError(f"depthnav build: build-dir {build_dir} is the build folder of "
+                             f"{home.group(1)}, not of {ROOT}")
+    else:
         build_type = _setting(config_settings, "build-type", "DEPTHNAV_BUILD_TYPE") or "Release"
         cmd = ["cmake", "-S", ROOT, "-B", build_dir, f"-DCMAKE_BUILD_TYPE={build_type}",
                f"-DPython3_EXECUTABLE={_base_python()}", "-DDEPTHNAV_BUILD_TESTS=OFF",
