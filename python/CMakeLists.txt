@@ -10,11 +10,14 @@ find_package(Python3 3.8 REQUIRED COMPONENTS Interpreter Development.Module NumP
 set(PYBIND11_FINDPYTHON ON)  # pybind11 uses the Python3 found above
 find_package(pybind11 2.6 CONFIG REQUIRED)
 
-pybind11_add_module(depthnav_python MODULE depthnav_module.cpp)
+pybind11_add_module(depthnav_python MODULE depthnav_module.cpp convert.cpp fusion_bindings.cpp)
 set_target_properties(depthnav_python PROPERTIES
   OUTPUT_NAME depthnav
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/module)
-target_link_libraries(depthnav_python PRIVATE depthnav_core)
+# The bench component for the floor fit (floor.hpp) only; --as-needed keeps its Recast out of the
+# module's dependencies when nothing of it is linked in.
+target_link_libraries(depthnav_python PRIVATE depthnav_core depthnav_bench)
+target_link_options(depthnav_python PRIVATE -Wl,--as-needed)
 target_compile_options(depthnav_python PRIVATE ${DEPTHNAV_WARNINGS})
 target_compile_definitions(depthnav_python PRIVATE DEPTHNAV_VERSION="${PROJECT_VERSION}")
 
@@ -53,3 +56,24 @@ add_test(NAME python_example_plot
                  --output ${CMAKE_CURRENT_BINARY_DIR}/example-out/python_example.png)
 set_tests_properties(python_example_plot PROPERTIES TIMEOUT 120 ENVIRONMENT
   "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}/module;MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
+# The fusion example on the shared redkitchen sequence (every 10th frame, to stay fast).
+add_test(NAME python_example_fuse
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/fuse_redkitchen.py
+                 --every 10 -o ${CMAKE_CURRENT_BINARY_DIR}/example-out/redkitchen.png)
+set_tests_properties(python_example_fuse PROPERTIES TIMEOUT 120 ENVIRONMENT
+  "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}/module;MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
+# pip install . and pip wheel . into fresh venvs, offline, reusing this build tree (seconds: the
+# module is already built). Needs python3-venv (make deps).
+add_test(NAME python_pip_install
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/pip_install_check.py
+                 --source ${PROJECT_SOURCE_DIR} --build-dir ${PROJECT_BINARY_DIR}
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/pip-test --python ${Python3_EXECUTABLE})
+set_tests_properties(python_pip_install PROPERTIES TIMEOUT 300
+                     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+# The Godot add-on (integrations/godot/) against depthnav's path query, headless with
+# godot3-server (make deps installs it; without it the test is skipped, saying so).
+add_test(NAME godot_paths
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/integrations/godot/tests/godot_paths.py
+                 --cli $<TARGET_FILE:depthnav_cli> --work ${CMAKE_CURRENT_BINARY_DIR}/godot-test)
+set_tests_properties(godot_paths PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 ENVIRONMENT
+  "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}/module;PYTHONDONTWRITEBYTECODE=1")
