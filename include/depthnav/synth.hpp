@@ -14,9 +14,11 @@ enum class SceneKind {
   kFlat,   // a plane filling the frame 1 m from the camera (the thesis' obstacle-free scene)
   kSteps,  // a floor, a 0.10 m platform and a 0.30 m platform beside it (step-height tests)
   kRoom,   // a closed 4 x 4 m room (2 m walls), a 0.45 m cabinet in a corner, a 0.3 m "box"
+  kClutter,  // small tops on a floor seen from 2.3 m: a 0.24 m "bin" 0.40 m high, a 0.15 m
+             // "cube", a 0.20 x 0.12 x 0.08 m "low_box"
 };
 
-// Parses "table" / "flat" / "steps" / "room"; throws Error naming the scene otherwise.
+// Parses "table" / "flat" / "steps" / "room" / "clutter"; throws Error naming the scene otherwise.
 SceneKind parse_scene(const std::string& name);
 const char* scene_name(SceneKind scene);
 

@@ -66,6 +66,16 @@ Scene make_scene(SceneKind kind) {
     s.target = {0.0, 0.0, 0.0};
     s.height = 1.6;
     s.pitch = 40.0;
+  } else if (kind == SceneKind::kClutter) {
+    // Small tops on a floor, seen from about 2.3 m (the camera 1.2 m up, 30 deg down): a
+    // 0.24 x 0.24 m bin 0.40 m high, a 0.15 m cube and a 0.20 x 0.12 m box 0.08 m high. With a
+    // 5 cm agent their tops keep 0.14 x 0.14, 0.05 x 0.05 and 0.10 x 0.02 m.
+    s.boxes.push_back({"bin", {-0.12, 1.88, 0.0}, {0.12, 2.12, 0.40}});
+    s.boxes.push_back({"cube", {0.35, 1.60, 0.0}, {0.50, 1.75, 0.15}});
+    s.boxes.push_back({"low_box", {-0.55, 1.70, 0.0}, {-0.35, 1.82, 0.08}});
+    s.target = {0.0, 2.0, 0.0};
+    s.height = 1.2;
+    s.pitch = 30.0;
   } else {
     s.target = {0.0, 0.0, 0.0};
     s.height = 1.0;
@@ -191,7 +201,8 @@ SceneKind parse_scene(const std::string& name) {
   if (name == "flat") return SceneKind::kFlat;
   if (name == "steps") return SceneKind::kSteps;
   if (name == "room") return SceneKind::kRoom;
-  throw Error("unknown scene '" + name + "' (choose table, flat, steps or room)");
+  if (name == "clutter") return SceneKind::kClutter;
+  throw Error("unknown scene '" + name + "' (choose table, flat, steps, room or clutter)");
 }
 
 const char* scene_name(SceneKind scene) {
@@ -202,6 +213,8 @@ const char* scene_name(SceneKind scene) {
       return "steps";
     case SceneKind::kRoom:
       return "room";
+    case SceneKind::kClutter:
+      return "clutter";
     default:
       return "flat";
   }
