@@ -7,7 +7,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
+#include "depthnav/bench.hpp"
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
 #include "depthnav/path.hpp"
@@ -286,4 +288,49 @@ TEST(Meshes, CorridorOfLargeTrianglesKeepsItsFloorLessTheRadius) {
   ASSERT_TRUE(low.stats.agent.has_value());
   EXPECT_GT(low.stats.agent->low_clearance_area, 0.9);
   EXPECT_EQ(walkable_meshes(low.navmesh), 2);
+}
+
+TEST(Meshes, BenchPutsRecastBesideDepthnavOnAMesh) {
+  // depthnav bench --input MESH.obj: both sides on the rolling terrain (5,202 triangles) at
+  // RecastDemo's settings, one run each, the same query pairs.
+  const fs::path dir = test::temp_dir("meshes_bench");
+  const SurfaceMesh terrain = rolling_terrain_mesh();
+  ASSERT_EQ(terrain.triangles.size(), 5202u);
+  write_obj({terrain.vertices, terrain.triangles}, dir / "terrain.obj");
+  std::string out;
+  ASSERT_EQ(
+      test::run(std::string(DEPTHNAV_CLI) + " bench --input " + (dir / "terrain.obj").string() +
+                    " --runs 1 --queries 20 --no-memory --agent-radius 0.6 --agent-height 2 "
+                    "--step-height 0.9 --max-slope 45 -o " +
+                    (dir / "bench.json").string(),
+                out),
+      0)
+      << out;
+  EXPECT_NE(out.find("| Recast |"), std::string::npos) << out;
+  EXPECT_NE(out.find("| depthnav regions |"), std::string::npos) << out;
+  std::ifstream in(dir / "bench.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["inputs"].size(), 1u);
+  const auto& input = j["inputs"][0];
+  EXPECT_EQ(input["kind"], "mesh");
+  EXPECT_EQ(input["recast_cell_size_m"].get<double>(), 0.3);
+  for (const char* side : {"depthnav", "recast"}) {
+    const auto& s = input[side];
+    EXPECT_GE(s["walkable_polygons"].get<int64_t>(), 1) << side;
+    EXPECT_EQ(s["walkable_components"].get<int64_t>(), 1) << side;  // one rolling field
+    // 93 x 93 m less the radius along the border, on the same 10 cm grid for both sides.
+    EXPECT_GT(s["walkable_area_m2"].get<double>(), 0.9 * 92 * 92) << side;
+    EXPECT_LT(s["walkable_area_m2"].get<double>(), 93.0 * 93.0) << side;
+    EXPECT_GT(s["stages_ms"]["total"]["median"].get<double>(), 0) << side;
+  }
+  const auto& q = input["queries"];
+  EXPECT_EQ(q["pairs"].get<int>(), 20);
+  EXPECT_GE(q["both_found"].get<int>(), 18);
+  // Open ground: both paths are nearly straight lines, so their lengths agree.
+  EXPECT_NEAR(q["length_ratio"]["median"].get<double>(), 1.0, 0.05);
+  // A mesh that is not there is a one-line error.
+  EXPECT_NE(
+      test::run(std::string(DEPTHNAV_CLI) + " bench --input " + (dir / "none.obj").string(), out),
+      0);
+  EXPECT_NE(out.find("none.obj"), std::string::npos) << out;
 }

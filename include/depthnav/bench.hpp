@@ -17,7 +17,10 @@ struct BenchConfig {
   int queries = 1000;  // random start/goal pairs per input [Limit: 0..1000000]
   uint64_t seed = 1;   // of the query pairs
   // Inputs: table (noiseless), table-noisy, flat (the thesis' 100x100 crop), steps, real (the
-  // frames in data_dir that are present; absent ones are skipped with a message).
+  // frames in data_dir that are present; absent ones are skipped with a message); meshes:
+  // dungeon and nav_test (Recast's test meshes in data_dir/recast_test_meshes, skipped when
+  // absent), terrain (rolling_terrain_mesh), and "meshes" for all three. Meshes are compared with
+  // Recast at RecastDemo's settings (recast_demo_config), depthnav with --method regions.
   std::vector<std::string> inputs = {"table", "table-noisy", "flat", "steps", "real"};
   std::string data_dir = "../shared/data";
   bool compare = true;   // the side-by-side comparison over `inputs`
@@ -35,7 +38,9 @@ struct BenchConfig {
   // without one.
   std::vector<std::string> methods = {"planes", "regions", "unify"};
   // A user's frame (--input): a depth PNG, PGM or dataset folder (frame input_frame), with its
-  // camera (default: the Kinect v1 intrinsics, or the dataset's), pose and up; replaces `inputs`.
+  // camera (default: the Kinect v1 intrinsics, or the dataset's), pose and up; or a triangle mesh
+  // (.obj, .ply, ...: read with mesh_loader, Y-up unless input_up), compared as the mesh inputs
+  // are; replaces `inputs`.
   std::string input;
   int64_t input_frame = -1;
   double input_depth_scale = 0;  // PNG units per metre; 0 = 1000 (or the dataset's) [Limit: >= 0]
@@ -48,6 +53,9 @@ struct BenchConfig {
   std::optional<double> input_fx, input_fy, input_cx, input_cy;  // [px]
   std::optional<Mat4d> input_pose;
   std::optional<Vec3d> input_up;
+  // Reads a mesh file (the CLI: the mesh_io component's load_triangle_mesh). Empty: mesh inputs
+  // are an error naming the input.
+  std::function<SurfaceMesh(const std::string&)> mesh_loader;
   // Floor recall on every real frame of data_dir (no ground truth needed): the floor fitted by
   // RANSAC, each method built without pose and with --agent-radius 0, and the share of the floor
   // pixels their walkable polygons cover (depthnav/floor.hpp), beside Recast's.
@@ -74,6 +82,12 @@ void validate(const BenchConfig& config);
 // value is the JSON document (format "depthnav-bench", see the README).
 std::string run_bench(const BenchConfig& config,
                       const std::function<void(const std::string&)>& log);
+
+// The rolling terrain of the mesh comparison: 93 x 93 m of ground in 51 x 51 quads (52 x 52
+// vertices 1.82 m apart, 5,202 triangles), Y-up, heights 2 sin(2 pi x / 31) cos(2 pi z / 37) +
+// 0.6 sin(2 pi (x + z) / 17) m (slopes under 36 degrees: all of it walkable for a 45 degree
+// agent). Normals and twins filled (finish_mesh).
+SurfaceMesh rolling_terrain_mesh();
 
 // ---- bench --fusion: posed sequences fused, beside the pipeline a user would pick instead ----
 

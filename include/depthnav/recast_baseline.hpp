@@ -19,6 +19,7 @@ struct RecastConfig {
   double agent_radius = 0.05;              // [m] walkableRadius (rounded up to cells)
   double agent_climb = 0.05;               // [m] walkableClimb (rounded down to cells)
   double max_simplification_error = 0.02;  // [m] contour maxError
+  double max_edge_length = 0;              // [m] contour maxEdgeLen (0: no limit)
   double min_region_area = 0.001;          // [m^2] regions smaller are dropped
   double merge_region_area = 0.04;         // [m^2] regions smaller are merged if possible
   int max_verts_per_poly = 6;              // nvp [Limit: 3..6]
@@ -47,11 +48,19 @@ struct RecastResult {
   RecastTimes ms;
   int grid_width = 0, grid_height = 0;  // heightfield cells
   int64_t polygons = 0, vertices = 0;
+  int64_t components = 0;                    // disjoint meshes (polygons joined by neighbour links)
   double walkable_area = 0;                  // [m^2] polygon area across up
   std::vector<std::vector<Vec3f>> walkable;  // every polygon, world frame, vertex heights from
                                              // the poly mesh (cells)
   DetourNavMeshPtr detour;                   // null if the build is empty
 };
+
+// RecastDemo's Sample_SoloMesh defaults for a game level: cell 0.3 m, cell height 0.2 m, region
+// min size 8 and merge size 20 cells (squared), edge max length 12 m, max error 1.3 cells,
+// 6 verts per polygon, detail sample distance 6 cells and max error 1 cell height; the agent
+// (slope, radius, height, climb) is the caller's.
+RecastConfig recast_demo_config(double max_slope, double agent_radius, double agent_height,
+                                double agent_climb);
 
 // Runs Recast's full solo-mesh pipeline (rasterise, filter, compact heightfield, erode, distance
 // field, watershed regions, contours, poly mesh, detail mesh, dtCreateNavMeshData) on `mesh`,

@@ -33,6 +33,7 @@
 #include "depthnav/path.hpp"
 #include "depthnav/pipeline.hpp"
 #include "depthnav/recast_baseline.hpp"
+#include "depthnav/surface.hpp"
 #include "depthnav/synth.hpp"
 #include "pipeline_detail.hpp"
 
@@ -156,7 +157,7 @@ Input user_input(const BenchConfig& b) {
   const InputKind kind = input_kind_of(b.input);
   require(kind == InputKind::kDepthFrame || kind == InputKind::kDataset,
           "--input: " + b.input + " is a " + input_kind_name(kind) +
-              "; bench --input takes a depth frame or a dataset folder");
+              "; bench --input takes a depth frame, a dataset folder or a mesh");
   Input in;
   in.name = b.input;
   in.config = agent_config(b);
@@ -182,6 +183,10 @@ Input user_input(const BenchConfig& b) {
   return in;
 }
 
+bool is_mesh_input(const std::string& name) {
+  return name == "dungeon" || name == "nav_test" || name == "terrain" || name == "meshes";
+}
+
 // `user`: the --input frame, read once by run_bench (nullptr: the built-in and shared inputs).
 std::vector<Input> make_inputs(const BenchConfig& b, const Input* user,
                                std::vector<std::string>& skipped, const Log& log) {
@@ -191,6 +196,7 @@ std::vector<Input> make_inputs(const BenchConfig& b, const Input* user,
     return out;
   }
   for (const std::string& name : b.inputs) {
+    if (is_mesh_input(name)) continue;  // make_mesh_inputs
     if (name == "table" || name == "table-noisy") {
       SynthConfig s;
       s.noise = name == "table-noisy";
@@ -240,31 +246,42 @@ std::vector<Input> make_inputs(const BenchConfig& b, const Input* user,
       }
     } else {
       throw Error("bench: unknown input '" + name +
-                  "' (choose table, table-noisy, flat, steps, real)");
+                  "' (choose table, table-noisy, flat, steps, real, dungeon, nav_test, terrain, "
+                  "meshes)");
     }
   }
   return out;
 }
 
-// ---- Footprints: walkable cells of a 1 cm grid across up, per 5 cm height level. ----
+// ---- Footprints: walkable cells of a 1 cm grid across up, per 5 cm height level (meshes: 10 cm
+//      cells, 1 m levels). ----
 
 struct Footprint {
   Vec3f ax, ay, up;
   float cell = 0.01f;
+  float level = 0.05f;                            // [m] height bins of the keys
   std::map<std::array<int32_t, 3>, float> cells;  // (ix, iy, level) -> surface height [m]
 };
 
 std::array<int32_t, 3> cell_key(const Footprint& f, const Vec3f& p) {
   return {static_cast<int32_t>(std::floor(p.dot(f.ax) / f.cell)),
           static_cast<int32_t>(std::floor(p.dot(f.ay) / f.cell)),
-          static_cast<int32_t>(std::lround(p.dot(f.up) / 0.05f))};
+          static_cast<int32_t>(std::lround(p.dot(f.up) / f.level))};
 }
 
-// Marks the cells whose centre lies inside the convex polygon `loop` (projected along up).
+// Marks the cells whose centre lies inside the convex polygon `loop` (projected along up), each
+// with the height of the polygon's plane at its centre, binned by the polygon's mean height.
 void rasterize(Footprint& f, const std::vector<Vec3f>& loop) {
   if (loop.size() < 3) return;
   std::vector<Eigen::Vector2f> q;
   float h = 0, x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+  Vec3f normal = Vec3f::Zero(), centre = Vec3f::Zero();  // Newell's, in (ax, ay, up)
+  for (size_t i = 0; i < loop.size(); ++i) {
+    const Vec3f a(loop[i].dot(f.ax), loop[i].dot(f.ay), loop[i].dot(f.up));
+    const Vec3f& n = loop[(i + 1) % loop.size()];
+    normal += a.cross(Vec3f(n.dot(f.ax), n.dot(f.ay), n.dot(f.up)));
+    centre += a / static_cast<float>(loop.size());
+  }
   for (const Vec3f& p : loop) {
     q.emplace_back(p.dot(f.ax), p.dot(f.ay));
     h += p.dot(f.up) / static_cast<float>(loop.size());
@@ -278,7 +295,11 @@ void rasterize(Footprint& f, const std::vector<Vec3f>& loop) {
   }
   if (std::abs(area2) < 1e-8) return;  // vertical (a riser): no footprint
   const float sign = area2 > 0 ? 1.0f : -1.0f;
-  const int32_t level = static_cast<int32_t>(std::lround(h / 0.05f));
+  const int32_t level = static_cast<int32_t>(std::lround(h / f.level));
+  auto plane_height = [&](const Eigen::Vector2f& c) {
+    return centre.z() -
+           (normal.x() * (c.x() - centre.x()) + normal.y() * (c.y() - centre.y())) / normal.z();
+  };
   for (int32_t ix = static_cast<int32_t>(std::floor(x0 / f.cell));
        ix <= static_cast<int32_t>(std::floor(x1 / f.cell)); ++ix) {
     for (int32_t iy = static_cast<int32_t>(std::floor(y0 / f.cell));
@@ -289,13 +310,15 @@ void rasterize(Footprint& f, const std::vector<Vec3f>& loop) {
         const auto &a = q[i], &b = q[(i + 1) % q.size()];
         inside = sign * ((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x()) >= 0;
       }
-      if (inside) f.cells.try_emplace({ix, iy, level}, h);
+      if (inside) f.cells.try_emplace({ix, iy, level}, plane_height(c));
     }
   }
 }
 
-Footprint navmesh_footprint(const NavMesh& m, const Vec3f& up) {
+Footprint navmesh_footprint(const NavMesh& m, const Vec3f& up, float cell = 0.01f,
+                            float level = 0.05f) {
   Footprint f;
+  f.cell = cell, f.level = level;
   f.up = up.normalized();
   f.ax = f.up.unitOrthogonal();
   f.ay = f.up.cross(f.ax);
@@ -310,7 +333,7 @@ Footprint navmesh_footprint(const NavMesh& m, const Vec3f& up) {
 
 Footprint recast_footprint(const RecastResult& r, const Footprint& like) {
   Footprint f;
-  f.up = like.up, f.ax = like.ax, f.ay = like.ay;
+  f.up = like.up, f.ax = like.ax, f.ay = like.ay, f.cell = like.cell, f.level = like.level;
   for (const auto& loop : r.walkable) rasterize(f, loop);
   return f;
 }
@@ -480,8 +503,9 @@ uint64_t splitmix(uint64_t& state) {
   return z ^ (z >> 31);
 }
 
-Json compare_queries(const BuildResult& ours, const RecastResult& recast, const Footprint& a,
-                     const Footprint& b, const BenchConfig& cfg) {
+// `snap` [m]: how far a point may be from the navmesh on each side (Detour's extents).
+Json compare_queries(const NavMesh& ours, const RecastResult& recast, const Footprint& a,
+                     const Footprint& b, const BenchConfig& cfg, float snap = 0.05f) {
   // Start and goal points: centres of random cells walkable on both navmeshes.
   std::vector<Vec3f> common;
   for (const auto& [key, h] : a.cells) {
@@ -495,7 +519,7 @@ Json compare_queries(const BuildResult& ours, const RecastResult& recast, const 
     out["note"] = "no common walkable cell (or no query asked)";
     return out;
   }
-  const PathIndex index = build_path_index(ours.navmesh, a.up);
+  const PathIndex index = build_path_index(ours, a.up);
   uint64_t state = cfg.seed;
   std::vector<double> ours_us, detour_us, ratio;
   int found_ours = 0, found_detour = 0, both = 0, longer = 0;
@@ -504,7 +528,7 @@ Json compare_queries(const BuildResult& ours, const RecastResult& recast, const 
     const Vec3f from = common[splitmix(state) % common.size()];
     const Vec3f to = common[splitmix(state) % common.size()];
     PathQuery q;
-    q.from = from, q.to = to, q.snap = 0.05;
+    q.from = from, q.to = to, q.snap = snap;
     PathResult p;
     const auto t0 = Clock::now();
     try {
@@ -512,7 +536,7 @@ Json compare_queries(const BuildResult& ours, const RecastResult& recast, const 
     } catch (const Error&) {  // not on the navmesh within the snap: counts as not found
     }
     ours_us.push_back(ms_since(t0) * 1000);
-    const DetourPath d = detour_find_path(recast, from, to, 0.05f);
+    const DetourPath d = detour_find_path(recast, from, to, snap);
     detour_us.push_back(d.micros);
     found_ours += p.found, found_detour += d.found;
     if (p.found && d.found) {
@@ -718,7 +742,7 @@ Json compare_input(const Input& in, const BenchConfig& cfg, const Log& log) {
   j["depthnav"]["method"] = methods.front()->name;
   j["truth_walkable_area_m2"] = ft ? Json(area(*ft)) : Json();
   j["ratio_total_depthnav_over_recast"] = j["depthnav"]["ratio_total_over_recast"].get<double>();
-  j["queries"] = compare_queries(ours, *recast, fb_like, fb, cfg);
+  j["queries"] = compare_queries(ours.navmesh, *recast, fb_like, fb, cfg);
   log(format("depthnav %s / Recast time: %.3f", methods.front()->name.c_str(),
              j["ratio_total_depthnav_over_recast"].get<double>()));
   const Json& q = j["queries"];
@@ -730,6 +754,129 @@ Json compare_input(const Input& in, const BenchConfig& cfg, const Log& log) {
                q["depthnav"]["found"].get<int>(), q["detour"]["micros"]["median"].get<double>(),
                q["detour"]["found"].get<int>(), q["length_ratio"]["median"].get<double>(),
                q["depthnav_longer_by_1pct"].get<int>()));
+  }
+  return j;
+}
+
+// ---- Meshes: depthnav --method regions beside Recast at RecastDemo's settings ----
+
+struct MeshInput {
+  std::string name;
+  SurfaceMesh mesh;
+  Vec3f up = Vec3f::UnitY();
+};
+
+// The mesh inputs among `b.inputs`; Recast's test meshes absent from data_dir are skipped.
+std::vector<MeshInput> make_mesh_inputs(const BenchConfig& b, std::vector<std::string>& skipped,
+                                        const Log& log) {
+  std::vector<MeshInput> out;
+  auto wanted = [&](const char* name) {
+    return std::find(b.inputs.begin(), b.inputs.end(), name) != b.inputs.end() ||
+           std::find(b.inputs.begin(), b.inputs.end(), "meshes") != b.inputs.end();
+  };
+  for (const char* name : {"dungeon", "nav_test"}) {
+    if (!wanted(name)) continue;
+    const std::filesystem::path p =
+        std::filesystem::path(b.data_dir) / "recast_test_meshes" / (std::string(name) + ".obj");
+    if (!std::filesystem::exists(p)) {
+      skipped.push_back(std::string(name) + ": " + p.string() + " not found");
+      log("skipped " + skipped.back());
+      continue;
+    }
+    require(static_cast<bool>(b.mesh_loader),
+            "bench: " + p.string() + ": reading a mesh needs depthnav's mesh_io component");
+    out.push_back({std::string(name) + ".obj", b.mesh_loader(p.string()), Vec3f::UnitY()});
+  }
+  if (wanted("terrain")) {
+    out.push_back(
+        {"rolling terrain (93 x 93 m, 5,202 triangles)", rolling_terrain_mesh(), Vec3f::UnitY()});
+  }
+  return out;
+}
+
+// One mesh: `runs` builds of each side, interleaved (after one warm-up each), walkable area of
+// both on one 10 cm footprint grid, polygons, walkable meshes, time and the same query pairs.
+Json compare_mesh(const MeshInput& in, const BenchConfig& cfg, const Log& log) {
+  BuildConfig config = agent_config(cfg);
+  config.method = Method::kRegions;
+  config.connect.up = in.up.cast<double>();
+  const RecastConfig rc =
+      recast_demo_config(cfg.max_slope, cfg.agent_radius, cfg.agent_height, cfg.agent_climb);
+  std::vector<double> ours_ms, recast_ms;
+  std::map<std::string, std::vector<double>> recast_stage;
+  std::optional<BuildResult> ours;
+  std::optional<RecastResult> recast;
+  for (int run = -1; run < cfg.runs; ++run) {
+    report_progress(cfg, run < 0 ? in.name + ": warm-up"
+                                 : format("%s: run %d of %d", in.name.c_str(), run + 1, cfg.runs));
+    SurfaceMesh copy = in.mesh;
+    const auto t0 = Clock::now();
+    BuildResult a = build_from_mesh(std::move(copy), config);
+    const double ta = ms_since(t0);
+    RecastResult b = build_recast(in.mesh, in.up, rc);
+    if (run < 0) continue;
+    ours_ms.push_back(ta);
+    recast_ms.push_back(b.ms.total);
+    const std::pair<const char*, double> st[] = {
+        {"rasterize", b.ms.rasterize},     {"filter", b.ms.filter},
+        {"compact", b.ms.compact},         {"erode", b.ms.erode},
+        {"distance", b.ms.distance},       {"regions", b.ms.regions},
+        {"contours", b.ms.contours},       {"poly_mesh", b.ms.poly_mesh},
+        {"detail_mesh", b.ms.detail_mesh}, {"navmesh_data", b.ms.navmesh_data}};
+    for (const auto& [name, v] : st) recast_stage[name].push_back(v);
+    if (!ours) ours = std::move(a), recast = std::move(b);
+  }
+  const Footprint fa = navmesh_footprint(ours->navmesh, in.up, 0.1f, 1.0f);
+  const Footprint fb = recast_footprint(*recast, fa);
+  const Spread ot = spread(ours_ms), bt = spread(recast_ms);
+  const int64_t walkable = walkable_polygons(ours->navmesh);
+  const int64_t meshes = walkable_components(ours->navmesh);
+  Json j;
+  j["name"] = in.name;
+  j["kind"] = "mesh";
+  j["triangles"] = in.mesh.triangles.size();
+  j["up"] = {in.up.x(), in.up.y(), in.up.z()};
+  j["recast_cell_size_m"] = rc.cell_size;
+  j["recast_cell_height_m"] = rc.cell_height;
+  j["recast_grid"] = {recast->grid_width, recast->grid_height};
+  j["area_grid_m"] = fa.cell;
+  j["depthnav"] = {{"method", "regions"},
+                   {"stages_ms", {{"total", to_json(ot)}}},
+                   {"polygons", ours->navmesh.polygons.size()},
+                   {"walkable_polygons", walkable},
+                   {"walkable_components", meshes},
+                   {"walkable_area_m2", area(fa)},
+                   {"ratio_total_over_recast", bt.median > 0 ? ot.median / bt.median : 0.0}};
+  Json stages;
+  for (const auto& [name, v] : recast_stage) stages[name] = to_json(spread(v));
+  stages["total"] = to_json(bt);
+  j["recast"] = {{"stages_ms", stages},
+                 {"polygons", recast->polygons},
+                 {"walkable_polygons", recast->polygons},
+                 {"walkable_components", recast->components},
+                 {"walkable_area_m2", area(fb)}};
+  log(format("\n### %s (%zu triangles; Recast: cs %.2f m, ch %.2f m, grid %d x %d)",
+             in.name.c_str(), in.mesh.triangles.size(), rc.cell_size, rc.cell_height,
+             recast->grid_width, recast->grid_height));
+  log("| | total [ms] median (min-max) | walkable polygons | walkable meshes | walkable [m^2] |");
+  log("|---|---|---|---|---|");
+  log(format("| depthnav regions | %.2f (%.2f-%.2f) | %lld | %lld | %.1f |", ot.median, ot.min,
+             ot.max, static_cast<long long>(walkable), static_cast<long long>(meshes), area(fa)));
+  log(format("| Recast | %.2f (%.2f-%.2f) | %lld | %lld | %.1f |", bt.median, bt.min, bt.max,
+             static_cast<long long>(recast->polygons), static_cast<long long>(recast->components),
+             area(fb)));
+  // Query points at cells walkable on both sides; Recast's heights are in 0.2 m cells, so both
+  // sides look for the navmesh within 0.5 m.
+  j["queries"] = compare_queries(ours->navmesh, *recast, fa, fb, cfg, 0.5f);
+  const Json& q = j["queries"];
+  if (q.contains("both_found")) {
+    log(format(
+        "queries (%d pairs): found depthnav %d, Detour %d, both %d; mean length depthnav "
+        "%.2f m, Detour %.2f m; length ratio median %.3f (%.3f-%.3f)",
+        cfg.queries, q["depthnav"]["found"].get<int>(), q["detour"]["found"].get<int>(),
+        q["both_found"].get<int>(), q["mean_length_m"]["depthnav"].get<double>(),
+        q["mean_length_m"]["detour"].get<double>(), q["length_ratio"]["median"].get<double>(),
+        q["length_ratio"]["min"].get<double>(), q["length_ratio"]["max"].get<double>()));
   }
   return j;
 }
@@ -1170,12 +1317,44 @@ void validate(const BenchConfig& c) {
   require(c.compare || c.scaling || c.thesis || c.floor || c.live, "bench: nothing to run");
 }
 
+SurfaceMesh rolling_terrain_mesh() {
+  constexpr int n = 51;  // quads a side
+  constexpr double size = 93.0, two_pi = 2 * std::numbers::pi;
+  SurfaceMesh m;
+  for (int i = 0; i <= n; ++i) {
+    for (int k = 0; k <= n; ++k) {
+      const double x = size * k / n, z = size * i / n;
+      const double y = 2.0 * std::sin(two_pi * x / 31) * std::cos(two_pi * z / 37) +
+                       0.6 * std::sin(two_pi * (x + z) / 17);
+      m.vertices.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < n; ++k) {
+      const int32_t a = i * (n + 1) + k, b = a + 1, c = a + n + 1, d = c + 1;
+      m.triangles.push_back({a, c, b});  // (c - a) x (b - a) points +y
+      m.triangles.push_back({b, c, d});
+    }
+  }
+  finish_mesh(m);
+  return m;
+}
+
 std::string run_bench(const BenchConfig& cfg, const Log& log) {
   validate(cfg);
   // A user's frame is read once, and one that cannot be read or does not match its camera fails
   // before any output.
   std::optional<Input> user;
-  if (!cfg.input.empty()) user = user_input(cfg);
+  std::optional<MeshInput> user_mesh;
+  if (!cfg.input.empty() && input_kind_of(cfg.input) == InputKind::kMesh) {
+    require(static_cast<bool>(cfg.mesh_loader),
+            "--input: " + cfg.input + ": reading a mesh needs depthnav's mesh_io component");
+    const Vec3f up = cfg.input_up.value_or(Vec3d::UnitY()).cast<float>();
+    require(up.allFinite() && up.norm() > 0, "--up: must be a finite, non-zero vector");
+    user_mesh = MeshInput{cfg.input, cfg.mesh_loader(cfg.input), up.normalized()};
+  } else if (!cfg.input.empty()) {
+    user = user_input(cfg);
+  }
   const Input* user_frame = user ? &*user : nullptr;
   // Freed memory stays in the heap, so repeated builds measure the algorithms, not the page
   // faults of fresh allocations (about 10 us per 4 KiB page on this VM; see the README). A live
@@ -1201,12 +1380,20 @@ std::string run_bench(const BenchConfig& cfg, const Log& log) {
   std::vector<std::string> skipped;
   if (cfg.compare) {
     Json inputs = Json::array();
-    for (const Input& in : make_inputs(cfg, user_frame, skipped, log))
-      inputs.push_back(compare_input(in, cfg, log));
+    if (!user_mesh) {
+      for (const Input& in : make_inputs(cfg, user_frame, skipped, log))
+        inputs.push_back(compare_input(in, cfg, log));
+    }
+    if (user_mesh) {
+      inputs.push_back(compare_mesh(*user_mesh, cfg, log));
+    } else if (cfg.input.empty()) {
+      for (const MeshInput& in : make_mesh_inputs(cfg, skipped, log))
+        inputs.push_back(compare_mesh(in, cfg, log));
+    }
     j["inputs"] = inputs;
   }
   j["skipped"] = skipped;
-  if (cfg.floor) j["floor_recall"] = floor_report(cfg, user_frame, skipped, log);
+  if (cfg.floor && !user_mesh) j["floor_recall"] = floor_report(cfg, user_frame, skipped, log);
   j["skipped"] = skipped;
   if (cfg.live) j["live"] = live_report(cfg, log);
   if (cfg.scaling) j["scaling"] = scaling(cfg, log);

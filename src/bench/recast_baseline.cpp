@@ -41,7 +41,47 @@ void stage(bool ok, const char* name) {
   require(ok, std::string("recast baseline: ") + name + " failed (out of memory?)");
 }
 
+// Disjoint meshes of a poly mesh: polygons joined through their neighbour links.
+int64_t poly_mesh_components(const rcPolyMesh& pm) {
+  std::vector<int> parent(pm.npolys);
+  for (int i = 0; i < pm.npolys; ++i) parent[i] = i;
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (int i = 0; i < pm.npolys; ++i) {
+    const unsigned short* poly = &pm.polys[i * 2 * pm.nvp];
+    for (int j = 0; j < pm.nvp && poly[j] != RC_MESH_NULL_IDX; ++j) {
+      const unsigned short n = poly[pm.nvp + j];
+      if (n & 0x8000) continue;  // a tile border (portal flag), not a neighbour
+      parent[find(i)] = find(n);
+    }
+  }
+  int64_t n = 0;
+  for (int i = 0; i < pm.npolys; ++i) n += find(i) == i;
+  return n;
+}
+
 }  // namespace
+
+RecastConfig recast_demo_config(double max_slope, double agent_radius, double agent_height,
+                                double agent_climb) {
+  RecastConfig c;
+  c.cell_size = 0.3;
+  c.cell_height = 0.2;
+  c.max_slope = max_slope;
+  c.agent_radius = agent_radius;
+  c.agent_height = agent_height;
+  c.agent_climb = agent_climb;
+  c.min_region_area = 8 * 8 * c.cell_size * c.cell_size;      // m_regionMinSize 8
+  c.merge_region_area = 20 * 20 * c.cell_size * c.cell_size;  // m_regionMergeSize 20
+  c.max_edge_length = 12;                                     // m_edgeMaxLen
+  c.max_simplification_error = 1.3 * c.cell_size;             // m_edgeMaxError (cells)
+  c.max_verts_per_poly = 6;
+  c.detail_sample_distance = 6;
+  c.detail_sample_max_error = 1;
+  return c;
+}
 
 RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const RecastConfig& c) {
   require(std::isfinite(c.cell_size) && c.cell_size > 0 && c.cell_size < 10,
@@ -50,6 +90,8 @@ RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const Recast
           "recast: cell height must be in (0, 10) m");
   require(c.max_verts_per_poly >= 3 && c.max_verts_per_poly <= DT_VERTS_PER_POLYGON,
           "recast: max verts per polygon must be in 3..6");
+  require(std::isfinite(c.max_edge_length) && c.max_edge_length >= 0,
+          "recast: max edge length must be >= 0 m");
   require(up.allFinite() && up.norm() > 0, "recast: up must be a finite, non-zero vector");
   require(!mesh.triangles.empty(), "recast: the mesh has no triangle");
   RecastResult out;
@@ -114,8 +156,9 @@ RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const Recast
       static_cast<int>(std::lround(c.merge_region_area / (c.cell_size * c.cell_size)));
   stage(rcBuildRegions(&ctx, *s.chf, 0, min_region, merge_region), "rcBuildRegions");
   out.ms.regions = lap_ms(t);
-  stage(rcBuildContours(&ctx, *s.chf, static_cast<float>(c.max_simplification_error / cs), 0,
-                        *s.cset),
+  const int max_edge_len = static_cast<int>(c.max_edge_length / c.cell_size);
+  stage(rcBuildContours(&ctx, *s.chf, static_cast<float>(c.max_simplification_error / cs),
+                        max_edge_len, *s.cset),
         "rcBuildContours");
   out.ms.contours = lap_ms(t);
   stage(rcBuildPolyMesh(&ctx, *s.cset, c.max_verts_per_poly, *s.pmesh), "rcBuildPolyMesh");
@@ -128,6 +171,7 @@ RecastResult build_recast(const SurfaceMesh& mesh, const Vec3f& up, const Recast
   const rcPolyMesh& pm = *s.pmesh;
   out.polygons = pm.npolys;
   out.vertices = pm.nverts;
+  out.components = poly_mesh_components(pm);
   if (pm.npolys > 0) {
     std::vector<unsigned short> flags(pm.npolys, 1);
     dtNavMeshCreateParams p = {};

@@ -114,6 +114,7 @@ dn::BenchConfig bench_config(const BenchArgs& a) {
   }
   comp::validate(b);
   b.live_replay = comp::replay_fakenect;
+  b.mesh_loader = [](const std::string& path) { return comp::load_triangle_mesh(path); };
   return b;
 }
 
@@ -148,7 +149,8 @@ Command register_bench(CLI::App& app) {
       ->check(non_negative_integer)
       ->capture_default_str();
   bench->add_option("--inputs", a->inputs,
-                    "comma-separated: table, table-noisy, flat, steps, real (default: all)");
+                    "comma-separated: table, table-noisy, flat, steps, real (default: these); "
+                    "meshes (RecastDemo's settings): dungeon, nav_test, terrain, or meshes");
   bench
       ->add_option("--data", c.data_dir,
                    "shared data folder for the real frames (--fusion: its sequences)")
@@ -159,8 +161,9 @@ Command register_bench(CLI::App& app) {
   bench->add_option("--methods", a->methods,
                     "comma-separated depthnav methods side by side (default planes,regions,unify)");
   bench->add_option("--input", c.input,
-                    "your own frame (depth PNG or dataset folder) instead of --inputs; with "
-                    "--fusion: a sequence folder, run after those of --data");
+                    "your own frame (depth PNG or dataset folder) or mesh (.obj, .ply, ...: "
+                    "beside Recast at RecastDemo's settings, Y-up unless --up) instead of "
+                    "--inputs; with --fusion: a sequence folder, run after those of --data");
   bench->add_option("--frame", a->frame, "--input folder: which frame");
   bench->add_option("--depth-scale", c.input_depth_scale,
                     "--input PNG units per metre (default 1000)");
