@@ -7,7 +7,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "depthnav/bench.hpp"
 #include "depthnav/error.hpp"
@@ -333,4 +335,156 @@ TEST(Meshes, BenchPutsRecastBesideDepthnavOnAMesh) {
       test::run(std::string(DEPTHNAV_CLI) + " bench --input " + (dir / "none.obj").string(), out),
       0);
   EXPECT_NE(out.find("none.obj"), std::string::npos) << out;
+}
+
+namespace {
+
+// A mesh built quad by quad over shared vertices (one id per position, as a welded OBJ has).
+struct QuadBuilder {
+  Mesh m;
+  std::map<std::array<long, 3>, int32_t> ids;
+
+  int32_t vertex(const Vec3f& p) {
+    const std::array<long, 3> k = {std::lround(p.x() * 1e4f), std::lround(p.y() * 1e4f),
+                                   std::lround(p.z() * 1e4f)};
+    const auto [it, fresh] = ids.try_emplace(k, static_cast<int32_t>(m.v.size()));
+    if (fresh) m.v.push_back(p);
+    return it->second;
+  }
+  void quad(Vec3f a, Vec3f b, Vec3f c, Vec3f d) {  // counter-clockwise seen from its front
+    const int32_t ia = vertex(a), ib = vertex(b), ic = vertex(c), id = vertex(d);
+    m.t.push_back({ia, ib, ic});
+    m.t.push_back({ia, ic, id});
+  }
+  SurfaceMesh surface() const {
+    SurfaceMesh out;
+    out.vertices = m.v;
+    out.triangles = m.t;
+    finish_mesh(out);
+    return out;
+  }
+};
+
+int64_t walkable_meshes(const NavMesh& n) {
+  std::vector<int32_t> c;
+  for (const NavPolygon& q : n.polygons) {
+    if (q.walkable) c.push_back(q.component);
+  }
+  std::sort(c.begin(), c.end());
+  return std::unique(c.begin(), c.end()) - c.begin();
+}
+
+BuildConfig agent_on_mesh(double radius, double step) {
+  BuildConfig config;
+  config.method = Method::kRegions;
+  config.connect.up = Vec3d::UnitY();
+  config.connect.agent_radius = radius;
+  config.connect.agent_height = 2.0;
+  config.connect.step_height = step;
+  return config;
+}
+
+}  // namespace
+
+// A 2 m wide flight of 10 steps (0.2 m risers, 0.3 m treads, Y-up, climbing along +z) between a
+// 3 m landing at y = 0 and one at y = 2; with `nose_ramp`, as game levels model stairs (Recast's
+// dungeon.obj), also a walkable ramp from the bottom nose to the top one laid over the steps: its
+// ends lie on the landings' edges with the first and last risers (three triangles on one edge,
+// so none of them has a twin there).
+SurfaceMesh staircase(bool nose_ramp, float& top) {
+  QuadBuilder q;
+  constexpr int kSteps = 10;
+  auto z_of = [](int i) { return 3.0f + 0.3f * static_cast<float>(i - 1); };  // riser i
+  q.quad({0, 0, 0}, {0, 0, 3}, {2, 0, 3}, {2, 0, 0});                         // bottom landing
+  for (int i = 1; i <= kSteps; ++i) {
+    const float y0 = 0.2f * static_cast<float>(i - 1), y1 = y0 + 0.2f, z = z_of(i);
+    q.quad({0, y0, z}, {0, y1, z}, {2, y1, z}, {2, y0, z});  // riser, facing -z
+    const float z1 = i == kSteps ? z + 3.0f : z_of(i + 1);
+    q.quad({0, y1, z}, {0, y1, z1}, {2, y1, z1}, {2, y1, z});  // tread (the last: top landing)
+  }
+  top = z_of(kSteps);
+  if (nose_ramp) q.quad({0, 0, 3}, {0, 2, top}, {2, 2, top}, {2, 0, 3});
+  return q.surface();
+}
+
+TEST(Meshes, StaircaseIsOneWalkableMeshWithStepConnections) {
+  // Every riser is a step (--step-height 0.25) joining the tread below and the one above, so the
+  // flight and its landings are one walkable mesh and a path climbs it; without --step-height
+  // the risers are walls.
+  for (const bool nose_ramp : {false, true}) {
+    float top = 0;
+    const SurfaceMesh stairs = staircase(nose_ramp, top);
+    const BuildResult r = build_from_mesh(stairs, agent_on_mesh(0.2, 0.25));
+    const char* what = nose_ramp ? "with the nose ramp" : "stairs";
+    ASSERT_TRUE(r.stats.regions.has_value());
+    // The first and last risers too: with the ramp their contact with the landings is along a
+    // non-manifold edge.
+    EXPECT_EQ(r.stats.regions->step_regions, 10) << what;
+    // The ramp is joined to the landings as a surface (the agent does not erode the landings at
+    // its ends), but the link stage pairs one polygon per edge direction, so in the graph it is
+    // a mesh of its own beside the flight (see the README).
+    EXPECT_EQ(walkable_meshes(r.navmesh), nose_ramp ? 2 : 1) << what;
+    const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitY());
+    PathQuery pq;
+    pq.from = {1.0f, 0.0f, 1.0f};
+    pq.to = {1.0f, 2.0f, top + 2.0f};
+    const PathResult p = find_path(index, pq);
+    ASSERT_TRUE(p.found) << what << ": a path up the stairs";
+    EXPECT_NEAR(p.points.back().y(), 2.0f, 0.01f) << what;
+    EXPECT_GT(p.length, (pq.to - pq.from).norm() - 1e-3) << what;
+    // The landing keeps its floor at the foot of the flight (a connection, not an edge): 2 m x
+    // 3 m less the radius along its sides and its far end.
+    double landing = 0;
+    for (int32_t i = 0; i < static_cast<int32_t>(r.navmesh.polygons.size()); ++i) {
+      const auto vs = r.navmesh.vertices_of(i);
+      bool on = r.navmesh.polygons[i].walkable;
+      for (const int32_t v : vs) on = on && std::abs(r.navmesh.vertices[v].y()) < 1e-3f;
+      for (const int32_t v : vs) on = on && r.navmesh.vertices[v].z() < 3.0f + 1e-3f;
+      if (on) landing += r.navmesh.polygons[i].area;
+    }
+    EXPECT_GT(landing, 1.6 * 2.8 - 0.01) << what;
+    const BuildResult no_steps = build_from_mesh(stairs, agent_on_mesh(0.2, 0.0));
+    EXPECT_EQ(no_steps.stats.regions->step_regions, 0) << what;
+    EXPECT_GT(walkable_meshes(no_steps.navmesh), 1) << what;
+  }
+}
+
+TEST(Meshes, CurvedRampIsOneWalkableMesh) {
+  // Half a turn of a spiral ramp (inner radius 2 m, outer 4.5 m, rising 2 m, Y-up) in 24 quads of
+  // two triangles each: no two triangles of a quad are coplanar, so the regions method makes
+  // many planar pieces meeting at small creases; they are joined, the agent erodes the sides
+  // and the open ends only, and a path climbs the ramp.
+  QuadBuilder q;
+  constexpr int kSegments = 24;
+  constexpr float kInner = 2.0f, kOuter = 4.5f, kRise = 2.0f;
+  auto at = [&](float r, int i) {
+    const float a = static_cast<float>(std::numbers::pi) * static_cast<float>(i) / kSegments;
+    return Vec3f(r * std::cos(a), kRise * static_cast<float>(i) / kSegments, r * std::sin(a));
+  };
+  for (int i = 0; i < kSegments; ++i) {
+    // Seen from above (+y), with the angle growing from +x to +z: outer, outer next, inner next.
+    q.quad(at(kInner, i), at(kInner, i + 1), at(kOuter, i + 1), at(kOuter, i));
+  }
+  const SurfaceMesh ramp = q.surface();
+  ASSERT_GT(ramp.normals[0].y(), 0.9f) << "the test's winding";
+  const double radius = 0.3;
+  const BuildResult r = build_from_mesh(ramp, agent_on_mesh(radius, 0.25));
+  EXPECT_EQ(walkable_meshes(r.navmesh), 1);
+  EXPECT_GT(r.stats.regions->regions, 2) << "the ramp is not one plane";
+  double walkable = 0;
+  for (const NavPolygon& p : r.navmesh.polygons) walkable += p.walkable ? p.area : 0;
+  // In plan: the half annulus less the radius along both sides and both open ends; on the ramp
+  // (under 18 degrees) at most 5% more.
+  const double lo = kInner + radius, hi = kOuter - radius;
+  const double plan = 0.5 * std::numbers::pi * (hi * hi - lo * lo) - 2 * radius * (hi - lo);
+  EXPECT_GT(walkable, 0.97 * plan) << "eroded at the creases";
+  EXPECT_LT(walkable, 1.06 * plan);
+  const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitY());
+  PathQuery pq;
+  pq.from = at(3.25f, 2);
+  pq.to = at(3.25f, kSegments - 2);
+  const PathResult p = find_path(index, pq);
+  ASSERT_TRUE(p.found) << "a path up the ramp";
+  EXPECT_NEAR(p.points.back().y(), pq.to.y(), 0.05f);
+  EXPECT_GT(p.length, (pq.to - pq.from).norm());
 }

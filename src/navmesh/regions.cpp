@@ -226,13 +226,61 @@ PlanesUpEstimate estimate_up_from_regions(const std::vector<Region>& regions,
   return estimate_up_from_planes(samples, camera.has_value());
 }
 
+// Triangles that meet along an edge without being twins (finish_mesh pairs exactly two
+// opposite half-edges): a non-manifold edge (a riser, a tread and a ramp's side on one edge, as
+// game levels have), or neighbours wound the other way. For each half-edge without a twin, the
+// other triangles on its edge; only general meshes (a per-frame mesh's silhouettes are not
+// surface contact).
+struct EdgeMates {
+  std::vector<int32_t> offsets;  // per half-edge: its mates are tri[offsets[h] .. offsets[h + 1])
+  std::vector<int32_t> tri;
+
+  template <class F>
+  void for_each(int32_t h, F&& f) const {
+    if (offsets.empty()) return;
+    for (int32_t i = offsets[h]; i < offsets[h + 1]; ++i) f(tri[i]);
+  }
+};
+
+EdgeMates edge_mates(const SurfaceMesh& mesh) {
+  const int32_t halves = static_cast<int32_t>(3 * mesh.triangles.size());
+  std::vector<std::pair<uint64_t, int32_t>> keys;  // undirected edge, half-edge
+  for (int32_t h = 0; h < halves; ++h) {
+    if (mesh.twins[h] >= 0) continue;
+    const auto& tri = mesh.triangles[h / 3];
+    const uint32_t a = tri[h % 3], b = tri[(h % 3 + 1) % 3];
+    keys.emplace_back((static_cast<uint64_t>(std::min(a, b)) << 32) | std::max(a, b), h);
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<std::pair<int32_t, int32_t>> pairs;  // (half-edge, mate triangle)
+  for (size_t i = 0; i < keys.size();) {
+    size_t j = i;
+    while (j < keys.size() && keys[j].first == keys[i].first) ++j;
+    for (size_t a = i; a < j; ++a) {
+      for (size_t b = i; b < j; ++b) {
+        if (a != b && keys[a].second / 3 != keys[b].second / 3)
+          pairs.emplace_back(keys[a].second, keys[b].second / 3);
+      }
+    }
+    i = j;
+  }
+  std::sort(pairs.begin(), pairs.end());
+  EdgeMates m;
+  m.offsets.assign(halves + 1, 0);
+  for (const auto& [h, t] : pairs) ++m.offsets[h + 1];
+  for (int32_t h = 0; h < halves; ++h) m.offsets[h + 1] += m.offsets[h];
+  for (const auto& [h, t] : pairs) m.tri.push_back(t);
+  return m;
+}
+
 // 1a. Walkability of every region: slope within max_slope of up, or a step (step_height > 0): a
 //     steeper region whose extent along up is at most step_height and that touches two walkable
 //     regions at heights at least half its extent apart (a riser between a lower and an upper
 //     surface).
 std::vector<Walk> classify_regions(const SurfaceMesh& mesh, const std::vector<int32_t>& region,
-                                   const std::vector<Region>& regions, const Vec3f& up,
-                                   double max_slope, double step_height, RegionStats& st) {
+                                   const std::vector<Region>& regions, const EdgeMates& mates,
+                                   const Vec3f& up, double max_slope, double step_height,
+                                   RegionStats& st) {
   const int32_t r_count = static_cast<int32_t>(regions.size());
   const double cos_slope = std::cos(max_slope * std::numbers::pi / 180.0);
   std::vector<Walk> walk(r_count, Walk::kBlocked);
@@ -250,11 +298,16 @@ std::vector<Walk> classify_regions(const SurfaceMesh& mesh, const std::vector<in
     for (int i = 0; i < 3; ++i) {
       const float h = mesh.vertices[tri[i]].dot(up);
       lo[r] = std::min(lo[r], h), hi[r] = std::max(hi[r], h);
+      const double mid = 0.5 * (h + mesh.vertices[tri[(i + 1) % 3]].dot(up));
+      auto touch = [&](int32_t u) {
+        if (region[u] < 0 || walk[region[u]] != Walk::kWalkable) return;
+        auto& c = contact[{r, region[u]}];
+        c.first += mid;
+        ++c.second;
+      };
       const int32_t tw = mesh.twins[3 * t + i];
-      if (tw < 0 || region[tw / 3] < 0 || walk[region[tw / 3]] != Walk::kWalkable) continue;
-      auto& c = contact[{r, region[tw / 3]}];
-      c.first += 0.5 * (h + mesh.vertices[tri[(i + 1) % 3]].dot(up));
-      ++c.second;
+      if (tw >= 0) touch(tw / 3);
+      mates.for_each(static_cast<int32_t>(3 * t + i), touch);
     }
   }
   std::vector<double> c_lo(r_count, INFINITY), c_hi(r_count, -INFINITY);
@@ -523,14 +576,34 @@ std::vector<Vec3f> place_boundary_vertices(const std::vector<Vec3f>& V,
   return out;
 }
 
+// Regions that meet along a mesh edge without twins there (EdgeMates): pairs (a < b), sorted.
+std::vector<std::pair<int32_t, int32_t>> mate_pairs(const EdgeMates& mates,
+                                                    const std::vector<int32_t>& region) {
+  std::vector<std::pair<int32_t, int32_t>> out;
+  for (int32_t h = 0; h + 1 < static_cast<int32_t>(mates.offsets.size()); ++h) {
+    const int32_t r = region[h / 3];
+    mates.for_each(h, [&](int32_t t) {
+      if (r >= 0 && region[t] >= 0 && region[t] != r)
+        out.emplace_back(std::min(r, region[t]), std::max(r, region[t]));
+    });
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
 // 5. The regions as planar polygons, the shared back end's input: each region's kept loops
 //    (counter-clockwise about its normal, holes clockwise) over shared vertices at their placed
 //    positions, the region across each edge, its class, and the connections: adjacent regions
-//    that are one surface (a step and the walkable regions or steps it touches; any other two
-//    whose normals differ by less than phi_obstacle, as connect_polygons joins polygons).
+//    (across a loop edge, or `mates`: along a non-manifold edge) that are one surface: a step and
+//    the walkable regions or steps it touches; on a general mesh (`mesh`) any two walkable regions
+//    (they share the edge's vertices: no height between them, whatever the crease, as the planes
+//    method joins walkable planes sharing a chain); any other two whose normals differ by less
+//    than phi_obstacle, as connect_polygons joins polygons.
 PlanarPolygons planar_regions(const std::vector<Region>& regions, const std::vector<Walk>& walk,
                               const std::vector<uint8_t>& keep, const std::vector<Vec3f>& position,
-                              const std::optional<Vec3f>& up, double phi_obstacle) {
+                              const std::optional<Vec3f>& up, double phi_obstacle, bool mesh,
+                              const std::vector<std::pair<int32_t, int32_t>>& mates) {
   PlanarPolygons pp;
   if (up) pp.up = up->cast<double>().normalized();
   std::vector<int32_t> id(position.size(), -1);  // mesh vertex -> PlanarPolygons vertex
@@ -579,12 +652,16 @@ PlanarPolygons planar_regions(const std::vector<Region>& regions, const std::vec
     }
     pp.regions.push_back(out);
   }
+  pairs.insert(pairs.end(), mates.begin(), mates.end());
   std::sort(pairs.begin(), pairs.end());
   pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
   for (const auto& [a, b] : pairs) {
     const bool step = walk[a] == Walk::kStep || walk[b] == Walk::kStep;
+    const bool walkable = walk[a] == Walk::kWalkable && walk[b] == Walk::kWalkable;
     const bool joined = step ? walk[a] != Walk::kBlocked && walk[b] != Walk::kBlocked
-                             : regions[a].normal.dot(regions[b].normal) > cos_obstacle;
+                        : mesh && walkable
+                            ? true
+                            : regions[a].normal.dot(regions[b].normal) > cos_obstacle;
     if (joined) pp.connected.emplace_back(a, b);
   }
   return pp;
@@ -635,6 +712,7 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::option
   RegionStats local;
   RegionStats& st = stats ? *stats : local;
   st = RegionStats{};
+  const bool general = grid_width == 0 && !camera;  // not a per-frame mesh
   std::vector<int32_t> region;
   std::vector<Region> regions = grow_regions(mesh, camera, config, region, st);
   // Up: given, else estimated from the regions; without one every region is walkable.
@@ -649,9 +727,11 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::option
   require(u.has_value() || !(agent || connect.step_height > 0),
           "--agent-radius/--agent-height/--step-height: need an up vector (give --up or --pose; "
           "none could be estimated from the scene)");
+  const EdgeMates mates = general ? edge_mates(mesh) : EdgeMates{};
   std::vector<Walk> walk(regions.size(), Walk::kWalkable);
   if (u) {
-    walk = classify_regions(mesh, region, regions, *u, connect.max_slope, connect.step_height, st);
+    walk = classify_regions(mesh, region, regions, mates, *u, connect.max_slope,
+                            connect.step_height, st);
   }
   trace_loops(mesh, region, regions);
   const std::vector<Vec3f> position = place_boundary_vertices(mesh.vertices, camera, regions);
@@ -659,7 +739,8 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::option
       simplify_boundaries(position, regions, config.max_simplification_error);
   restore_crossing_regions(regions, grid_width, mesh.vertices, keep, st);
   // The shared back end: the agent, convex polygons, links and disjoint meshes.
-  PlanarPolygons pp = planar_regions(regions, walk, keep, position, u, unify.phi_obstacle);
+  PlanarPolygons pp = planar_regions(regions, walk, keep, position, u, unify.phi_obstacle, general,
+                                     mate_pairs(mates, region));
   using Clock = std::chrono::steady_clock;
   auto t = Clock::now();
   if (u && agent) {
