@@ -420,10 +420,10 @@ TEST(Meshes, StaircaseIsOneWalkableMeshWithStepConnections) {
     // The first and last risers too: with the ramp their contact with the landings is along a
     // non-manifold edge.
     EXPECT_EQ(r.stats.regions->step_regions, 10) << what;
-    // The ramp is joined to the landings as a surface (the agent does not erode the landings at
-    // its ends), but the link stage pairs one polygon per edge direction, so in the graph it is
-    // a mesh of its own beside the flight (see the README).
-    EXPECT_EQ(walkable_meshes(r.navmesh), nose_ramp ? 2 : 1) << what;
+    // The nose ramp touches the flight only along non-manifold edges and lies within the step
+    // height of the treads: one surface with them (as Recast merges the spans), carried by the
+    // stairs, so it is not a walkable mesh of its own.
+    EXPECT_EQ(walkable_meshes(r.navmesh), 1) << what;
     const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitY());
     PathQuery pq;
     pq.from = {1.0f, 0.0f, 1.0f};

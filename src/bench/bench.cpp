@@ -796,12 +796,16 @@ std::vector<MeshInput> make_mesh_inputs(const BenchConfig& b, std::vector<std::s
 
 // One mesh: `runs` builds of each side, interleaved (after one warm-up each), walkable area of
 // both on one 10 cm footprint grid, polygons, walkable meshes, time and the same query pairs.
+// depthnav drops walkable islands under Recast's minRegionArea (--min-component-area), as
+// Recast does.
 Json compare_mesh(const MeshInput& in, const BenchConfig& cfg, const Log& log) {
+  const RecastConfig rc =
+      recast_demo_config(cfg.max_slope, cfg.agent_radius, cfg.agent_height, cfg.agent_climb);
   BuildConfig config = agent_config(cfg);
   config.method = Method::kRegions;
   config.connect.up = in.up.cast<double>();
-  const RecastConfig rc =
-      recast_demo_config(cfg.max_slope, cfg.agent_radius, cfg.agent_height, cfg.agent_climb);
+  // Recast's minRegionArea drops walkable islands smaller than it; depthnav's counterpart.
+  config.connect.min_component_area = rc.min_region_area;
   std::vector<double> ours_ms, recast_ms;
   std::map<std::string, std::vector<double>> recast_stage;
   std::optional<BuildResult> ours;
@@ -840,6 +844,7 @@ Json compare_mesh(const MeshInput& in, const BenchConfig& cfg, const Log& log) {
   j["recast_cell_height_m"] = rc.cell_height;
   j["recast_grid"] = {recast->grid_width, recast->grid_height};
   j["area_grid_m"] = fa.cell;
+  j["min_component_area_m2"] = config.connect.min_component_area;
   j["depthnav"] = {{"method", "regions"},
                    {"stages_ms", {{"total", to_json(ot)}}},
                    {"polygons", ours->navmesh.polygons.size()},
@@ -855,9 +860,11 @@ Json compare_mesh(const MeshInput& in, const BenchConfig& cfg, const Log& log) {
                  {"walkable_polygons", recast->polygons},
                  {"walkable_components", recast->components},
                  {"walkable_area_m2", area(fb)}};
-  log(format("\n### %s (%zu triangles; Recast: cs %.2f m, ch %.2f m, grid %d x %d)",
+  log(
+      format("\n### %s (%zu triangles; Recast: cs %.2f m, ch %.2f m, grid %d x %d; islands under "
+             "%.2f m^2 dropped on both sides)",
              in.name.c_str(), in.mesh.triangles.size(), rc.cell_size, rc.cell_height,
-             recast->grid_width, recast->grid_height));
+             recast->grid_width, recast->grid_height, rc.min_region_area));
   log("| | total [ms] median (min-max) | walkable polygons | walkable meshes | walkable [m^2] |");
   log("|---|---|---|---|---|");
   log(format("| depthnav regions | %.2f (%.2f-%.2f) | %lld | %lld | %.1f |", ot.median, ot.min,

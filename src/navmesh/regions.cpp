@@ -327,6 +327,77 @@ std::vector<Walk> classify_regions(const SurfaceMesh& mesh, const std::vector<in
   return walk;
 }
 
+// 1b. Collision ramps (general meshes, step_height > 0): a walkable region that no walkable region
+//     or step shares a twin edge with (it touches them only along non-manifold edges, or not at
+//     all) and whose footprint lies mostly within step_height of other walkable regions (a ramp
+//     laid over the noses of a flight of stairs, as game levels model stairs) is not a floor of
+//     its own: within the climb the two are one surface (Recast merges such spans), and the
+//     stairs carry it. It becomes an obstacle, which the clearance test ignores within the step
+//     height. Footprints are sampled on a 0.2 m grid across up.
+void drop_covered_ramps(const SurfaceMesh& mesh, const std::vector<int32_t>& region,
+                        const Vec3f& up, double step_height, std::vector<Walk>& walk) {
+  const int32_t r_count = static_cast<int32_t>(walk.size());
+  auto walkable_or_step = [&](int32_t t) {
+    return t >= 0 && region[t] >= 0 && walk[region[t]] != Walk::kBlocked;
+  };
+  std::vector<uint8_t> candidate(r_count, 0);
+  for (int32_t r = 0; r < r_count; ++r) candidate[r] = walk[r] == Walk::kWalkable;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const int32_t r = region[t];
+    if (r < 0 || !candidate[r]) continue;
+    for (int i = 0; i < 3; ++i) {
+      const int32_t tw = mesh.twins[3 * t + i];
+      if (tw >= 0 && region[tw / 3] != r && walkable_or_step(tw / 3)) candidate[r] = 0;
+    }
+  }
+  if (std::find(candidate.begin(), candidate.end(), 1) == candidate.end()) return;
+  constexpr double kCell = 0.2;
+  const Vec3f ax = up.unitOrthogonal(), ay = up.cross(ax);
+  // Cell -> (region, height) of every walkable triangle over its centre.
+  std::unordered_map<uint64_t, std::vector<std::pair<int32_t, float>>> cells;
+  auto key = [](int64_t x, int64_t y) {
+    return (static_cast<uint64_t>(x & 0xFFFFFFFF) << 32) | static_cast<uint64_t>(y & 0xFFFFFFFF);
+  };
+  std::vector<int64_t> own(r_count, 0), covered(r_count, 0);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const int32_t r = region[t];
+    if (r < 0 || walk[r] != Walk::kWalkable) continue;
+    P2 q[3];
+    float h[3];
+    for (int i = 0; i < 3; ++i) {
+      const Vec3f& p = mesh.vertices[mesh.triangles[t][i]];
+      q[i] = P2(p.dot(ax), p.dot(ay)), h[i] = p.dot(up);
+    }
+    const double area2 = cross2(q[0], q[1], q[2]);
+    if (std::abs(area2) < 1e-9) continue;
+    const P2 lo = q[0].cwiseMin(q[1]).cwiseMin(q[2]), hi = q[0].cwiseMax(q[1]).cwiseMax(q[2]);
+    for (int64_t x = std::llround(std::floor(lo.x() / kCell)); (x + 0.5) * kCell <= hi.x(); ++x) {
+      for (int64_t y = std::llround(std::floor(lo.y() / kCell)); (y + 0.5) * kCell <= hi.y(); ++y) {
+        const P2 c((x + 0.5) * kCell, (y + 0.5) * kCell);
+        const double w0 = cross2(q[1], q[2], c) / area2, w1 = cross2(q[2], q[0], c) / area2;
+        const double w2 = 1 - w0 - w1;
+        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+        cells[key(x, y)].emplace_back(r, static_cast<float>(w0 * h[0] + w1 * h[1] + w2 * h[2]));
+      }
+    }
+  }
+  for (const auto& [k, list] : cells) {
+    for (const auto& [r, h] : list) {
+      if (!candidate[r]) continue;
+      ++own[r];
+      for (const auto& [o, g] : list) {
+        if (o != r && !candidate[o] && std::abs(g - h) <= step_height) {
+          ++covered[r];
+          break;
+        }
+      }
+    }
+  }
+  for (int32_t r = 0; r < r_count; ++r) {
+    if (candidate[r] && own[r] > 0 && 2 * covered[r] >= own[r]) walk[r] = Walk::kBlocked;
+  }
+}
+
 // 2. Boundary loops of every region, with the region across each loop edge.
 void trace_loops(const SurfaceMesh& mesh, const std::vector<int32_t>& region,
                  std::vector<Region>& regions) {
@@ -732,6 +803,9 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::option
   if (u) {
     walk = classify_regions(mesh, region, regions, mates, *u, connect.max_slope,
                             connect.step_height, st);
+    if (general && connect.step_height > 0) {
+      drop_covered_ramps(mesh, region, *u, connect.step_height, walk);
+    }
   }
   trace_loops(mesh, region, regions);
   const std::vector<Vec3f> position = place_boundary_vertices(mesh.vertices, camera, regions);
