@@ -330,7 +330,12 @@ TEST(Meshes, BenchPutsRecastBesideDepthnavOnAMesh) {
   EXPECT_GE(q["both_found"].get<int>(), 18);
   // Open ground: both paths are nearly straight lines, so their lengths agree.
   EXPECT_NEAR(q["length_ratio"]["median"].get<double>(), 1.0, 0.05);
-  // A mesh that is not there is a one-line error.
+  // A camera option with a mesh, and a mesh that is not there, are one-line errors.
+  EXPECT_NE(test::run(std::string(DEPTHNAV_CLI) + " bench --input " +
+                          (dir / "terrain.obj").string() + " --fx 500",
+                      out),
+            0);
+  EXPECT_NE(out.find("not used with a mesh"), std::string::npos) << out;
   EXPECT_NE(
       test::run(std::string(DEPTHNAV_CLI) + " bench --input " + (dir / "none.obj").string(), out),
       0);

@@ -1356,6 +1356,13 @@ std::string run_bench(const BenchConfig& cfg, const Log& log) {
   if (!cfg.input.empty() && input_kind_of(cfg.input) == InputKind::kMesh) {
     require(static_cast<bool>(cfg.mesh_loader),
             "--input: " + cfg.input + ": reading a mesh needs depthnav's mesh_io component");
+    require(!cfg.input_intrinsics && cfg.input_intrinsics_file.empty() && !cfg.input_fx &&
+                !cfg.input_fy && !cfg.input_cx && !cfg.input_cy && !cfg.input_pose &&
+                cfg.input_frame < 0 && cfg.input_depth_scale == 0 &&
+                cfg.input_depth_encoding == DepthEncoding::kPlain,
+            "--intrinsics/--fx/--pose/--frame/--depth-scale/--depth-encoding: not used with a "
+            "mesh --input (" +
+                cfg.input + ")");
     const Vec3f up = cfg.input_up.value_or(Vec3d::UnitY()).cast<float>();
     require(up.allFinite() && up.norm() > 0, "--up: must be a finite, non-zero vector");
     user_mesh = MeshInput{cfg.input, cfg.mesh_loader(cfg.input), up.normalized()};
