@@ -94,6 +94,7 @@ add_library(depthnav_core STATIC
   src/navmesh/connect.cpp
   src/navmesh/up.cpp
   src/navmesh/regions.cpp
+  src/navmesh/mesh_repair.cpp
   src/navmesh/partition.cpp
   src/planes/cells.cpp
   src/planes/grow.cpp

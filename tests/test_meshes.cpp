@@ -518,3 +518,33 @@ TEST(Meshes, CurvedRampIsOneWalkableMesh) {
   EXPECT_NEAR(p.points.back().y(), pq.to.y(), 0.05f);
   EXPECT_GT(p.length, (pq.to - pq.from).norm());
 }
+
+TEST(Meshes, FloorPiecesModelledApartAreOneFloor) {
+  // Two 4 x 2 m floor strips (Y-up) modelled apart, as dungeon.obj's doorways are: the second
+  // overlaps the first by 7 cm and is 4 mm off sideways, and they share no vertex. Their seam is
+  // welded, so the agent erodes the outer rim only and a path crosses the seam.
+  QuadBuilder q;
+  q.quad({0, 0, 0}, {0, 0, 2}, {4, 0, 2}, {4, 0, 0});
+  q.quad({-0.004f, 0, 1.93f}, {-0.004f, 0, 4}, {3.996f, 0, 4}, {3.996f, 0, 1.93f});
+  const SurfaceMesh floor = q.surface();
+  const double radius = 0.2;
+  const BuildResult r = build_from_mesh(floor, agent_on_mesh(radius, 0.25));
+  EXPECT_EQ(walkable_meshes(r.navmesh), 1);
+  const double full = (4 - 2 * radius) * (4 - 2 * radius);
+  const double area = walkable_area_at(r.navmesh, 0.0f);
+  EXPECT_GT(area, full - 0.05) << "eroded at the seam";
+  EXPECT_LT(area, full + 0.05);
+  const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitY());
+  PathQuery pq;
+  pq.from = {2.0f, 0.0f, 0.5f};
+  pq.to = {2.0f, 0.0f, 3.5f};
+  const PathResult p = find_path(index, pq);
+  ASSERT_TRUE(p.found);
+  EXPECT_NEAR(p.length, 3.0, 0.01);
+  // Pieces farther apart than the 10 cm reach stay apart (a gap, not a seam).
+  QuadBuilder apart;
+  apart.quad({0, 0, 0}, {0, 0, 2}, {4, 0, 2}, {4, 0, 0});
+  apart.quad({0, 0, 2.2f}, {0, 0, 4}, {4, 0, 4}, {4, 0, 2.2f});
+  EXPECT_EQ(walkable_meshes(build_from_mesh(apart.surface(), agent_on_mesh(radius, 0.25)).navmesh),
+            2);
+}

@@ -14,11 +14,16 @@
 #include "depthnav/navmesh.hpp"
 #include "depthnav/surface.hpp"
 #include "navmesh/geometry.hpp"
+#include "navmesh/mesh_repair.hpp"
 
 namespace depthnav {
 namespace {
 
 using P2 = Eigen::Vector2d;
+
+// Floor seams of a general mesh (mesh_repair.hpp): pieces whose open edges come within this
+// reach across up [m] and height along it [m] are welded.
+constexpr double kSeamReach = 0.1, kSeamHeight = 0.01;
 
 double cross2(const P2& a, const P2& b, const P2& c) {
   return (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
@@ -773,7 +778,7 @@ ClearanceGeometry mesh_clearance_geometry(const SurfaceMesh& mesh, int grid_widt
 
 }  // namespace
 
-NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::optional<Vec3f>& camera,
+NavMesh build_regions(const SurfaceMesh& input, int grid_width, const std::optional<Vec3f>& camera,
                       const RegionsConfig& config, const UnifyConfig& unify,
                       const ConnectConfig& connect, RegionStats* stats,
                       const std::optional<Vec3f>& up) {
@@ -784,6 +789,15 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::option
   RegionStats& st = stats ? *stats : local;
   st = RegionStats{};
   const bool general = grid_width == 0 && !camera;  // not a per-frame mesh
+  std::optional<SurfaceMesh> welded;  // a general mesh with a given up: its floor seams welded
+  if (general && up) {
+    welded = input;
+    if (detail::weld_floor_seams(*welded, up->normalized(), connect.max_slope, kSeamReach,
+                                 kSeamHeight) == 0) {
+      welded.reset();
+    }
+  }
+  const SurfaceMesh& mesh = welded ? *welded : input;
   std::vector<int32_t> region;
   std::vector<Region> regions = grow_regions(mesh, camera, config, region, st);
   // Up: given, else estimated from the regions; without one every region is walkable.
