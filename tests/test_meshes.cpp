@@ -189,8 +189,9 @@ TEST(Meshes, RecastTestMeshes) {
     EXPECT_TRUE(problems.empty()) << file << ": " << problems.front();
   }
   // RecastDemo's agent on dungeon.obj, islands under Recast's minRegionArea (5.76 m^2) dropped:
-  // the stairs, ramps and doorways joined (1,865 m^2 of walkable polygons in 29 meshes; 1,406
-  // m^2 in 117 before walkable connections on meshes).
+  // the stairs, ramps and doorways joined (1,727 m^2 of walkable polygons in 14 meshes, the
+  // collision ramps over the stairs left to the treads; 1,406 m^2 in 117 before walkable
+  // connections on meshes).
   BuildConfig config;
   config.method = Method::kRegions;
   config.connect.up = Vec3d::UnitY();
@@ -209,8 +210,8 @@ TEST(Meshes, RecastTestMeshes) {
   }
   std::sort(meshes.begin(), meshes.end());
   meshes.erase(std::unique(meshes.begin(), meshes.end()), meshes.end());
-  EXPECT_GT(walkable, 1800.0);
-  EXPECT_LE(meshes.size(), 29u);
+  EXPECT_GT(walkable, 1700.0);
+  EXPECT_LE(meshes.size(), 14u);
   ASSERT_TRUE(r.stats.regions.has_value());
   EXPECT_GE(r.stats.regions->step_regions, 90);  // the risers of its stairs
 }

@@ -332,19 +332,16 @@ std::vector<Walk> classify_regions(const SurfaceMesh& mesh, const std::vector<in
   return walk;
 }
 
-// 1b. Collision ramps (general meshes, step_height > 0): a walkable region that no walkable region
-//     or step shares a twin edge with (it touches them only along non-manifold edges, or not at
-//     all) and whose footprint lies mostly within step_height of other walkable regions (a ramp
-//     laid over the noses of a flight of stairs, as game levels model stairs) is not a floor of
-//     its own: within the climb the two are one surface (Recast merges such spans), and the
-//     stairs carry it. It becomes an obstacle, which the clearance test ignores within the step
-//     height. Footprints are sampled on a 0.2 m grid across up.
+// 1b. Collision ramps (general meshes, step_height > 0): a walkable region that shares no twin
+//     edge with a step and whose footprint lies mostly within step_height of walkable regions
+//     that do (treads: a ramp laid over the noses of a flight of stairs, as game levels model
+//     stairs) is not a floor of its own: within the climb the two are one surface (Recast merges
+//     such spans), and the stairs carry it. It becomes an obstacle, which the clearance test
+//     ignores within the step height. Footprints are sampled on a 0.2 m grid across up.
 void drop_covered_ramps(const SurfaceMesh& mesh, const std::vector<int32_t>& region,
                         const Vec3f& up, double step_height, std::vector<Walk>& walk) {
   const int32_t r_count = static_cast<int32_t>(walk.size());
-  auto walkable_or_step = [&](int32_t t) {
-    return t >= 0 && region[t] >= 0 && walk[region[t]] != Walk::kBlocked;
-  };
+  auto step = [&](int32_t t) { return t >= 0 && region[t] >= 0 && walk[region[t]] == Walk::kStep; };
   std::vector<uint8_t> candidate(r_count, 0);
   for (int32_t r = 0; r < r_count; ++r) candidate[r] = walk[r] == Walk::kWalkable;
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
@@ -352,7 +349,7 @@ void drop_covered_ramps(const SurfaceMesh& mesh, const std::vector<int32_t>& reg
     if (r < 0 || !candidate[r]) continue;
     for (int i = 0; i < 3; ++i) {
       const int32_t tw = mesh.twins[3 * t + i];
-      if (tw >= 0 && region[tw / 3] != r && walkable_or_step(tw / 3)) candidate[r] = 0;
+      if (tw >= 0 && step(tw / 3)) candidate[r] = 0;
     }
   }
   if (std::find(candidate.begin(), candidate.end(), 1) == candidate.end()) return;
