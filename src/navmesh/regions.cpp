@@ -352,18 +352,18 @@ void drop_covered_ramps(const SurfaceMesh& mesh, const std::vector<int32_t>& reg
       if (tw >= 0 && step(tw / 3)) candidate[r] = 0;
     }
   }
-  if (std::find(candidate.begin(), candidate.end(), 1) == candidate.end()) return;
+  bool treads = false, ramps = false;  // walkable regions beside a step, and the others
+  for (int32_t r = 0; r < r_count; ++r) {
+    if (walk[r] == Walk::kWalkable) (candidate[r] ? ramps : treads) = true;
+  }
+  if (!treads || !ramps) return;
   constexpr double kCell = 0.2;
   const Vec3f ax = up.unitOrthogonal(), ay = up.cross(ax);
-  // Cell -> (region, height) of every walkable triangle over its centre.
-  std::unordered_map<uint64_t, std::vector<std::pair<int32_t, float>>> cells;
   auto key = [](int64_t x, int64_t y) {
     return (static_cast<uint64_t>(x & 0xFFFFFFFF) << 32) | static_cast<uint64_t>(y & 0xFFFFFFFF);
   };
-  std::vector<int64_t> own(r_count, 0), covered(r_count, 0);
-  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    const int32_t r = region[t];
-    if (r < 0 || walk[r] != Walk::kWalkable) continue;
+  // Calls f(cell key, height) for every cell centre that walkable triangle t covers.
+  auto for_cells = [&](size_t t, auto&& f) {
     P2 q[3];
     float h[3];
     for (int i = 0; i < 3; ++i) {
@@ -371,7 +371,7 @@ void drop_covered_ramps(const SurfaceMesh& mesh, const std::vector<int32_t>& reg
       q[i] = P2(p.dot(ax), p.dot(ay)), h[i] = p.dot(up);
     }
     const double area2 = cross2(q[0], q[1], q[2]);
-    if (std::abs(area2) < 1e-9) continue;
+    if (std::abs(area2) < 1e-9) return;
     const P2 lo = q[0].cwiseMin(q[1]).cwiseMin(q[2]), hi = q[0].cwiseMax(q[1]).cwiseMax(q[2]);
     for (int64_t x = std::llround(std::floor(lo.x() / kCell)); (x + 0.5) * kCell <= hi.x(); ++x) {
       for (int64_t y = std::llround(std::floor(lo.y() / kCell)); (y + 0.5) * kCell <= hi.y(); ++y) {
@@ -379,21 +379,32 @@ void drop_covered_ramps(const SurfaceMesh& mesh, const std::vector<int32_t>& reg
         const double w0 = cross2(q[1], q[2], c) / area2, w1 = cross2(q[2], q[0], c) / area2;
         const double w2 = 1 - w0 - w1;
         if (w0 < 0 || w1 < 0 || w2 < 0) continue;
-        cells[key(x, y)].emplace_back(r, static_cast<float>(w0 * h[0] + w1 * h[1] + w2 * h[2]));
+        f(key(x, y), static_cast<float>(w0 * h[0] + w1 * h[1] + w2 * h[2]));
       }
     }
+  };
+  // The treads' heights per cell, then each candidate's cells against them.
+  std::unordered_map<uint64_t, std::vector<float>> tread_cells;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const int32_t r = region[t];
+    if (r < 0 || walk[r] != Walk::kWalkable || candidate[r]) continue;
+    for_cells(t, [&](uint64_t k, float h) { tread_cells[k].push_back(h); });
   }
-  for (const auto& [k, list] : cells) {
-    for (const auto& [r, h] : list) {
-      if (!candidate[r]) continue;
+  std::vector<int64_t> own(r_count, 0), covered(r_count, 0);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const int32_t r = region[t];
+    if (r < 0 || !candidate[r]) continue;
+    for_cells(t, [&](uint64_t k, float h) {
       ++own[r];
-      for (const auto& [o, g] : list) {
-        if (o != r && !candidate[o] && std::abs(g - h) <= step_height) {
+      const auto it = tread_cells.find(k);
+      if (it == tread_cells.end()) return;
+      for (const float g : it->second) {
+        if (std::abs(g - h) <= step_height) {
           ++covered[r];
-          break;
+          return;
         }
       }
-    }
+    });
   }
   for (int32_t r = 0; r < r_count; ++r) {
     if (candidate[r] && own[r] > 0 && 2 * covered[r] >= own[r]) walk[r] = Walk::kBlocked;
