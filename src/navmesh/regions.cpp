@@ -14,11 +14,16 @@
 #include "depthnav/navmesh.hpp"
 #include "depthnav/surface.hpp"
 #include "navmesh/geometry.hpp"
+#include "navmesh/mesh_repair.hpp"
 
 namespace depthnav {
 namespace {
 
 using P2 = Eigen::Vector2d;
+
+// Floor seams of a general mesh (mesh_repair.hpp): pieces whose open edges come within this
+// reach across up [m] and height along it [m] are welded.
+constexpr double kSeamReach = 0.1, kSeamHeight = 0.01;
 
 double cross2(const P2& a, const P2& b, const P2& c) {
   return (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
@@ -226,13 +231,61 @@ PlanesUpEstimate estimate_up_from_regions(const std::vector<Region>& regions,
   return estimate_up_from_planes(samples, camera.has_value());
 }
 
+// Triangles that meet along an edge without being twins (finish_mesh pairs exactly two
+// opposite half-edges): a non-manifold edge (a riser, a tread and a ramp's side on one edge, as
+// game levels have), or neighbours wound the other way. For each half-edge without a twin, the
+// other triangles on its edge; only general meshes (a per-frame mesh's silhouettes are not
+// surface contact).
+struct EdgeMates {
+  std::vector<int32_t> offsets;  // per half-edge: its mates are tri[offsets[h] .. offsets[h + 1])
+  std::vector<int32_t> tri;
+
+  template <class F>
+  void for_each(int32_t h, F&& f) const {
+    if (offsets.empty()) return;
+    for (int32_t i = offsets[h]; i < offsets[h + 1]; ++i) f(tri[i]);
+  }
+};
+
+EdgeMates edge_mates(const SurfaceMesh& mesh) {
+  const int32_t halves = static_cast<int32_t>(3 * mesh.triangles.size());
+  std::vector<std::pair<uint64_t, int32_t>> keys;  // undirected edge, half-edge
+  for (int32_t h = 0; h < halves; ++h) {
+    if (mesh.twins[h] >= 0) continue;
+    const auto& tri = mesh.triangles[h / 3];
+    const uint32_t a = tri[h % 3], b = tri[(h % 3 + 1) % 3];
+    keys.emplace_back((static_cast<uint64_t>(std::min(a, b)) << 32) | std::max(a, b), h);
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<std::pair<int32_t, int32_t>> pairs;  // (half-edge, mate triangle)
+  for (size_t i = 0; i < keys.size();) {
+    size_t j = i;
+    while (j < keys.size() && keys[j].first == keys[i].first) ++j;
+    for (size_t a = i; a < j; ++a) {
+      for (size_t b = i; b < j; ++b) {
+        if (a != b && keys[a].second / 3 != keys[b].second / 3)
+          pairs.emplace_back(keys[a].second, keys[b].second / 3);
+      }
+    }
+    i = j;
+  }
+  std::sort(pairs.begin(), pairs.end());
+  EdgeMates m;
+  m.offsets.assign(halves + 1, 0);
+  for (const auto& [h, t] : pairs) ++m.offsets[h + 1];
+  for (int32_t h = 0; h < halves; ++h) m.offsets[h + 1] += m.offsets[h];
+  for (const auto& [h, t] : pairs) m.tri.push_back(t);
+  return m;
+}
+
 // 1a. Walkability of every region: slope within max_slope of up, or a step (step_height > 0): a
 //     steeper region whose extent along up is at most step_height and that touches two walkable
 //     regions at heights at least half its extent apart (a riser between a lower and an upper
 //     surface).
 std::vector<Walk> classify_regions(const SurfaceMesh& mesh, const std::vector<int32_t>& region,
-                                   const std::vector<Region>& regions, const Vec3f& up,
-                                   double max_slope, double step_height, RegionStats& st) {
+                                   const std::vector<Region>& regions, const EdgeMates& mates,
+                                   const Vec3f& up, double max_slope, double step_height,
+                                   RegionStats& st) {
   const int32_t r_count = static_cast<int32_t>(regions.size());
   const double cos_slope = std::cos(max_slope * std::numbers::pi / 180.0);
   std::vector<Walk> walk(r_count, Walk::kBlocked);
@@ -250,11 +303,16 @@ std::vector<Walk> classify_regions(const SurfaceMesh& mesh, const std::vector<in
     for (int i = 0; i < 3; ++i) {
       const float h = mesh.vertices[tri[i]].dot(up);
       lo[r] = std::min(lo[r], h), hi[r] = std::max(hi[r], h);
+      const double mid = 0.5 * (h + mesh.vertices[tri[(i + 1) % 3]].dot(up));
+      auto touch = [&](int32_t u) {
+        if (region[u] < 0 || walk[region[u]] != Walk::kWalkable) return;
+        auto& c = contact[{r, region[u]}];
+        c.first += mid;
+        ++c.second;
+      };
       const int32_t tw = mesh.twins[3 * t + i];
-      if (tw < 0 || region[tw / 3] < 0 || walk[region[tw / 3]] != Walk::kWalkable) continue;
-      auto& c = contact[{r, region[tw / 3]}];
-      c.first += 0.5 * (h + mesh.vertices[tri[(i + 1) % 3]].dot(up));
-      ++c.second;
+      if (tw >= 0) touch(tw / 3);
+      mates.for_each(static_cast<int32_t>(3 * t + i), touch);
     }
   }
   std::vector<double> c_lo(r_count, INFINITY), c_hi(r_count, -INFINITY);
@@ -272,6 +330,85 @@ std::vector<Walk> classify_regions(const SurfaceMesh& mesh, const std::vector<in
     }
   }
   return walk;
+}
+
+// 1b. Collision ramps (general meshes, step_height > 0): a walkable region that shares no twin
+//     edge with a step and whose footprint lies mostly within step_height of walkable regions
+//     that do (treads: a ramp laid over the noses of a flight of stairs, as game levels model
+//     stairs) is not a floor of its own: within the climb the two are one surface (Recast merges
+//     such spans), and the stairs carry it. It becomes an obstacle, which the clearance test
+//     ignores within the step height. Footprints are sampled on a 0.2 m grid across up.
+void drop_covered_ramps(const SurfaceMesh& mesh, const std::vector<int32_t>& region,
+                        const Vec3f& up, double step_height, std::vector<Walk>& walk) {
+  const int32_t r_count = static_cast<int32_t>(walk.size());
+  auto step = [&](int32_t t) { return t >= 0 && region[t] >= 0 && walk[region[t]] == Walk::kStep; };
+  std::vector<uint8_t> candidate(r_count, 0);
+  for (int32_t r = 0; r < r_count; ++r) candidate[r] = walk[r] == Walk::kWalkable;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const int32_t r = region[t];
+    if (r < 0 || !candidate[r]) continue;
+    for (int i = 0; i < 3; ++i) {
+      const int32_t tw = mesh.twins[3 * t + i];
+      if (tw >= 0 && step(tw / 3)) candidate[r] = 0;
+    }
+  }
+  bool treads = false, ramps = false;  // walkable regions beside a step, and the others
+  for (int32_t r = 0; r < r_count; ++r) {
+    if (walk[r] == Walk::kWalkable) (candidate[r] ? ramps : treads) = true;
+  }
+  if (!treads || !ramps) return;
+  constexpr double kCell = 0.2;
+  const Vec3f ax = up.unitOrthogonal(), ay = up.cross(ax);
+  auto key = [](int64_t x, int64_t y) {
+    return (static_cast<uint64_t>(x & 0xFFFFFFFF) << 32) | static_cast<uint64_t>(y & 0xFFFFFFFF);
+  };
+  // Calls f(cell key, height) for every cell centre that walkable triangle t covers.
+  auto for_cells = [&](size_t t, auto&& f) {
+    P2 q[3];
+    float h[3];
+    for (int i = 0; i < 3; ++i) {
+      const Vec3f& p = mesh.vertices[mesh.triangles[t][i]];
+      q[i] = P2(p.dot(ax), p.dot(ay)), h[i] = p.dot(up);
+    }
+    const double area2 = cross2(q[0], q[1], q[2]);
+    if (std::abs(area2) < 1e-9) return;
+    const P2 lo = q[0].cwiseMin(q[1]).cwiseMin(q[2]), hi = q[0].cwiseMax(q[1]).cwiseMax(q[2]);
+    for (int64_t x = std::llround(std::floor(lo.x() / kCell)); (x + 0.5) * kCell <= hi.x(); ++x) {
+      for (int64_t y = std::llround(std::floor(lo.y() / kCell)); (y + 0.5) * kCell <= hi.y(); ++y) {
+        const P2 c((x + 0.5) * kCell, (y + 0.5) * kCell);
+        const double w0 = cross2(q[1], q[2], c) / area2, w1 = cross2(q[2], q[0], c) / area2;
+        const double w2 = 1 - w0 - w1;
+        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+        f(key(x, y), static_cast<float>(w0 * h[0] + w1 * h[1] + w2 * h[2]));
+      }
+    }
+  };
+  // The treads' heights per cell, then each candidate's cells against them.
+  std::unordered_map<uint64_t, std::vector<float>> tread_cells;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const int32_t r = region[t];
+    if (r < 0 || walk[r] != Walk::kWalkable || candidate[r]) continue;
+    for_cells(t, [&](uint64_t k, float h) { tread_cells[k].push_back(h); });
+  }
+  std::vector<int64_t> own(r_count, 0), covered(r_count, 0);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const int32_t r = region[t];
+    if (r < 0 || !candidate[r]) continue;
+    for_cells(t, [&](uint64_t k, float h) {
+      ++own[r];
+      const auto it = tread_cells.find(k);
+      if (it == tread_cells.end()) return;
+      for (const float g : it->second) {
+        if (std::abs(g - h) <= step_height) {
+          ++covered[r];
+          return;
+        }
+      }
+    });
+  }
+  for (int32_t r = 0; r < r_count; ++r) {
+    if (candidate[r] && own[r] > 0 && 2 * covered[r] >= own[r]) walk[r] = Walk::kBlocked;
+  }
 }
 
 // 2. Boundary loops of every region, with the region across each loop edge.
@@ -523,14 +660,34 @@ std::vector<Vec3f> place_boundary_vertices(const std::vector<Vec3f>& V,
   return out;
 }
 
+// Regions that meet along a mesh edge without twins there (EdgeMates): pairs (a < b), sorted.
+std::vector<std::pair<int32_t, int32_t>> mate_pairs(const EdgeMates& mates,
+                                                    const std::vector<int32_t>& region) {
+  std::vector<std::pair<int32_t, int32_t>> out;
+  for (int32_t h = 0; h + 1 < static_cast<int32_t>(mates.offsets.size()); ++h) {
+    const int32_t r = region[h / 3];
+    mates.for_each(h, [&](int32_t t) {
+      if (r >= 0 && region[t] >= 0 && region[t] != r)
+        out.emplace_back(std::min(r, region[t]), std::max(r, region[t]));
+    });
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
 // 5. The regions as planar polygons, the shared back end's input: each region's kept loops
 //    (counter-clockwise about its normal, holes clockwise) over shared vertices at their placed
 //    positions, the region across each edge, its class, and the connections: adjacent regions
-//    that are one surface (a step and the walkable regions or steps it touches; any other two
-//    whose normals differ by less than phi_obstacle, as connect_polygons joins polygons).
+//    (across a loop edge, or `mates`: along a non-manifold edge) that are one surface: a step and
+//    the walkable regions or steps it touches; on a general mesh (`mesh`) any two walkable regions
+//    (they share the edge's vertices: no height between them, whatever the crease, as the planes
+//    method joins walkable planes sharing a chain); any other two whose normals differ by less
+//    than phi_obstacle, as connect_polygons joins polygons.
 PlanarPolygons planar_regions(const std::vector<Region>& regions, const std::vector<Walk>& walk,
                               const std::vector<uint8_t>& keep, const std::vector<Vec3f>& position,
-                              const std::optional<Vec3f>& up, double phi_obstacle) {
+                              const std::optional<Vec3f>& up, double phi_obstacle, bool mesh,
+                              const std::vector<std::pair<int32_t, int32_t>>& mates) {
   PlanarPolygons pp;
   if (up) pp.up = up->cast<double>().normalized();
   std::vector<int32_t> id(position.size(), -1);  // mesh vertex -> PlanarPolygons vertex
@@ -579,12 +736,16 @@ PlanarPolygons planar_regions(const std::vector<Region>& regions, const std::vec
     }
     pp.regions.push_back(out);
   }
+  pairs.insert(pairs.end(), mates.begin(), mates.end());
   std::sort(pairs.begin(), pairs.end());
   pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
   for (const auto& [a, b] : pairs) {
     const bool step = walk[a] == Walk::kStep || walk[b] == Walk::kStep;
+    const bool walkable = walk[a] == Walk::kWalkable && walk[b] == Walk::kWalkable;
     const bool joined = step ? walk[a] != Walk::kBlocked && walk[b] != Walk::kBlocked
-                             : regions[a].normal.dot(regions[b].normal) > cos_obstacle;
+                        : mesh && walkable
+                            ? true
+                            : regions[a].normal.dot(regions[b].normal) > cos_obstacle;
     if (joined) pp.connected.emplace_back(a, b);
   }
   return pp;
@@ -625,7 +786,7 @@ ClearanceGeometry mesh_clearance_geometry(const SurfaceMesh& mesh, int grid_widt
 
 }  // namespace
 
-NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::optional<Vec3f>& camera,
+NavMesh build_regions(const SurfaceMesh& input, int grid_width, const std::optional<Vec3f>& camera,
                       const RegionsConfig& config, const UnifyConfig& unify,
                       const ConnectConfig& connect, RegionStats* stats,
                       const std::optional<Vec3f>& up) {
@@ -635,6 +796,16 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::option
   RegionStats local;
   RegionStats& st = stats ? *stats : local;
   st = RegionStats{};
+  const bool general = grid_width == 0 && !camera;  // not a per-frame mesh
+  std::optional<SurfaceMesh> welded;  // a general mesh with a given up: its floor seams welded
+  if (general && up) {
+    welded = input;
+    if (detail::weld_floor_seams(*welded, up->normalized(), connect.max_slope, kSeamReach,
+                                 kSeamHeight) == 0) {
+      welded.reset();
+    }
+  }
+  const SurfaceMesh& mesh = welded ? *welded : input;
   std::vector<int32_t> region;
   std::vector<Region> regions = grow_regions(mesh, camera, config, region, st);
   // Up: given, else estimated from the regions; without one every region is walkable.
@@ -649,9 +820,14 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::option
   require(u.has_value() || !(agent || connect.step_height > 0),
           "--agent-radius/--agent-height/--step-height: need an up vector (give --up or --pose; "
           "none could be estimated from the scene)");
+  const EdgeMates mates = general ? edge_mates(mesh) : EdgeMates{};
   std::vector<Walk> walk(regions.size(), Walk::kWalkable);
   if (u) {
-    walk = classify_regions(mesh, region, regions, *u, connect.max_slope, connect.step_height, st);
+    walk = classify_regions(mesh, region, regions, mates, *u, connect.max_slope,
+                            connect.step_height, st);
+    if (general && connect.step_height > 0) {
+      drop_covered_ramps(mesh, region, *u, connect.step_height, walk);
+    }
   }
   trace_loops(mesh, region, regions);
   const std::vector<Vec3f> position = place_boundary_vertices(mesh.vertices, camera, regions);
@@ -659,7 +835,8 @@ NavMesh build_regions(const SurfaceMesh& mesh, int grid_width, const std::option
       simplify_boundaries(position, regions, config.max_simplification_error);
   restore_crossing_regions(regions, grid_width, mesh.vertices, keep, st);
   // The shared back end: the agent, convex polygons, links and disjoint meshes.
-  PlanarPolygons pp = planar_regions(regions, walk, keep, position, u, unify.phi_obstacle);
+  PlanarPolygons pp = planar_regions(regions, walk, keep, position, u, unify.phi_obstacle, general,
+                                     mate_pairs(mates, region));
   using Clock = std::chrono::steady_clock;
   auto t = Clock::now();
   if (u && agent) {
