@@ -323,7 +323,7 @@ void make_planar_polygons(const RegionLoops& loops, const LabelImage& labels,
 struct AgentStats {
   double eroded_area = 0;         // [m^2] walkable area removed by the radius
   double low_clearance_area = 0;  // [m^2] walkable area removed by the agent height
-  int64_t clearance_cells = 0;    // 2 cm cells with geometry overhead
+  int64_t clearance_cells = 0;    // cells (2 cm; up to 1,024 across) with geometry overhead
   int64_t dropped_pieces = 0;     // walkable pieces under 1 mm^2 left by the erosion
 };
 

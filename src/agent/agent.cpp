@@ -24,7 +24,10 @@ namespace cl = ClipperLib;
 using Vec2d = Eigen::Vector2d;
 using detail::IPoint;
 
-constexpr double kClearanceCell = 0.02;    // [m] occupancy grid of the clearance test
+constexpr double kClearanceCell = 0.02;  // [m] occupancy grid of the clearance test
+// ...coarser on larger surfaces (a mesh's 50 m floor: 5 cm). Geometry standing on the outline
+// (walls) blocks the cells at its foot: the surface loses up to a cell more than the radius there.
+constexpr double kMaxClearanceCellsPerSide = 1024;
 constexpr double kMinClearanceGap = 0.05;  // [m] geometry nearer the surface is the surface
 constexpr double kStepBand = 0.01;         // [m] half-width of a step's footprint in the union
 // [m] before the erosion, the outline may move this far inwards and outwards when simplified
@@ -291,7 +294,7 @@ struct Ground {
 class ClearanceGrid {
  public:
   ClearanceGrid(const SurfaceFrame& sf, const Surface& s, const Ground& g, double gap,
-                double height)
+                double height, double min_cell)
       : g_(g), gap_(gap), height_(height) {
     const PlanarPolygons& pp = sf.pp;
     for (const int32_t r : s.walkable) {
@@ -313,7 +316,7 @@ class ClearanceGrid {
       }
       under_.push_back(un);
     }
-    cell = std::max(kClearanceCell, std::max(x1 - x0, y1 - y0) / 4096);
+    cell = std::max(min_cell, std::max(x1 - x0, y1 - y0) / kMaxClearanceCellsPerSide);
     nx = static_cast<int>((x1 - x0) / cell) + 1;
     ny = static_cast<int>((y1 - y0) / cell) + 1;
     blocked.assign(static_cast<size_t>(nx) * ny, 0);
@@ -422,15 +425,16 @@ class ClearanceGrid {
   std::vector<std::vector<int32_t>> buckets_;
 };
 
-// 2. Clearance: cells (2 cm, or coarser for surfaces over 80 m across) with overhead geometry
-//    between `gap` and agent_height above the surface's plane below it.
+// 2. Clearance: cells of `min_cell` (2 cm; coarser for surfaces over kMaxClearanceCellsPerSide
+//    cells across) with overhead geometry between `gap` and agent_height above the surface's
+//    plane below it.
 ClearanceGrid clearance_grid(const SurfaceFrame& sf, const Surface& s, const Ground& g,
                              const std::vector<GroundPoint>& points,
                              const ClearanceGeometry& overhead, double gap, double height,
-                             std::vector<uint8_t>& in_surface, AgentStats& stats) {
+                             double min_cell, std::vector<uint8_t>& in_surface, AgentStats& stats) {
   for (const int32_t r : s.walkable) in_surface[r] = 1;
   for (const int32_t r : s.steps) in_surface[r] = 1;
-  ClearanceGrid grid(sf, s, g, gap, height);
+  ClearanceGrid grid(sf, s, g, gap, height, min_cell);
   auto blocks_surface = [&](int32_t region) { return region < 0 || !in_surface[region]; };
   for (const GroundPoint& q : points) {
     if (blocks_surface(q.region)) grid.add(q.x, q.y, q.h, stats);
@@ -863,8 +867,8 @@ void apply_agent(const ClearanceGeometry& overhead, const ConnectConfig& agent, 
     const double before = area_m2(u);  // too narrow for the agent: counted as eroded
     std::optional<ClearanceGrid> clearance;
     if (agent.agent_height > 0 && !u.empty()) {
-      clearance.emplace(
-          clearance_grid(sf, s, g, points, overhead, gap, agent.agent_height, in_surface, stats));
+      clearance.emplace(clearance_grid(sf, s, g, points, overhead, gap, agent.agent_height,
+                                       kClearanceCell, in_surface, stats));
     }
     cl::Paths e;
     if (radius > 0) {
