@@ -341,6 +341,10 @@ class ClearanceGrid {
   // highest plane of the surface below it (whose box holds it).
   void add(double x, double y, double h, AgentStats& stats) {
     if (x < x0 || x > x1 || y < y0 || y > y1 || h < t0_ - 0.02 || h >= t1_ + height_) return;
+    const int cx = std::clamp(static_cast<int>((x - x0) / cell), 0, nx - 1);
+    const int cy = std::clamp(static_cast<int>((y - y0) / cell), 0, ny - 1);
+    uint8_t& b = blocked[static_cast<size_t>(cy) * nx + cx];
+    if (b) return;  // already blocked
     double above_min = INFINITY;
     for (const int32_t i : buckets_[static_cast<size_t>(bucket_y(y)) * bx_ + bucket_x(x)]) {
       const Under& un = under_[i];
@@ -351,10 +355,7 @@ class ClearanceGrid {
       if (above >= -0.02 && above < above_min) above_min = above;
     }
     if (!(above_min > gap_ && above_min < height_)) return;
-    const int cx = std::clamp(static_cast<int>((x - x0) / cell), 0, nx - 1);
-    const int cy = std::clamp(static_cast<int>((y - y0) / cell), 0, ny - 1);
-    uint8_t& b = blocked[static_cast<size_t>(cy) * nx + cx];
-    if (!b) ++stats.clearance_cells;
+    ++stats.clearance_cells;
     b = 1;
   }
 
