@@ -40,6 +40,17 @@
 namespace depthnav {
 namespace {
 
+// Recast's stage times of one build, appended per stage name.
+void add_recast_stages(const RecastResult& b, std::map<std::string, std::vector<double>>& to) {
+  const std::pair<const char*, double> st[] = {
+      {"rasterize", b.ms.rasterize},     {"filter", b.ms.filter},
+      {"compact", b.ms.compact},         {"erode", b.ms.erode},
+      {"distance", b.ms.distance},       {"regions", b.ms.regions},
+      {"contours", b.ms.contours},       {"poly_mesh", b.ms.poly_mesh},
+      {"detail_mesh", b.ms.detail_mesh}, {"navmesh_data", b.ms.navmesh_data}};
+  for (const auto& [name, v] : st) to[name].push_back(v);
+}
+
 using detail::Clock;
 using detail::ms_since;
 using Json = nlohmann::ordered_json;
@@ -650,13 +661,7 @@ Json compare_input(const Input& in, const BenchConfig& cfg, const Log& log) {
     RecastResult b = build_recast(surface, up, rc);
     if (run < 0) continue;
     recast_total.push_back(b.ms.total);
-    const std::pair<const char*, double> st[] = {
-        {"rasterize", b.ms.rasterize},     {"filter", b.ms.filter},
-        {"compact", b.ms.compact},         {"erode", b.ms.erode},
-        {"distance", b.ms.distance},       {"regions", b.ms.regions},
-        {"contours", b.ms.contours},       {"poly_mesh", b.ms.poly_mesh},
-        {"detail_mesh", b.ms.detail_mesh}, {"navmesh_data", b.ms.navmesh_data}};
-    for (const auto& [name, v] : st) recast_stage[name].push_back(v);
+    add_recast_stages(b, recast_stage);
     if (!recast) recast = std::move(b);
   }
   const BuildResult& ours = *methods.front()->first;
@@ -821,13 +826,7 @@ Json compare_mesh(const MeshInput& in, const BenchConfig& cfg, const Log& log) {
     if (run < 0) continue;
     ours_ms.push_back(ta);
     recast_ms.push_back(b.ms.total);
-    const std::pair<const char*, double> st[] = {
-        {"rasterize", b.ms.rasterize},     {"filter", b.ms.filter},
-        {"compact", b.ms.compact},         {"erode", b.ms.erode},
-        {"distance", b.ms.distance},       {"regions", b.ms.regions},
-        {"contours", b.ms.contours},       {"poly_mesh", b.ms.poly_mesh},
-        {"detail_mesh", b.ms.detail_mesh}, {"navmesh_data", b.ms.navmesh_data}};
-    for (const auto& [name, v] : st) recast_stage[name].push_back(v);
+    add_recast_stages(b, recast_stage);
     if (!ours) ours = std::move(a), recast = std::move(b);
   }
   const Footprint fa = navmesh_footprint(ours->navmesh, in.up, 0.1f, 1.0f);
