@@ -365,8 +365,9 @@ const OptionSpec kOptions[] = {
              "[m], 0 = off",
      .doc = "planes, regions: the walkable surfaces shrink by M, so an agent's centre stays at "
             "least M (measured across up) from every drop-off, obstacle, hole, unobserved area "
-            "and image border, like Recast's `rcErodeWalkableArea` (planes: Clipper's polygon "
-            "offsetting in the ground plane). Eroded edges are simplified at most 3 mm outwards",
+            "and image border, like Recast's `rcErodeWalkableArea` (on a raster of each surface "
+            "with exact distances to its outline; see the design). Eroded edges are simplified "
+            "at most 3 mm outwards",
      DEPTHNAV_MEMBER(connect, agent_radius)},
     {.flag = "--step-height",
      .type = OptionType::kReal,
