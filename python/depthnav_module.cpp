@@ -864,8 +864,8 @@ PYBIND11_MODULE(depthnav, m) {
       "roll"_a = 0.0, "yaw"_a = 0.0,
       "synth(scene='table', width=640, height=480, noise=False, disparity=False, seed=1, "
       "camera_height=None, pitch=None, roll=0.0, yaw=0.0) -> dict\n\n"
-      "Renders a Kinect-like depth frame of a built-in scene (table, flat, steps, room, clutter), as `depthnav "
-      "synth`: returns {'depth': float32 (height, width) [m] (0 = no hit), 'intrinsics': "
+      "Renders a Kinect-like depth frame of a built-in scene (table, flat, steps, room, "
+      "clutter), as `depthnav synth`: returns {'depth': float32 (height, width) [m] (0 = no hit), 'intrinsics': "
       "Intrinsics (the Kinect's field of view), 'camera_to_world': float64 (4, 4) (world Z up, "
       "floor at z = 0), 'ground_truth': JSON text}. noise: Kinect axial noise and mm "
       "quantisation; disparity: 11-bit disparity steps. camera_height [m] and pitch [deg] "
