@@ -8,6 +8,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -15,6 +16,8 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
@@ -177,13 +180,17 @@ TEST_F(ViewServerTest, PathAnswersAsTheCliDoes) {
     EXPECT_EQ(got[key], want[key]) << key;
   }
   EXPECT_NEAR(got["length"].get<double>(), 0.66, 0.02);
-  // The same keys in the same order as the CLI prints them (one library function).
+  // The same keys in the same order as the CLI prints them (one library function). Their order,
+  // not their offsets: "micros" is a timing, whose digits vary.
   auto keys = [](const std::string& s) {
-    std::string out;
+    std::vector<std::pair<size_t, std::string>> at;
     for (const char* k : {"\"found\"", "\"length\"", "\"points\"", "\"polygons\"", "\"expanded\"",
                           "\"micros\"", "\"graph\""}) {
-      out += std::to_string(s.find(k)) + " ";
+      at.emplace_back(s.find(k), k);
     }
+    std::sort(at.begin(), at.end());
+    std::string out;
+    for (const auto& [pos, k] : at) out += (pos == std::string::npos ? "-" : k) + std::string(" ");
     return out;
   };
   EXPECT_EQ(keys(r->body), keys(cli));
