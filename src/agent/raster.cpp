@@ -9,6 +9,29 @@
 namespace depthnav::detail {
 namespace {
 
+// Squared distance from (x, y) to the segment from (px, py) by (dx, dy), and to the square
+// [lx, lx + c] x [ly, ly + c].
+double segment_distance2(double x, double y, double px, double py, double dx, double dy) {
+  const double len2 = dx * dx + dy * dy;
+  const double t = len2 > 0 ? std::clamp(((x - px) * dx + (y - py) * dy) / len2, 0.0, 1.0) : 0.0;
+  const double ux = x - px - t * dx, uy = y - py - t * dy;
+  return ux * ux + uy * uy;
+}
+double square_distance2(double x, double y, double lx, double ly, double c) {
+  const double ux = std::max({0.0, lx - x, x - lx - c});
+  const double uy = std::max({0.0, ly - y, y - ly - c});
+  return ux * ux + uy * uy;
+}
+
+bool blocked_next_to_free(const FreeSpace& grid, int i, int j) {
+  if (grid.free[static_cast<size_t>(j) * grid.nx + i] != FreeSpace::kBlocked) return false;
+  auto is_free = [&](int a, int b) {
+    return a >= 0 && b >= 0 && a < grid.nx && b < grid.ny &&
+           grid.free[static_cast<size_t>(b) * grid.nx + a] == FreeSpace::kFree;
+  };
+  return is_free(i - 1, j) || is_free(i + 1, j) || is_free(i, j - 1) || is_free(i, j + 1);
+}
+
 IPoint to_units(double x, double y) {
   return {static_cast<int64_t>(std::llround(x / kGridUnit)),
           static_cast<int64_t>(std::llround(y / kGridUnit))};
@@ -111,36 +134,51 @@ void boundary_distance(const FreeSpace& grid, const std::vector<std::vector<IPoi
       const int pieces = static_cast<int>(std::hypot(ex, ey) / (4 * cap)) + 1;
       for (int q = 0; q < pieces; ++q) {
         const double px = ax + ex * q / pieces, py = ay + ey * q / pieces;
-        const double dx = ex / pieces, dy = ey / pieces, len2 = dx * dx + dy * dy;
+        const double dx = ex / pieces, dy = ey / pieces;
         splat(std::min(px, px + dx), std::min(py, py + dy), std::max(px, px + dx),
-              std::max(py, py + dy), [&](double x, double y) {
-                const double t =
-                    len2 > 0 ? std::clamp(((x - px) * dx + (y - py) * dy) / len2, 0.0, 1.0) : 0.0;
-                const double ux = x - px - t * dx, uy = y - py - t * dy;
-                return ux * ux + uy * uy;
-              });
+              std::max(py, py + dy),
+              [&](double x, double y) { return segment_distance2(x, y, px, py, dx, dy); });
       }
     }
   }
   // Blocked cells next to a free one, as squares.
-  auto is_free = [&](int i, int j) {
-    return i >= 0 && j >= 0 && i < grid.nx && j < grid.ny &&
-           grid.free[static_cast<size_t>(j) * grid.nx + i] == FreeSpace::kFree;
-  };
   for (int j = 0; j < grid.ny; ++j) {
     for (int i = 0; i < grid.nx; ++i) {
-      if (grid.free[static_cast<size_t>(j) * grid.nx + i] != FreeSpace::kBlocked) continue;
-      if (!is_free(i - 1, j) && !is_free(i + 1, j) && !is_free(i, j - 1) && !is_free(i, j + 1)) {
-        continue;
-      }
+      if (!blocked_next_to_free(grid, i, j)) continue;
       const double lx = grid.x0 + i * c, ly = grid.y0 + j * c;
-      splat(lx, ly, lx + c, ly + c, [&](double x, double y) {
-        const double ux = std::max({0.0, lx - x, x - lx - c});
-        const double uy = std::max({0.0, ly - y, y - ly - c});
-        return ux * ux + uy * uy;
-      });
+      splat(lx, ly, lx + c, ly + c,
+            [&](double x, double y) { return square_distance2(x, y, lx, ly, c); });
     }
   }
+}
+
+double boundary_distance_at(const FreeSpace& grid, const std::vector<std::vector<IPoint>>& loops,
+                            double x, double y, double reach) {
+  double best2 = reach * reach;
+  for (const auto& loop : loops) {
+    for (size_t k = 0, n = loop.size(); k < n; ++k) {
+      const double ax = loop[k][0] * kGridUnit, ay = loop[k][1] * kGridUnit;
+      const double bx = loop[(k + 1) % n][0] * kGridUnit, by = loop[(k + 1) % n][1] * kGridUnit;
+      const double best = std::sqrt(best2);
+      if (std::min(ax, bx) > x + best || std::max(ax, bx) < x - best ||
+          std::min(ay, by) > y + best || std::max(ay, by) < y - best) {
+        continue;
+      }
+      best2 = std::min(best2, segment_distance2(x, y, ax, ay, bx - ax, by - ay));
+    }
+  }
+  const double c = grid.cell, best = std::sqrt(best2);
+  const int i0 = std::max(0, static_cast<int>((x - best - grid.x0) / c));
+  const int i1 = std::min(grid.nx - 1, static_cast<int>((x + best - grid.x0) / c));
+  const int j0 = std::max(0, static_cast<int>((y - best - grid.y0) / c));
+  const int j1 = std::min(grid.ny - 1, static_cast<int>((y + best - grid.y0) / c));
+  for (int j = j0; j <= j1; ++j) {
+    for (int i = i0; i <= i1; ++i) {
+      if (grid.free[static_cast<size_t>(j) * grid.nx + i] != FreeSpace::kBlocked) continue;
+      best2 = std::min(best2, square_distance2(x, y, grid.x0 + i * c, grid.y0 + j * c, c));
+    }
+  }
+  return std::sqrt(best2);
 }
 
 void erode_free_space(const FreeSpace& grid, const std::vector<std::vector<IPoint>>& loops,

@@ -46,6 +46,11 @@ struct ErosionScratch {
 void boundary_distance(const FreeSpace& grid, const std::vector<std::vector<IPoint>>& loops,
                        double cap, std::vector<float>& d2);
 
+// The same distance [m] at one point (x, y), exact up to `reach`: every edge of `loops` and every
+// blocked cell (next to a free one or not) within reach of it.
+double boundary_distance_at(const FreeSpace& grid, const std::vector<std::vector<IPoint>>& loops,
+                            double x, double y, double reach);
+
 // The free space eroded by `radius` and opened by `opening` (parts narrower than 2 `opening`
 // after the erosion go) [m], as a field on the cell centres: > 0 where the agent's centre may
 // stand, interpolating to 0 on the eroded boundary (exact distances to the outline: the eroded

@@ -73,6 +73,15 @@ Json to_json(const Spread& s) {
   return {{"median", s.median}, {"min", s.min}, {"max", s.max}};
 }
 
+// Recast's stage times (add_recast_stages) and its total, as the bench JSON's "stages_ms".
+Json recast_stages_json(const std::map<std::string, std::vector<double>>& stage,
+                        const Spread& total) {
+  Json stages;
+  for (const auto& [name, v] : stage) stages[name] = to_json(spread(v));
+  stages["total"] = to_json(total);
+  return stages;
+}
+
 std::string format(const char* fmt, auto... args) {
   char buf[1024];
   std::snprintf(buf, sizeof buf, fmt, args...);
@@ -728,10 +737,7 @@ Json compare_input(const Input& in, const BenchConfig& cfg, const Log& log) {
   }
   double mem_recast = -1;
   if (cfg.memory) mem_recast = child_peak_mb([&] { (void)build_recast(surface, up, rc); });
-  Json stages;
-  for (const auto& [name, v] : recast_stage) stages[name] = to_json(spread(v));
-  stages["total"] = to_json(bt);
-  j["recast"] = {{"stages_ms", stages},
+  j["recast"] = {{"stages_ms", recast_stages_json(recast_stage, bt)},
                  {"polygons", recast->polygons},
                  {"walkable_polygons", recast->polygons},
                  {"vertices", recast->vertices},
@@ -851,10 +857,7 @@ Json compare_mesh(const MeshInput& in, const BenchConfig& cfg, const Log& log) {
                    {"walkable_components", meshes},
                    {"walkable_area_m2", area(fa)},
                    {"ratio_total_over_recast", bt.median > 0 ? ot.median / bt.median : 0.0}};
-  Json stages;
-  for (const auto& [name, v] : recast_stage) stages[name] = to_json(spread(v));
-  stages["total"] = to_json(bt);
-  j["recast"] = {{"stages_ms", stages},
+  j["recast"] = {{"stages_ms", recast_stages_json(recast_stage, bt)},
                  {"polygons", recast->polygons},
                  {"walkable_polygons", recast->polygons},
                  {"walkable_components", recast->components},
