@@ -658,3 +658,29 @@ TEST(PlanesThreads, AnyNumberOfThreadsGivesTheSameFile) {
   c.planes.threads = 0;
   EXPECT_THROW(build_from_depth(d, c), Error);  // --threads: 1..64
 }
+
+// The agent reads a surface's outline with its outer loops counter-clockwise, whichever way its
+// planes' rings run in the ground frame: on 7-Scenes frame 186 the worktop's outline runs
+// clockwise, and its 0.25 m^2 (eroded) were lost.
+TEST(PlanesAgent, ClockwiseSurfacesAreErodedNotLost) {
+  const std::string path =
+      test::shared_data("sevenscenes_redkitchen_f000000-000199/frame-000186.depth.png");
+  if (path.empty()) GTEST_SKIP() << "shared data not present";
+  const DepthImage d = load_depth_png(path, 1000);
+  BuildConfig c;
+  c.camera.intrinsics = {640, 480, 585, 585, 320, 240};
+  c.camera.intrinsics_from_user = true;
+  c.connect.step_height = 0.05;
+  c.connect.agent_radius = 0.05;
+  for (const double height : {0.0, 1.0}) {
+    c.connect.agent_height = height;
+    const BuildResult r = build_from_depth(d, c);
+    std::map<int32_t, double> area;
+    for (const NavPolygon& p : r.navmesh.polygons) {
+      if (p.walkable) area[p.component] += p.area;
+    }
+    double largest = 0;
+    for (const auto& [component, a] : area) largest = std::max(largest, a);
+    EXPECT_GT(largest, 0.2) << "agent height " << height;
+  }
+}

@@ -200,9 +200,10 @@ struct SurfaceFrame {
   }
 };
 
-// 1. The surface's boundary: the walkable regions' ring edges but for those shared with another
-//    region of the surface (each then appears both ways and cancels). Steps join as thin bands:
-//    a riser has no ground area of its own, but its edges are connections.
+// 1. The surface's boundary (outer loops counter-clockwise): the walkable regions' ring edges but
+//    for those shared with another region of the surface (each then appears both ways and
+//    cancels). Steps join as thin bands: a riser has no ground area of its own, but its edges
+//    are connections.
 cl::Paths surface_outline(const SurfaceFrame& sf, const Surface& s) {
   const PlanarPolygons& pp = sf.pp;
   std::unordered_map<uint64_t, int32_t> count;  // directed edge -> uses
@@ -255,6 +256,16 @@ cl::Paths surface_outline(const SurfaceFrame& sf, const Surface& s) {
     unite.AddPaths(u, cl::ptSubject, true);
     unite.AddPaths(bands, cl::ptSubject, true);
     unite.Execute(cl::ctUnion, u, cl::pftNonZero, cl::pftNonZero);
+  }
+  // Outer loops counter-clockwise, holes clockwise, whichever way the regions' rings run in the
+  // ground frame (the erosion, the narrow-piece test and the clearance cut read orientation):
+  // the largest loop is an outer one.
+  const auto largest =
+      std::max_element(u.begin(), u.end(), [](const cl::Path& a, const cl::Path& b) {
+        return std::abs(cl::Area(a)) < std::abs(cl::Area(b));
+      });
+  if (largest != u.end() && cl::Area(*largest) < 0) {
+    for (cl::Path& path : u) std::reverse(path.begin(), path.end());
   }
   return u;
 }
@@ -498,42 +509,6 @@ cl::Paths clearance_blocks(const SurfaceFrame& sf, const Ground& g, const Cleara
   return blocks;
 }
 
-// The exact distance [m] from (x, y) to the outline `loops` (1 um) and the blocked cells of the
-// grid within `reach` of it.
-double distance_to_boundary(double x, double y, const std::vector<std::vector<IPoint>>& loops,
-                            const detail::FreeSpace& grid, double reach) {
-  double best = reach;
-  for (const auto& loop : loops) {
-    for (size_t k = 0, n = loop.size(); k < n; ++k) {
-      const double ax = loop[k][0] * detail::kGridUnit, ay = loop[k][1] * detail::kGridUnit;
-      const double bx = loop[(k + 1) % n][0] * detail::kGridUnit;
-      const double by = loop[(k + 1) % n][1] * detail::kGridUnit;
-      if (std::min(ax, bx) > x + best || std::max(ax, bx) < x - best ||
-          std::min(ay, by) > y + best || std::max(ay, by) < y - best) {
-        continue;
-      }
-      const double dx = bx - ax, dy = by - ay, len2 = dx * dx + dy * dy;
-      const double t =
-          len2 > 0 ? std::clamp(((x - ax) * dx + (y - ay) * dy) / len2, 0.0, 1.0) : 0.0;
-      best = std::min(best, std::hypot(x - ax - t * dx, y - ay - t * dy));
-    }
-  }
-  const double c = grid.cell;
-  const int i0 = std::max(0, static_cast<int>((x - best - grid.x0) / c));
-  const int i1 = std::min(grid.nx - 1, static_cast<int>((x + best - grid.x0) / c));
-  const int j0 = std::max(0, static_cast<int>((y - best - grid.y0) / c));
-  const int j1 = std::min(grid.ny - 1, static_cast<int>((y + best - grid.y0) / c));
-  for (int j = j0; j <= j1; ++j) {
-    for (int i = i0; i <= i1; ++i) {
-      if (grid.free[static_cast<size_t>(j) * grid.nx + i] != detail::FreeSpace::kBlocked) continue;
-      const double lx = grid.x0 + i * c, ly = grid.y0 + j * c;
-      best = std::min(best, std::hypot(std::max({0.0, lx - x, x - lx - c}),
-                                       std::max({0.0, ly - y, y - ly - c})));
-    }
-  }
-  return best;
-}
-
 // The contour cuts a convex corner of the eroded outline across the cell it lies in (the field
 // is linear between centres, the distance is not there). A short edge between two left turns
 // whose neighbours' lines meet beyond it is replaced by that point where the point keeps the
@@ -562,7 +537,8 @@ void sharpen_corners(cl::Path& path, const std::vector<std::vector<IPoint>>& loo
     const double t = cross(b - a, w) / den;  // X = a + t u
     const Vec2d x = a + t * u;
     if (t <= 0 || (x - a).norm() > 2 * c || (x - b).norm() > 2 * c) continue;
-    if (distance_to_boundary(x.x(), x.y(), loops, grid, radius + 2 * c) < radius - 1e-5) continue;
+    if (detail::boundary_distance_at(grid, loops, x.x(), x.y(), radius + 2 * c) < radius - 1e-5)
+      continue;
     drop[(k + 1) % n] = 1;
     moved.emplace_back(k % n, cl::IntPoint(std::llround(x.x() / detail::kGridUnit),
                                            std::llround(x.y() / detail::kGridUnit)));
