@@ -111,6 +111,11 @@ add_library(depthnav_core STATIC
   src/planes/frame_builder.cpp
   src/agent/agent.cpp
   src/agent/raster.cpp
+  src/heightfield/rasterize.cpp
+  src/heightfield/open_spans.cpp
+  src/heightfield/regions.cpp
+  src/heightfield/outlines.cpp
+  src/heightfield/build.cpp
   src/graph/search_graph.cpp
   src/path/locate.cpp
   src/path/astar.cpp

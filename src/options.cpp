@@ -46,7 +46,7 @@ void set_no_filter(BuildConfig& c, const OptionValue& v) {
   c.filter.enabled = !std::get<bool>(v);
 }
 
-constexpr const char* kMethods[] = {"planes", "regions", "unify"};
+constexpr const char* kMethods[] = {"planes", "regions", "heightfield", "unify"};
 constexpr const char* kRules[] = {"region", "edge"};
 
 // Limits: at least `lo` / more than `lo`, lo..hi.
@@ -84,12 +84,13 @@ const OptionSpec kOptions[] = {
      .limits = {},
      .zero_means = nullptr,
      .choices = kMethods,
-     .default_note = "(meshes: regions)",
+     .default_note = "(meshes: heightfield with an up vector, else regions)",
      .help = "planes (cell-based planes; default for frames and clouds), regions (planar "
-             "regions of the triangle mesh; default for meshes) or unify (the published "
-             "method)",
+             "regions of the triangle mesh), heightfield (voxels along up; default for meshes "
+             "with --up) or unify (the published method)",
      .doc = "polygonisation: cell planes (the fast default), planar regions of the triangle "
-            "mesh, or the published surface unification",
+            "mesh, a heightfield of the mesh (as Recast's; needs an up vector), or the "
+            "published surface unification",
      .get = get_method,
      .set = set_method},
     {.flag = "--cell-size-px",
@@ -181,6 +182,44 @@ const OptionSpec kOptions[] = {
      .help = "planes, regions: vertices per polygon at most (0 = unlimited)",
      .doc = "planes, regions: at most N vertices per polygon (Detour's limit is 6)",
      DEPTHNAV_MEMBER(regions, max_verts_per_poly)},
+    {.flag = "--voxel-size",
+     .type = OptionType::kReal,
+     .group = "heightfield",
+     .metavar = "M",
+     .unit = "m",
+     .limits = above(0.001),
+     .zero_means = "auto",
+     .choices = {},
+     .default_note = "",
+     .help = "heightfield: voxel size in plan [m] (0 = agent radius / 2)",
+     .doc = "heightfield: voxel size across up (Recast's `cs`); 0: `--agent-radius` / 2, or "
+            "1/1000 of the larger plan extent (at least 1 cm) without a radius",
+     DEPTHNAV_MEMBER(heightfield, cell_size)},
+    {.flag = "--voxel-height",
+     .type = OptionType::kReal,
+     .group = "heightfield",
+     .metavar = "M",
+     .unit = "m",
+     .limits = above(0.001),
+     .zero_means = "auto",
+     .choices = {},
+     .default_note = "",
+     .help = "heightfield: voxel height along up [m] (0 = voxel size / 1.5)",
+     .doc = "heightfield: voxel height along up (Recast's `ch`); 0: `--voxel-size` / 1.5",
+     DEPTHNAV_MEMBER(heightfield, cell_height)},
+    {.flag = "--contour-error",
+     .type = OptionType::kReal,
+     .group = "heightfield",
+     .metavar = "M",
+     .unit = "m",
+     .limits = above(0),
+     .zero_means = "auto",
+     .choices = {},
+     .default_note = "",
+     .help = "heightfield: outline simplification error [m] (0 = 1.3 voxels)",
+     .doc = "heightfield: how far a simplified outline may stray from the voxel edges (Recast's "
+            "`maxSimplificationError`); 0: 1.3 voxels, RecastDemo's",
+     DEPTHNAV_MEMBER(heightfield, contour_error)},
     {.flag = "--max-simplification-error",
      .type = OptionType::kReal,
      .group = "regions",

@@ -7,6 +7,7 @@
 
 #include "depthnav/error.hpp"
 #include "depthnav/graph.hpp"
+#include "depthnav/heightfield.hpp"
 #include "depthnav/navmesh.hpp"
 #include "depthnav/options.hpp"
 #include "depthnav/surface.hpp"
@@ -25,7 +26,20 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
   const std::optional<KnownUp> known = known_up(config);
   UpEstimate estimated;  // from the scene, when no up is known
   auto t = Clock::now();
-  if (config.method == Method::kRegions) {
+  if (config.method == Method::kHeightfield) {
+    require(known.has_value(),
+            "--method heightfield: needs an up vector (--up, or --pose for a depth frame)");
+    BuildConfig with_up = config;
+    with_up.connect.up = known->up;
+    HeightfieldStats hs;
+    PartitionStats ps;
+    r.navmesh = build_heightfield(r.surface, with_up, &hs, &ps);
+    r.stats.ms.unify = hs.rasterize_ms + hs.filter_ms + hs.regions_ms + hs.outline_ms;
+    r.stats.ms.partition = std::max(0.0, ms_since(t) - r.stats.ms.unify);
+    r.stats.heightfield = hs;
+    r.stats.partition = ps;
+    t = Clock::now();
+  } else if (config.method == Method::kRegions) {
     RegionStats rs;
     // Up known before polygonisation enables the clearance test. build_regions sets the walkable
     // flags with the up vector it used.
@@ -146,6 +160,8 @@ const char* method_name(Method method) {
       return "unify";
     case Method::kRegions:
       return "regions";
+    case Method::kHeightfield:
+      return "heightfield";
     default:
       return "planes";
   }
@@ -155,7 +171,8 @@ Method parse_method(const std::string& name) {
   if (name == "planes") return Method::kPlanes;
   if (name == "regions") return Method::kRegions;
   if (name == "unify") return Method::kUnify;
-  throw Error("--method: expected planes, regions or unify, got '" + name + "'");
+  if (name == "heightfield") return Method::kHeightfield;
+  throw Error("--method: expected planes, regions, heightfield or unify, got '" + name + "'");
 }
 
 const char* component_rule_name(ComponentRule rule) {

@@ -37,6 +37,8 @@ struct BenchConfig {
   // in the report and answers the queries). The published method has no agent: it builds
   // without one.
   std::vector<std::string> methods = {"planes", "regions", "unify"};
+  // depthnav's method on the mesh inputs (heightfield, regions or unify).
+  std::string mesh_method = "heightfield";
   // A user's frame (--input): a depth PNG, PGM or dataset folder (frame input_frame), with its
   // camera (default: the Kinect v1 intrinsics, or the dataset's), pose and up; or a triangle mesh
   // (.obj, .ply, ...: read with mesh_loader, Y-up unless input_up), compared as the mesh inputs

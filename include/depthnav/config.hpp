@@ -82,6 +82,16 @@ struct RegionsConfig {
   int max_verts_per_poly = 6;  // like Detour's DT_VERTS_PER_POLYGON; 0 = unlimited [Limit: 0, 3..]
 };
 
+// The heightfield front end for meshes (--method heightfield, heightfield.hpp): voxels of
+// cell_size x cell_height along up, as Recast's heightfield.
+struct HeightfieldConfig {
+  double cell_size = 0;  // [m] voxel size in plan; 0 = agent_radius / 2 (Recast's advice), or
+                         // 1/1000 of the plan extent (at least 1 cm) without a radius [Limit: >= 0]
+  double cell_height = 0;    // [m] voxel height; 0 = cell_size / 1.5 [Limit: >= 0]
+  double contour_error = 0;  // [m] outline simplification; 0 = 1.3 cells (RecastDemo's)
+                             // [Limit: >= 0]
+};
+
 // The cell-based planar front end (--method planes), after CAPE (Proenca & Gao 2018): planes are
 // fitted per cell from running sums of the back-projected points, grown into regions over the
 // cell graph against the sensor noise model, and resolved per pixel only along their boundaries.
@@ -103,7 +113,7 @@ struct PlanesConfig {
   int threads = 1;
 };
 
-enum class Method { kUnify, kRegions, kPlanes };
+enum class Method { kUnify, kRegions, kPlanes, kHeightfield };
 
 // Where the depth comes from and how it maps to 3D.
 struct CameraConfig {
@@ -122,6 +132,7 @@ struct BuildConfig {
   UnifyConfig unify;
   RegionsConfig regions;  // also the planes method's max_simplification_error, max_verts_per_poly
   PlanesConfig planes;
+  HeightfieldConfig heightfield;
   ConnectConfig connect;
 };
 

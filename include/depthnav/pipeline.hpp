@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "depthnav/config.hpp"
+#include "depthnav/heightfield.hpp"
 #include "depthnav/io.hpp"
 #include "depthnav/navmesh.hpp"
 #include "depthnav/types.hpp"
@@ -19,7 +20,8 @@ struct StageTimes {
   double load = 0;               // reading and decoding the input
   std::optional<double> filter;  // bilateral pre-filter (unify, regions on frames and clouds)
   double mesh = 0;               // back-projection + triangulation + normals (unify, regions)
-  double unify = 0;              // surface unification + convex test, or the regions polygonisation
+  double unify = 0;  // surface unification + convex test, the regions polygonisation, or the
+                     // heightfield up to its outlines
   std::optional<double> connect;  // obstacle cuts, disjoint meshes, walkability (unify)
   // --method planes:
   std::optional<double> cells;     // per-cell sums and plane fits (the one pass over every pixel)
@@ -87,6 +89,7 @@ struct BuildStats {
   std::optional<LabelStats> labels;
   std::optional<PolygonStats> polygons;  // planes.hpp
   std::optional<RegionCounts> regions;   // navmesh.hpp
+  std::optional<HeightfieldStats> heightfield;  // heightfield.hpp
   std::optional<UnifyStats> unify;
   std::optional<AgentStats> agent;          // planes.hpp
   std::optional<PartitionStats> partition;  // planes.hpp

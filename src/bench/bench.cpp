@@ -813,7 +813,7 @@ Json compare_mesh(const MeshInput& in, const BenchConfig& cfg, const Log& log) {
   const RecastConfig rc =
       recast_demo_config(cfg.max_slope, cfg.agent_radius, cfg.agent_height, cfg.agent_climb);
   BuildConfig config = agent_config(cfg);
-  config.method = Method::kRegions;
+  config.method = parse_method(cfg.mesh_method);
   config.connect.up = in.up.cast<double>();
   // Recast's minRegionArea drops walkable islands smaller than it; depthnav's counterpart.
   config.connect.min_component_area = rc.min_region_area;
@@ -850,7 +850,7 @@ Json compare_mesh(const MeshInput& in, const BenchConfig& cfg, const Log& log) {
   j["recast_grid"] = {recast->grid_width, recast->grid_height};
   j["area_grid_m"] = fa.cell;
   j["min_component_area_m2"] = config.connect.min_component_area;
-  j["depthnav"] = {{"method", "regions"},
+  j["depthnav"] = {{"method", cfg.mesh_method},
                    {"stages_ms", {{"total", to_json(ot)}}},
                    {"polygons", ours->navmesh.polygons.size()},
                    {"walkable_polygons", walkable},
@@ -869,8 +869,8 @@ Json compare_mesh(const MeshInput& in, const BenchConfig& cfg, const Log& log) {
              recast->grid_width, recast->grid_height, rc.min_region_area));
   log("| | total [ms] median (min-max) | walkable polygons | walkable meshes | walkable [m^2] |");
   log("|---|---|---|---|---|");
-  log(format("| depthnav regions | %.2f (%.2f-%.2f) | %lld | %lld | %.1f |", ot.median, ot.min,
-             ot.max, static_cast<long long>(walkable), static_cast<long long>(meshes), area(fa)));
+  log(format("| depthnav %s | %.2f (%.2f-%.2f) | %lld | %lld | %.1f |", cfg.mesh_method.c_str(),
+             ot.median, ot.min, ot.max, static_cast<long long>(walkable), static_cast<long long>(meshes), area(fa)));
   log(format("| Recast | %.2f (%.2f-%.2f) | %lld | %lld | %.1f |", bt.median, bt.min, bt.max,
              static_cast<long long>(recast->polygons), static_cast<long long>(recast->components),
              area(fb)));
@@ -1323,6 +1323,8 @@ void validate(const BenchConfig& c) {
   }
   require(!c.methods.empty(), "--methods: give at least one of planes, regions, unify");
   for (const std::string& m : c.methods) (void)parse_method(m);
+  require(parse_method(c.mesh_method) != Method::kPlanes,
+          "--mesh-method: planes needs depth frames; give heightfield, regions or unify");
   require(c.compare || c.scaling || c.thesis || c.floor || c.live, "bench: nothing to run");
 }
 

@@ -149,8 +149,11 @@ void apply_input(const LoadedInput& input, BuildConfig& config, bool method_give
     config.connect.up = input.up;
     config.connect.up_source = input.up_source;
   }
-  // Meshes have no pixels to tile into cells: the regions method is their default.
-  if (input.kind == InputKind::kMesh && !method_given) config.method = Method::kRegions;
+  // Meshes have no pixels to tile into cells: the heightfield is their default when up is known,
+  // else the regions method (which can estimate up).
+  if (input.kind == InputKind::kMesh && !method_given) {
+    config.method = known_up(config) ? Method::kHeightfield : Method::kRegions;
+  }
 }
 
 }  // namespace depthnav

@@ -51,6 +51,24 @@ std::vector<std::pair<const char*, StatsBlock>> stage_blocks(const BuildStats& s
                     {"restored_regions", r->restored_regions},
                     {"step_regions", r->step_regions}}});
   }
+  if (const auto& h = s.heightfield) {
+    out.push_back({"heightfield",
+                   {{"grid_width", int64_t{h->width}},
+                    {"grid_height", int64_t{h->height}},
+                    {"cell_size", h->cell_size},
+                    {"cell_height", h->cell_height},
+                    {"spans", h->spans},
+                    {"walkable_spans", h->walkable_spans},
+                    {"low_clearance_spans", h->low_clearance_spans},
+                    {"eroded_spans", h->eroded_spans},
+                    {"regions", h->regions},
+                    {"chains", h->chains},
+                    {"restored_chains", h->restored_chains},
+                    {"rasterize_ms", h->rasterize_ms},
+                    {"filter_ms", h->filter_ms},
+                    {"regions_ms", h->regions_ms},
+                    {"outlines_ms", h->outline_ms}}});
+  }
   if (const auto& u = s.unify) {
     out.push_back({"unify",
                    {{"merges", u->merges},

@@ -160,6 +160,10 @@ Command register_bench(CLI::App& app) {
   add_agent_options(bench, c.max_slope, c.agent_radius, c.agent_height, c.agent_climb);
   bench->add_option("--methods", a->methods,
                     "comma-separated depthnav methods side by side (default planes,regions,unify)");
+  bench
+      ->add_option("--mesh-method", c.mesh_method,
+                   "depthnav's method on the mesh inputs: heightfield, regions or unify")
+      ->capture_default_str();
   bench->add_option("--input", c.input,
                     "your own frame (depth PNG or dataset folder) or mesh (.obj, .ply, ...: "
                     "beside Recast at RecastDemo's settings, Y-up unless --up) instead of "
