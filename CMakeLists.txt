@@ -115,6 +115,7 @@ add_library(depthnav_core STATIC
   src/heightfield/open_spans.cpp
   src/heightfield/regions.cpp
   src/heightfield/outlines.cpp
+  src/heightfield/detail.cpp
   src/heightfield/build.cpp
   src/graph/search_graph.cpp
   src/path/locate.cpp

@@ -34,7 +34,8 @@ void build_navmesh_stages(BuildResult& r, const BuildConfig& config,
     HeightfieldStats hs;
     PartitionStats ps;
     r.navmesh = build_heightfield(r.surface, with_up, &hs, &ps);
-    r.stats.ms.unify = hs.rasterize_ms + hs.filter_ms + hs.regions_ms + hs.outline_ms;
+    r.stats.ms.unify =
+        hs.rasterize_ms + hs.filter_ms + hs.regions_ms + hs.outline_ms + hs.detail_ms;
     r.stats.ms.partition = std::max(0.0, ms_since(t) - r.stats.ms.unify);
     r.stats.heightfield = hs;
     r.stats.partition = ps;

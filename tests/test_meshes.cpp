@@ -12,6 +12,7 @@
 #include <numbers>
 
 #include "depthnav/bench.hpp"
+#include "depthnav/detour.hpp"
 #include "depthnav/error.hpp"
 #include "depthnav/io.hpp"
 #include "depthnav/path.hpp"
@@ -548,4 +549,284 @@ TEST(Meshes, FloorPiecesModelledApartAreOneFloor) {
   apart.quad({0, 0, 2.2f}, {0, 0, 4}, {4, 0, 4}, {4, 0, 2.2f});
   EXPECT_EQ(walkable_meshes(build_from_mesh(apart.surface(), agent_on_mesh(radius, 0.25)).navmesh),
             2);
+}
+
+// ---- --method heightfield ----
+
+namespace {
+
+BuildConfig heightfield_on_mesh(double radius, double step) {
+  BuildConfig config = agent_on_mesh(radius, step);
+  config.method = Method::kHeightfield;
+  return config;
+}
+
+// The highest point of the mesh over (x, z) (Y-up), or NaN where there is none.
+float mesh_height_at(const SurfaceMesh& m, float x, float z) {
+  float best = std::nanf("");
+  for (const auto& t : m.triangles) {
+    const Vec3f &a = m.vertices[t[0]], &b = m.vertices[t[1]], &c = m.vertices[t[2]];
+    const float d = (b.x() - a.x()) * (c.z() - a.z()) - (c.x() - a.x()) * (b.z() - a.z());
+    if (std::abs(d) < 1e-9f) continue;
+    const float u = ((x - a.x()) * (c.z() - a.z()) - (c.x() - a.x()) * (z - a.z())) / d;
+    const float v = ((b.x() - a.x()) * (z - a.z()) - (x - a.x()) * (b.z() - a.z())) / d;
+    if (u < -1e-4f || v < -1e-4f || u + v > 1 + 1e-4f) continue;
+    const float y = a.y() + u * (b.y() - a.y()) + v * (c.y() - a.y());
+    if (!(y <= best)) best = y;
+  }
+  return best;
+}
+
+double walkable_area(const NavMesh& n) {
+  double a = 0;
+  for (const NavPolygon& p : n.polygons) a += p.walkable ? p.area : 0;
+  return a;
+}
+
+}  // namespace
+
+TEST(Heightfield, StaircaseIsOneWalkableMeshAndAPathClimbsIt) {
+  for (const bool nose_ramp : {false, true}) {
+    float top = 0;
+    const SurfaceMesh stairs = staircase(nose_ramp, top);
+    const char* what = nose_ramp ? "with the nose ramp" : "stairs";
+    const BuildResult r = build_from_mesh(stairs, heightfield_on_mesh(0.2, 0.25));
+    ASSERT_TRUE(r.stats.heightfield.has_value());
+    EXPECT_EQ(walkable_meshes(r.navmesh), 1) << what;
+    for (const NavPolygon& p : r.navmesh.polygons) EXPECT_TRUE(p.walkable);
+    const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitY());
+    PathQuery pq;
+    pq.from = {1.0f, 0.0f, 1.0f};
+    pq.to = {1.0f, 2.0f, top + 2.0f};
+    const PathResult p = find_path(index, pq);
+    ASSERT_TRUE(p.found) << what;
+    EXPECT_NEAR(p.points.back().y(), 2.0f, 0.01f) << what;
+    EXPECT_NEAR(p.points.front().y(), 0.0f, 0.01f) << what;
+    // Without --step-height every riser is a wall: the landings and treads come apart.
+    const BuildResult flat = build_from_mesh(stairs, heightfield_on_mesh(0.2, 0.0));
+    EXPECT_GT(walkable_meshes(flat.navmesh), 1) << what;
+  }
+}
+
+TEST(Heightfield, CurvedRampIsOneMeshWithItsVerticesOnTheSurface) {
+  QuadBuilder q;
+  constexpr int kSegments = 24;
+  constexpr float kInner = 2.0f, kOuter = 4.5f, kRise = 2.0f;
+  auto at = [&](float r, int i) {
+    const float a = static_cast<float>(std::numbers::pi) * static_cast<float>(i) / kSegments;
+    return Vec3f(r * std::cos(a), kRise * static_cast<float>(i) / kSegments, r * std::sin(a));
+  };
+  for (int i = 0; i < kSegments; ++i) {
+    q.quad(at(kInner, i), at(kInner, i + 1), at(kOuter, i + 1), at(kOuter, i));
+  }
+  const SurfaceMesh ramp = q.surface();
+  const double radius = 0.3;
+  const BuildResult r = build_from_mesh(ramp, heightfield_on_mesh(radius, 0.25));
+  EXPECT_EQ(walkable_meshes(r.navmesh), 1);
+  EXPECT_LT(r.navmesh.polygons.size(), 40u) << "few polygons, not one per planar piece";
+  const double lo = kInner + radius, hi = kOuter - radius;
+  const double plan = 0.5 * std::numbers::pi * (hi * hi - lo * lo) - 2 * radius * (hi - lo);
+  EXPECT_GT(walkable_area(r.navmesh), 0.94 * plan);
+  EXPECT_LT(walkable_area(r.navmesh), 1.06 * plan);
+  // Every vertex on the ramp (the plane of the triangle under it), within 1 cm.
+  for (const Vec3f& v : r.navmesh.vertices) {
+    const float h = mesh_height_at(ramp, v.x(), v.z());
+    ASSERT_FALSE(std::isnan(h)) << "a vertex off the ramp at " << v.transpose();
+    EXPECT_NEAR(v.y(), h, 0.01f) << v.transpose();
+  }
+  const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitY());
+  PathQuery pq;
+  pq.from = at(3.25f, 2);
+  pq.to = at(3.25f, kSegments - 2);
+  const PathResult p = find_path(index, pq);
+  ASSERT_TRUE(p.found);
+  EXPECT_NEAR(p.points.back().y(), pq.to.y(), 0.05f);
+}
+
+TEST(Heightfield, CorridorOfTwoLargeTrianglesKeepsItsFloorLessTheRadius) {
+  // A 2 x 20 m floor of two triangles between two 2 m walls (Y-up); its ends are open (drops).
+  QuadBuilder q;
+  q.quad({0, 0, 0}, {0, 0, 20}, {2, 0, 20}, {2, 0, 0});
+  q.quad({0, 0, 0}, {0, 2, 0}, {0, 2, 20}, {0, 0, 20});  // wall at x = 0, facing +x
+  q.quad({2, 0, 20}, {2, 2, 20}, {2, 2, 0}, {2, 0, 0});  // wall at x = 2, facing -x
+  const SurfaceMesh corridor = q.surface();
+  ASSERT_GT(corridor.normals[0].y(), 0.9f);
+  for (const double radius : {0.2, 0.3}) {
+    const BuildResult r = build_from_mesh(corridor, heightfield_on_mesh(radius, 0.25));
+    EXPECT_EQ(walkable_meshes(r.navmesh), 1) << radius;
+    // The radius from both walls and both open ends; a wall on a voxel line may block the voxel
+    // beside it (Recast's voxels do too): at most one voxel (radius / 2) less across.
+    const double expected = (2 - 2 * radius) * (20 - 2 * radius);
+    const double cell = r.stats.heightfield->cell_size;
+    EXPECT_LE(walkable_area(r.navmesh), expected + 0.01) << radius;
+    EXPECT_GE(walkable_area(r.navmesh), (2 - 2 * radius - cell) * (20 - 2 * radius) - 0.01)
+        << radius;
+    EXPECT_LE(r.navmesh.polygons.size(), 6u) << radius << ": one polygon per 40 voxels of wall";
+    for (const Vec3f& v : r.navmesh.vertices) {
+      EXPECT_NEAR(v.y(), 0.0f, 1e-4f);
+      EXPECT_GE(v.x(), radius - 0.01f) << "the radius from the wall";
+      EXPECT_LE(v.x(), 2 - radius + 0.01f);
+    }
+  }
+}
+
+TEST(Heightfield, ABridgeOverAFloorIsTwoLayers) {
+  // A 10 x 10 m floor and, 3 m above it, a 2 m wide bridge slab (0.2 m thick) across it.
+  QuadBuilder q;
+  q.quad({0, 0, 0}, {0, 0, 10}, {10, 0, 10}, {10, 0, 0});
+  q.quad({-1, 3.2f, 4}, {-1, 3.2f, 6}, {11, 3.2f, 6}, {11, 3.2f, 4});  // its top, facing +y
+  q.quad({-1, 3.0f, 4}, {11, 3.0f, 4}, {11, 3.0f, 6}, {-1, 3.0f, 6});  // its underside
+  const SurfaceMesh scene = q.surface();
+  const BuildResult r = build_from_mesh(scene, heightfield_on_mesh(0.2, 0.25));
+  EXPECT_EQ(walkable_meshes(r.navmesh), 2);
+  double floor = 0, bridge = 0;
+  for (int32_t p = 0; p < static_cast<int32_t>(r.navmesh.polygons.size()); ++p) {
+    const float y = r.navmesh.vertices[r.navmesh.vertices_of(p)[0]].y();
+    (y < 1 ? floor : bridge) += r.navmesh.polygons[p].area;
+  }
+  EXPECT_NEAR(floor, 9.6 * 9.6, 0.03 * 9.6 * 9.6) << "3 m of room under the bridge";
+  EXPECT_NEAR(bridge, 1.6 * 11.6, 0.05 * 1.6 * 11.6);
+  // A 3.1 m agent has no room under the bridge: the floor splits in two.
+  BuildConfig tall = heightfield_on_mesh(0.2, 0.25);
+  tall.connect.agent_height = 3.1;
+  const BuildResult t = build_from_mesh(scene, tall);
+  EXPECT_EQ(walkable_meshes(t.navmesh), 3);
+  EXPECT_GT(t.stats.heightfield->low_clearance_spans, 0);
+}
+
+TEST(Heightfield, SameInputSameNavmeshAndClearErrors) {
+  float top = 0;
+  const SurfaceMesh stairs = staircase(true, top);
+  const BuildResult a = build_from_mesh(stairs, heightfield_on_mesh(0.2, 0.25));
+  const BuildResult b = build_from_mesh(stairs, heightfield_on_mesh(0.2, 0.25));
+  EXPECT_EQ(a.navmesh.vertices, b.navmesh.vertices);
+  EXPECT_EQ(a.navmesh.polygon_vertices, b.navmesh.polygon_vertices);
+  BuildConfig no_up = heightfield_on_mesh(0, 0);
+  no_up.connect.up.reset();
+  EXPECT_THROW(
+      {
+        try {
+          build_from_mesh(stairs, no_up);
+        } catch (const Error& e) {
+          EXPECT_NE(std::string(e.what()).find("needs an up vector"), std::string::npos);
+          throw;
+        }
+      },
+      Error);
+  BuildConfig tiny = heightfield_on_mesh(0, 0);
+  tiny.heightfield.cell_size = 0.002;  // 50,000 x 50,000 columns over a 100 m floor
+  QuadBuilder big;
+  big.quad({0, 0, 0}, {0, 0, 100}, {100, 0, 100}, {100, 0, 0});
+  EXPECT_THROW(
+      {
+        try {
+          build_from_mesh(big.surface(), tiny);
+        } catch (const Error& e) {
+          EXPECT_NE(std::string(e.what()).find("--voxel-size"), std::string::npos);
+          throw;
+        }
+      },
+      Error);
+  // Nothing walkable: a wall alone.
+  QuadBuilder wall;
+  wall.quad({0, 0, 0}, {0, 2, 0}, {0, 2, 5}, {0, 0, 5});
+  EXPECT_THROW(build_from_mesh(wall.surface(), heightfield_on_mesh(0.2, 0.25)), Error);
+}
+
+namespace {
+
+// A square of the bench terrain's hills (`size` metres, 1 m quads, Y-up).
+SurfaceMesh hills(float size) {
+  QuadBuilder q;
+  const int n = static_cast<int>(size);
+  auto at = [](float x, float z) {
+    const double two_pi = 2 * std::numbers::pi;
+    const double y = 2.0 * std::sin(two_pi * x / 31) * std::cos(two_pi * z / 37) +
+                     0.6 * std::sin(two_pi * (x + z) / 17);
+    return Vec3f(x, static_cast<float>(y), z);
+  };
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < n; ++k) {
+      const float x = static_cast<float>(k), z = static_cast<float>(i);
+      q.quad(at(x, z), at(x, z + 1), at(x + 1, z + 1), at(x + 1, z));
+    }
+  }
+  return q.surface();
+}
+
+// Heights of the navmesh (through the path index) against the mesh at `count` random points
+// that lie on a polygon: the largest difference; the points on the navmesh in `points`.
+double worst_height_error(const SurfaceMesh& mesh, const PathIndex& index, size_t count,
+                          std::vector<Vec3f>& points) {
+  uint32_t seed = 7;
+  auto next = [&] {
+    seed = seed * 1664525u + 1013904223u;
+    return static_cast<float>(seed >> 8) / static_cast<float>(1u << 24);
+  };
+  Eigen::AlignedBox3f box;
+  for (const Vec3f& v : mesh.vertices) box.extend(v);
+  double worst = 0;
+  for (int tries = 0; points.size() < count && tries < 100000; ++tries) {
+    const float x = box.min().x() + box.sizes().x() * next();
+    const float z = box.min().z() + box.sizes().z() * next();
+    const float h = mesh_height_at(mesh, x, z);
+    Vec3f on;
+    if (std::isnan(h) || locate_polygon(index, {x, h, z}, 0.25, &on) < 0) continue;
+    const float below = mesh_height_at(mesh, on.x(), on.z());  // where it snapped to
+    worst = std::max(worst, static_cast<double>(std::abs(on.y() - below)));
+    points.push_back(on);
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST(Heightfield, HillHeightsLieWithinTheDetailError) {
+  // 30 x 30 m of rolling hills (up to 2.6 m high, 17-37 m waves), RecastDemo's agent and
+  // detail settings: each polygon's detail triangles lie within the detail error (one voxel
+  // height, 0.2 m) of the samples; between samples (1.8 m apart) within twice that.
+  const SurfaceMesh patch = hills(30);
+  const BuildResult r = build_from_mesh(patch, heightfield_on_mesh(0.6, 0.9));
+  ASSERT_EQ(r.stats.heightfield->detail_capped_polygons, 0);
+  EXPECT_GT(r.stats.heightfield->detail_vertices, 10);
+  const double error = r.stats.heightfield->cell_height;
+  const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitY());
+  std::vector<Vec3f> points;
+  EXPECT_LE(worst_height_error(patch, index, 400, points), 2 * error);
+  EXPECT_EQ(points.size(), 400u);
+  // Without detail heights (one plane per polygon) the same polygons are far off.
+  NavMesh flat = r.navmesh;
+  for (NavPolygon& p : flat.polygons) p.detail_triangle_count = 0;
+  const PathIndex flat_index = build_path_index(flat, Vec3f::UnitY());
+  std::vector<Vec3f> flat_points;
+  EXPECT_GT(worst_height_error(patch, flat_index, 400, flat_points), 2 * error);
+}
+
+TEST(Heightfield, TerrainIsFewPolygonsAndDetourFindsTheSamePaths) {
+  // The bench's rolling terrain (93 x 93 m) with RecastDemo's agent: a few polygons with detail
+  // meshes; Detour, given them, finds the same paths (length within 1%) and the same heights.
+  const SurfaceMesh terrain = rolling_terrain_mesh();
+  const BuildConfig config = heightfield_on_mesh(0.6, 0.9);
+  const BuildResult r = build_from_mesh(terrain, config);
+  EXPECT_LE(r.navmesh.polygons.size(), 25u) << "1.5 x Recast's 17";
+  const double error = r.stats.heightfield->cell_height;
+  const PathIndex index = build_path_index(r.navmesh, Vec3f::UnitY());
+  std::vector<Vec3f> points;
+  worst_height_error(terrain, index, 300, points);
+  const DetourExportConfig d = detour_export_config(config.connect);
+  const DetourNavMeshPtr detour = load_detour_navmesh(
+      detour_navmesh_file(r.navmesh, Vec3f::UnitY(), d), Vec3f::UnitY(), "terrain.bin");
+  int both = 0;
+  for (size_t i = 0; i + 1 < points.size(); i += 2) {
+    PathQuery q;
+    q.from = points[i], q.to = points[i + 1];
+    const PathResult ours = find_path(index, q);
+    const DetourPath theirs = detour_find_path(*detour, q.from, q.to, 0.25f);
+    ASSERT_EQ(ours.found, theirs.found) << i;
+    if (!ours.found) continue;
+    ++both;
+    EXPECT_NEAR(theirs.length, ours.length, 0.01 * ours.length + 0.01) << i;
+    EXPECT_NEAR(theirs.points.front().y(), ours.points.front().y(), error) << i;
+  }
+  EXPECT_GT(both, 100);
 }

@@ -90,6 +90,13 @@ struct HeightfieldConfig {
   double cell_height = 0;    // [m] voxel height; 0 = cell_size / 1.5 [Limit: >= 0]
   double contour_error = 0;  // [m] outline simplification; 0 = 1.3 cells (RecastDemo's)
                              // [Limit: >= 0]
+  double max_edge_length = 0;  // [m] longest outline edge; 0 = 40 cells (RecastDemo's 12 m at
+                               // 0.3 m) [Limit: >= 0]
+  // Detail heights (Detour's detail mesh): surface samples this far apart inside each polygon
+  // (and one a cell along its edges) are added until every sample lies within
+  // detail_max_error of the polygon's triangles.
+  double detail_sample_dist = 0;  // [m] 0 = 6 cells (RecastDemo's) [Limit: >= 0]
+  double detail_max_error = 0;    // [m] 0 = one voxel height (RecastDemo's) [Limit: >= 0]
 };
 
 // The cell-based planar front end (--method planes), after CAPE (Proenca & Gao 2018): planes are

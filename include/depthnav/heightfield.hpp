@@ -15,12 +15,15 @@
 //             --outlines---> cell-edge loops, split into chains where the region across changes,
 //                            each chain simplified once (Douglas-Peucker, contour_error)
 //             --partition--> convex polygons (shared with the planar front ends)
+//             --detail-----> per polygon a detail mesh (Detour's) following the surface within
+//                            detail_max_error: points along its edges and inside it
 //
 // Cost: O(triangle area / cell^2) to rasterise, O(spans) for the rest; memory one 16-byte span
 // per voxel column layer. Units: metres; the ground frame is the one of detail::region_frame
 // (x along up.unitOrthogonal(), y along up x x). Polygons are convex in plan (about up); their
 // vertices lie on the input surface (the plane of the triangle that made the span's top, at the
-// corner), so a ramp's polygon is not flat in 3D. Deterministic.
+// corner), so a ramp's polygon is not flat in 3D: its detail triangles give the heights inside
+// it (NavPolygon::first_detail_triangle). Deterministic.
 #pragma once
 #include <cstdint>
 
@@ -41,7 +44,12 @@ struct HeightfieldStats {
   int64_t regions = 0;
   int64_t chains = 0;           // outline chains (walls and portals)
   int64_t restored_chains = 0;  // simplification undone because loops touched or crossed
-  double rasterize_ms = 0, filter_ms = 0, regions_ms = 0, outline_ms = 0;
+  int64_t detail_vertices = 0, detail_triangles = 0;  // of the detail meshes
+  // Polygons whose detail mesh reached Detour's 127 corners with a sample still farther than
+  // detail_max_error from it, and the farthest such sample [m] (0: none).
+  int64_t detail_capped_polygons = 0;
+  double detail_capped_error = 0;
+  double rasterize_ms = 0, filter_ms = 0, regions_ms = 0, outline_ms = 0, detail_ms = 0;
 };
 
 // The heightfield's resolved cell sizes: HeightfieldConfig's when set, else cell = radius / 2
@@ -58,7 +66,7 @@ HeightfieldCells resolve_heightfield_cells(const HeightfieldConfig& config,
 // up. agent: max_slope, agent_height (0: no clearance test), step_height (0: no climbing between
 // voxel layers), agent_radius (0: no erosion), min_component_area (smaller disjoint meshes left
 // out and counted in the navmesh's dropped_*). partition: max_verts_per_poly and
-// convex_tolerance of BuildConfig. Throws Error for a grid of more than 2^26 columns (use a
+// convex_tolerance of BuildConfig. Throws Error for a grid of more than 2^24 columns (use a
 // larger cell) or a mesh without a walkable triangle.
 NavMesh build_heightfield(const SurfaceMesh& mesh, const BuildConfig& config,
                           HeightfieldStats* stats = nullptr, PartitionStats* partition = nullptr);

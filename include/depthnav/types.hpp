@@ -88,6 +88,13 @@ struct NavPolygon {
   int32_t component = 0;          // index of its disjoint mesh
   bool walkable = true;           // slope <= max_slope about up (always true without an up vector)
   float area = 0;                 // [m^2]
+  // Its detail mesh (Detour's dtPolyDetail), for polygons that are not planar (--method
+  // heightfield): triangles NavMesh::detail_triangles[first_detail_triangle ..
+  // + detail_triangle_count) whose corners 0 .. vertex_count - 1 are the polygon's own vertices
+  // in loop order and vertex_count + j is NavMesh::detail_vertices[first_detail_vertex + j].
+  // No triangles: the polygon is planar (its own fan).
+  int32_t first_detail_vertex = 0, detail_vertex_count = 0;
+  int32_t first_detail_triangle = 0, detail_triangle_count = 0;
 };
 
 // A portal: the edge two connected polygons share (a < b), from vertex va to vertex vb.
@@ -103,6 +110,8 @@ struct NavMesh {
   std::vector<int32_t> polygon_vertices;   // convex loops, counter-clockwise about the normal
   std::vector<int32_t> polygon_neighbors;  // polygons sharing an edge and connected, ascending
   std::vector<Portal> portals;             // one per shared edge of connected polygons
+  std::vector<Vec3f> detail_vertices;      // NavPolygon's detail meshes (empty: all planar)
+  std::vector<std::array<int32_t, 3>> detail_triangles;  // counter-clockwise about the normal
   int32_t components = 0;
   int32_t dropped_components = 0;  // smaller than ConnectConfig::min_component_area
   int32_t dropped_polygons = 0;
@@ -114,6 +123,12 @@ struct NavMesh {
   std::span<const int32_t> neighbors_of(int32_t p) const {
     const NavPolygon& q = polygons[p];
     return {polygon_neighbors.data() + q.first_neighbor, static_cast<size_t>(q.neighbor_count)};
+  }
+  // The 3D corner `local` of polygon p's detail triangles (a vertex of p, or a detail vertex).
+  const Vec3f& detail_corner(int32_t p, int32_t local) const {
+    const NavPolygon& q = polygons[p];
+    return local < q.vertex_count ? vertices[polygon_vertices[q.first_vertex + local]]
+                                  : detail_vertices[q.first_detail_vertex + local - q.vertex_count];
   }
 };
 

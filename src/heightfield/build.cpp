@@ -14,7 +14,7 @@ double ms_since(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
 }
 
-constexpr int64_t kMaxColumns = int64_t{1} << 26;
+constexpr int64_t kMaxColumns = int64_t{1} << 24;
 
 // The grid over the mesh's extent in the ground frame of `up`.
 detail::HeightGrid make_grid(const SurfaceMesh& mesh, const Vec3d& up_in,
@@ -33,23 +33,30 @@ detail::HeightGrid make_grid(const SurfaceMesh& mesh, const Vec3d& up_in,
   }
   require(!box.isEmpty() && box.min().allFinite() && box.max().allFinite(),
           "--method heightfield: the mesh has no finite triangle");
-  const Vec3d size = box.max() - box.min();
+  const Vec3d extent = box.max() - box.min();
   const HeightfieldCells cells =
-      resolve_heightfield_cells(config, agent, std::max(size.x(), size.y()));
+      resolve_heightfield_cells(config, agent, std::max(extent.x(), extent.y()));
   g.cell = cells.cell_size;
   g.cell_height = cells.cell_height;
+  // The grid on multiples of the cells (of the ground frame), so that a level moved by whole
+  // cells gives the same voxels, and walls on round coordinates lie on cell lines.
+  const Vec3d lo(std::floor(box.min().x() / g.cell) * g.cell,
+                 std::floor(box.min().y() / g.cell) * g.cell,
+                 std::floor(box.min().z() / g.cell_height) * g.cell_height);
+  box.extend(lo);
+  const Vec3d size = box.max() - lo;
   const double w = std::floor(size.x() / g.cell) + 1, h = std::floor(size.y() / g.cell) + 1;
   require(w * h <= static_cast<double>(kMaxColumns),
           "--voxel-size: " + std::to_string(g.cell) + " m makes a grid of " +
               std::to_string(static_cast<int64_t>(w)) + " x " +
               std::to_string(static_cast<int64_t>(h)) +
-              " columns (more than 2^26); use a larger --voxel-size");
+              " columns (more than 2^24); use a larger --voxel-size");
   require(size.z() / g.cell_height < detail::kOpenTop / 2,
           "--voxel-height: the mesh is too tall for " + std::to_string(g.cell_height) +
               " m voxels; use a larger --voxel-height");
   g.width = static_cast<int32_t>(w);
   g.height = static_cast<int32_t>(h);
-  g.origin = box.min().x() * g.ex + box.min().y() * g.ey + box.min().z() * g.up;
+  g.origin = lo.x() * g.ex + lo.y() * g.ey + lo.z() * g.up;
   stats.width = g.width;
   stats.height = g.height;
   stats.cell_size = g.cell;
@@ -92,7 +99,7 @@ NavMesh build_heightfield(const SurfaceMesh& mesh, const BuildConfig& config,
   stats.rasterize_ms = ms_since(t);
   t = Clock::now();
   detail::OpenField field;
-  detail::open_spans(solid, climb, clearance, field, stats);
+  detail::open_spans(solid, climb, agent.step_height, clearance, field, stats);
   require(stats.walkable_spans > 0,
           "--method heightfield: nothing walkable (no triangle within --max-slope of up with "
           "--agent-height of room above it)");
@@ -107,11 +114,23 @@ NavMesh build_heightfield(const SurfaceMesh& mesh, const BuildConfig& config,
   const double max_rise =
       grid.cell * std::tan(std::min(agent.max_slope, 80.0) * M_PI / 180.0) + grid.cell_height;
   PlanarPolygons polygons;
-  detail::trace_outlines(field, max_error, max_rise, polygons, stats);
+  const double max_edge = config.heightfield.max_edge_length > 0
+                              ? config.heightfield.max_edge_length / grid.cell
+                              : 40.0;
+  detail::trace_outlines(field, max_error, max_edge, max_rise, polygons, stats);
   stats.outline_ms = ms_since(t);
   NavMesh navmesh;
   PartitionStats partition;
   partition_planar_polygons(polygons, config, navmesh, partition);
+  t = Clock::now();
+  const double sample_dist = config.heightfield.detail_sample_dist > 0
+                                 ? config.heightfield.detail_sample_dist / grid.cell
+                                 : 6.0;
+  const double detail_error = config.heightfield.detail_max_error > 0
+                                  ? config.heightfield.detail_max_error
+                                  : grid.cell_height;
+  detail::build_detail_meshes(field, sample_dist, detail_error, max_rise, navmesh, stats);
+  stats.detail_ms = ms_since(t);
   if (stats_out) *stats_out = stats;
   if (partition_out) *partition_out = partition;
   return navmesh;

@@ -2,6 +2,7 @@
 // include/depthnav/heightfield.hpp).
 #pragma once
 #include <array>
+#include <span>
 #include <cstdint>
 #include <vector>
 
@@ -86,12 +87,13 @@ struct OpenField {
 void rasterize_triangles(const SurfaceMesh& mesh, const HeightGrid& grid, double max_slope,
                          int32_t merge_climb, SolidField& out, HeightfieldStats& stats);
 
-// Stage 2: the filters (a lip no taller than `climb` over a walkable top is walkable; a top with
-// less than `clearance` cells above it is not), the open spans and their links (a neighbour's
-// floor within `climb` cells and a shared gap of at least `clearance`), kept where both ends
+// Stage 2: the filters (a lip no taller than `climb` cells over a walkable top is walkable; a top
+// with less than `clearance` cells above it is not), the open spans and their links (a
+// neighbour's surface within climb_m metres, or its floor within `climb` cells where a span has
+// no surface, and a shared gap of at least `clearance`; the nearest floor), kept where both ends
 // agree.
-void open_spans(const SolidField& solid, int32_t climb, int32_t clearance, OpenField& out,
-                HeightfieldStats& stats);
+void open_spans(const SolidField& solid, int32_t climb, double climb_m, int32_t clearance,
+                OpenField& out, HeightfieldStats& stats);
 
 // Stage 3: walkable spans whose centre lies nearer than `radius` [m] to a span without all four
 // links (a wall, a drop, the unobserved) are left out (a 2-3 chamfer distance, as Recast's
@@ -105,8 +107,17 @@ void erode_open_spans(OpenField& field, double radius, HeightfieldStats& stats);
 void build_regions(OpenField& field, HeightfieldStats& stats);
 
 // Stage 5: each region's outline loops (counter-clockwise about up; holes clockwise) as
-// PlanarPolygons, chains between region changes simplified once within `max_error` [cells].
-void trace_outlines(const OpenField& field, double max_error, double max_rise,
+// PlanarPolygons, chains between region changes simplified once within `max_error` [cells], no
+// edge longer than `max_edge` [cells].
+void trace_outlines(const OpenField& field, double max_error, double max_edge, double max_rise,
                     PlanarPolygons& out, HeightfieldStats& stats);
+
+// Stage 7 (after the shared partition, stage 6): each polygon's detail mesh in `navmesh`: points
+// along its edges one cell apart kept by Douglas-Peucker within max_error [m] (vertically; from
+// the lower vertex id, so both polygons of an edge agree), then samples sample_dist [cells] apart
+// inside it, the worst first, while one is farther than max_error from the triangles. Heights:
+// the walkable surface in the sample's column nearest the polygon's own height there.
+void build_detail_meshes(const OpenField& field, double sample_dist, double max_error,
+                         double max_rise, NavMesh& navmesh, HeightfieldStats& stats);
 
 }  // namespace depthnav::detail

@@ -20,8 +20,8 @@ double OpenField::surface_height(int32_t s, double x, double y, double max_rise)
   return std::clamp(h, top - max_rise, top + max_rise);
 }
 
-void open_spans(const SolidField& solid, int32_t climb, int32_t clearance, OpenField& out,
-                HeightfieldStats& stats) {
+void open_spans(const SolidField& solid, int32_t climb, double climb_m, int32_t clearance,
+                OpenField& out, HeightfieldStats& stats) {
   const HeightGrid& g = solid.grid;
   out.grid = g;
   out.surface_planes = solid.surface_planes;
@@ -70,11 +70,16 @@ void open_spans(const SolidField& solid, int32_t climb, int32_t clearance, OpenF
           const int32_t nx = x + kDirX[d], ny = y + kDirY[d];
           if (!g.inside(nx, ny)) continue;
           const int32_t nc = g.column(nx, ny);
-          int32_t best = -1, best_step = climb + 1;
+          int32_t best = -1, best_step = kOpenTop;
           for (int32_t t = out.first[nc]; t < out.first[nc + 1]; ++t) {
             const OpenSpan& b = out.spans[t];
             const int32_t step = std::abs(b.floor - a.floor);
-            if (step > climb) continue;
+            // Between two surfaces their heights decide (exact); else the voxels'.
+            if (a.surface >= 0 && b.surface >= 0
+                    ? std::abs(a.surface_top - b.surface_top) > climb_m + 1e-6
+                    : step > climb) {
+              continue;
+            }
             if (std::min(a.ceiling, b.ceiling) - std::max(a.floor, b.floor) < gap) continue;
             if (step < best_step) best = t, best_step = step;
           }

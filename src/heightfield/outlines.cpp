@@ -41,12 +41,11 @@ std::pair<std::array<int32_t, 2>, std::array<int32_t, 2>> edge_corners(int32_t x
   }
 }
 
-// The span that sets the height at corner (cx, cy) seen from span s: the highest floor among the
-// spans of the four cells around the corner that links reach from s (lowest id on ties), so that
-// every region meeting there picks the same one.
-int32_t corner_span(const OpenField& f, int32_t s, int32_t cx, int32_t cy) {
+// The spans of the four cells around corner (cx, cy) that links reach from span s (s first).
+int gather_corner(const OpenField& f, int32_t s, int32_t cx, int32_t cy,
+                  std::array<int32_t, 4>& seen) {
   const HeightGrid& g = f.grid;
-  std::array<int32_t, 4> seen = {s, -1, -1, -1};
+  seen = {s, -1, -1, -1};
   int count = 1;
   for (int i = 0; i < count; ++i) {
     const OpenSpan& a = f.spans[seen[i]];
@@ -60,6 +59,14 @@ int32_t corner_span(const OpenField& f, int32_t s, int32_t cx, int32_t cy) {
       if (count < 4) seen[count++] = t;
     }
   }
+  return count;
+}
+
+// The span that names corner (cx, cy) seen from span s: the highest floor around it (lowest id on
+// ties), so that every region meeting there picks the same one.
+int32_t corner_span(const OpenField& f, int32_t s, int32_t cx, int32_t cy) {
+  std::array<int32_t, 4> seen;
+  const int count = gather_corner(f, s, cx, cy, seen);
   int32_t best = seen[0];
   for (int i = 1; i < count; ++i) {
     const OpenSpan& a = f.spans[seen[i]];
@@ -67,6 +74,23 @@ int32_t corner_span(const OpenField& f, int32_t s, int32_t cx, int32_t cy) {
     if (a.floor > b.floor || (a.floor == b.floor && seen[i] < best)) best = seen[i];
   }
   return best;
+}
+
+// The surface's height at corner (cx, cy) of span s (corner_span's choice): the mean of the
+// surfaces' heights there over the spans around it within a voxel of the highest floor (a step's
+// upper tread, not midway down its riser).
+double corner_height(const OpenField& f, int32_t s, int32_t cx, int32_t cy, double max_rise) {
+  std::array<int32_t, 4> seen;
+  const int count = gather_corner(f, s, cx, cy, seen);
+  const int32_t top = f.spans[s].floor;
+  double sum = 0;
+  int n = 0;
+  for (int i = 0; i < count; ++i) {
+    if (f.spans[seen[i]].floor < top - 1) continue;
+    sum += f.surface_height(seen[i], cx, cy, max_rise);
+    ++n;
+  }
+  return sum / n;
 }
 
 std::vector<BoundaryEdge> boundary_edges(const OpenField& f) {
@@ -189,8 +213,9 @@ struct ChainIdHash {
 
 class OutlineBuilder {
  public:
-  OutlineBuilder(const OpenField& f, double max_error, double max_rise, PlanarPolygons& out)
-      : f_(f), max_error_(max_error), max_rise_(max_rise), out_(out) {}
+  OutlineBuilder(const OpenField& f, double max_error, double max_edge, double max_rise,
+                 PlanarPolygons& out)
+      : f_(f), max_error_(max_error), max_edge_(max_edge), max_rise_(max_rise), out_(out) {}
 
   void run(HeightfieldStats& stats) {
     loops_ = trace_loops(f_, boundary_edges(f_));
@@ -209,7 +234,7 @@ class OutlineBuilder {
 
  private:
   const OpenField& f_;
-  double max_error_, max_rise_;
+  double max_error_, max_edge_, max_rise_;
   PlanarPolygons& out_;
   std::vector<RawLoop> loops_;
   std::vector<std::vector<Chain>> chains_;
@@ -300,6 +325,20 @@ class OutlineBuilder {
       }
     } else {
       simplify_chain(pts, max_error_, keep);
+      // No edge longer than max_edge (Recast's maxEdgeLen): the raw point midway goes back in.
+      for (bool split = true; split;) {
+        split = false;
+        for (size_t i = 0; i + 1 < keys.size();) {
+          size_t j = i + 1;
+          while (!keep[j]) ++j;
+          const double dx = pts[j][0] - pts[i][0], dy = pts[j][1] - pts[i][1];
+          if (j > i + 1 && dx * dx + dy * dy > max_edge_ * max_edge_) {
+            keep[(i + j) / 2] = 1;
+            split = true;
+          }
+          i = j;
+        }
+      }
     }
     std::vector<uint64_t> kept;
     for (size_t i = 0; i < keys.size(); ++i) {
@@ -314,7 +353,8 @@ class OutlineBuilder {
     if (it != vertex_of_.end()) return it->second;
     const auto xy = corner_xy(key);
     const int32_t span = static_cast<int32_t>(key & 0xffffffffu);
-    const double h = f_.surface_height(span, xy[0], xy[1], max_rise_);
+    const double h = corner_height(f_, span, static_cast<int32_t>(xy[0]),
+                                   static_cast<int32_t>(xy[1]), max_rise_);
     out_.vertices.push_back(f_.grid.point(xy[0], xy[1], h));
     const int32_t id = static_cast<int32_t>(out_.vertices.size()) - 1;
     vertex_of_.emplace(key, id);
@@ -445,11 +485,11 @@ class OutlineBuilder {
 
 }  // namespace
 
-void trace_outlines(const OpenField& field, double max_error, double max_rise,
+void trace_outlines(const OpenField& field, double max_error, double max_edge, double max_rise,
                     PlanarPolygons& out, HeightfieldStats& stats) {
   out = PlanarPolygons{};
   stats.chains = stats.restored_chains = 0;
-  OutlineBuilder(field, max_error, max_rise, out).run(stats);
+  OutlineBuilder(field, max_error, max_edge, max_rise, out).run(stats);
 }
 
 }  // namespace depthnav::detail

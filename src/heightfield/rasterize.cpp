@@ -32,6 +32,41 @@ void clip_polygon(const Clip& in, int axis, double v, bool above, Clip& out) {
   }
 }
 
+double min_coord(const Clip& poly, int axis) {
+  double m = axis == 0 ? poly[0].x : poly[0].y;
+  for (const GridPoint& p : poly) m = std::min(m, axis == 0 ? p.x : p.y);
+  return m;
+}
+
+double max_coord(const Clip& poly, int axis) {
+  double m = axis == 0 ? poly[0].x : poly[0].y;
+  for (const GridPoint& p : poly) m = std::max(m, axis == 0 ? p.x : p.y);
+  return m;
+}
+
+double plan_area2(const Clip& poly) {
+  double a = 0;
+  for (size_t i = 0; i < poly.size(); ++i) {
+    const GridPoint& p = poly[i];
+    const GridPoint& q = poly[(i + 1) % poly.size()];
+    a += p.x * q.y - q.x * p.y;
+  }
+  return a;
+}
+
+// Is (x, y) inside the triangle in plan (its edges included)?
+bool covers(const Clip& tri, double x, double y) {
+  bool neg = false, pos = false;
+  for (int i = 0; i < 3; ++i) {
+    const GridPoint& a = tri[i];
+    const GridPoint& b = tri[(i + 1) % 3];
+    const double c = (b.x - a.x) * (y - a.y) - (b.y - a.y) * (x - a.x);
+    neg = neg || c < -1e-12;
+    pos = pos || c > 1e-12;
+  }
+  return !(neg && pos);
+}
+
 // Span [bottom, top) into column c, merged with every span it overlaps or touches.
 void add_span(SolidField& f, int32_t c, SolidSpan s, int32_t merge_climb) {
   int32_t prev = -1;
@@ -112,6 +147,17 @@ void rasterize_triangles(const SurfaceMesh& mesh, const HeightGrid& g, double ma
         out.surface_planes[t] = {-m.x() / m.z(), -m.y() / m.z(), p0.z() + (m.x() * p0.x() + m.y() * p0.y()) / m.z()};
       }
     }
+    // Plan area (cells^2): a vertical triangle (a wall) has none. A wall on a cell line blocks
+    // the cell behind it only (its normal faces the other one, where the room is).
+    const double area2 = (tri[1].x - tri[0].x) * (tri[2].y - tri[0].y) -
+                         (tri[2].x - tri[0].x) * (tri[1].y - tri[0].y);
+    const bool vertical = std::abs(area2) < 1e-9;
+    const double facing_x = n.dot(g.ex), facing_y = n.dot(g.ey);
+    // Is a zero-width clip on the line `lo` (or `lo + 1`) of a cell [lo, lo + 1) behind the wall?
+    auto behind = [&](const Clip& c, int axis, int32_t lo) {
+      const double facing = axis == 0 ? facing_x : facing_y;
+      return facing > 0 ? max_coord(c, axis) > lo : min_coord(c, axis) < lo + 1;
+    };
     double x0 = tri[0].x, x1 = x0, y0 = tri[0].y, y1 = y0;
     for (const GridPoint& p : tri) {
       x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
@@ -121,7 +167,7 @@ void rasterize_triangles(const SurfaceMesh& mesh, const HeightGrid& g, double ma
     for (int32_t y = ya; y <= yb; ++y) {
       clip_polygon(tri, 1, y, true, tmp);
       clip_polygon(tmp, 1, y + 1, false, row);
-      if (row.size() < 3) continue;
+      if (row.size() < 3 || (vertical && !behind(row, 1, y))) continue;
       double rx0 = row[0].x, rx1 = rx0;
       for (const GridPoint& p : row) rx0 = std::min(rx0, p.x), rx1 = std::max(rx1, p.x);
       const int32_t xa = std::max(0, static_cast<int32_t>(std::floor(rx0)));
@@ -130,13 +176,22 @@ void rasterize_triangles(const SurfaceMesh& mesh, const HeightGrid& g, double ma
         clip_polygon(row, 0, x, true, tmp);
         clip_polygon(tmp, 0, x + 1, false, cell);
         if (cell.size() < 3) continue;
+        if (vertical ? !behind(cell, 0, x) : std::abs(plan_area2(cell)) < 1e-9) continue;
         double h0 = cell[0].h, h1 = h0;
         for (const GridPoint& p : cell) h0 = std::min(h0, p.h), h1 = std::max(h1, p.h);
         SolidSpan s;
-        s.bottom = std::clamp(static_cast<int32_t>(std::floor(h0 * ich)), 0, kOpenTop - 2);
-        s.top = std::clamp(static_cast<int32_t>(std::ceil(h1 * ich)), s.bottom + 1, kOpenTop - 1);
-        s.walkable = walkable;
-        if (walkable) s.surface = static_cast<int32_t>(t), s.surface_top = static_cast<float>(h1);
+        // Heights on a voxel boundary (a floor at a round height) stay there despite rounding.
+        s.bottom = std::clamp(static_cast<int32_t>(std::floor(h0 * ich + 1e-6)), 0, kOpenTop - 2);
+        s.top = std::clamp(static_cast<int32_t>(std::ceil(h1 * ich - 1e-6)), s.bottom + 1,
+                           kOpenTop - 1);
+        // A top is walkable where a walkable triangle lies over the cell's centre (so a floor's
+        // edge does not grow by the cell it overlaps); every overlap is solid.
+        s.walkable = walkable && covers(tri, x + 0.5, y + 0.5);
+        if (s.walkable) {
+          const auto& p = out.surface_planes[t];
+          s.surface = static_cast<int32_t>(t);
+          s.surface_top = static_cast<float>(p[0] * (x + 0.5) + p[1] * (y + 0.5) + p[2]);
+        }
         add_span(out, g.column(x, y), s, merge_climb);
       }
     }

@@ -1,6 +1,7 @@
 // Detour navmesh data from depthnav's polygons, RecastDemo's "MSET" file, and Detour queries.
 #include <recastnavigation/DetourNavMeshBuilder.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -54,6 +55,79 @@ constexpr unsigned short kNoIndex = 0xffff;  // Recast's RC_MESH_NULL_IDX
 template <class T>
 void append(std::string& out, const T& value) {
   out.append(reinterpret_cast<const char*>(&value), sizeof value);
+}
+
+}  // namespace
+
+namespace {
+
+// Detour's detail triangle flags: DT_DETAIL_EDGE_BOUNDARY for each edge on the polygon's boundary
+// (both ends within 1 mm of one polygon edge in plan), two bits per edge.
+unsigned char detail_edge_flags(const std::array<Vec3f, 3>& tri, const std::vector<Vec3f>& loop) {
+  auto on_edge = [&](const Vec3f& p, const Vec3f& a, const Vec3f& b) {
+    const Eigen::Vector2f p2(p.x(), p.z()), a2(a.x(), a.z()), b2(b.x(), b.z());
+    const Eigen::Vector2f e = b2 - a2;
+    const float len2 = e.squaredNorm();
+    const float t = len2 > 0 ? std::clamp((p2 - a2).dot(e) / len2, 0.0f, 1.0f) : 0.0f;
+    return (a2 + t * e - p2).squaredNorm() < 1e-6f;
+  };
+  unsigned char flags = 0;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3f &u = tri[k], &v = tri[(k + 1) % 3];
+    for (size_t j = 0; j < loop.size(); ++j) {
+      const Vec3f &a = loop[j], &b = loop[(j + 1) % loop.size()];
+      if (on_edge(u, a, b) && on_edge(v, a, b)) {
+        flags |= static_cast<unsigned char>(DT_DETAIL_EDGE_BOUNDARY << (k * 2));
+        break;
+      }
+    }
+  }
+  return flags;
+}
+
+// dtNavMeshCreateParams' detail arrays for the exported polygons (`loops`, from polygons
+// `source`), in Detour's Y-up frame (`rot`).
+void export_detail(const NavMesh& m, const Eigen::Matrix3f& rot,
+                   const std::vector<std::vector<int32_t>>& loops,
+                   const std::vector<int32_t>& source, std::vector<unsigned int>& meshes,
+                   std::vector<float>& verts, std::vector<unsigned char>& tris) {
+  std::vector<Vec3f> loop3;
+  for (size_t i = 0; i < loops.size(); ++i) {
+    const int32_t src = source[i];
+    const NavPolygon& q = m.polygons[src];
+    loop3.clear();
+    for (const int32_t v : loops[i]) loop3.push_back(rot * m.vertices[v]);
+    const bool whole = static_cast<int32_t>(loops[i].size()) == q.vertex_count;
+    const unsigned int vert_base = static_cast<unsigned int>(verts.size() / 3);
+    const unsigned int tri_base = static_cast<unsigned int>(tris.size() / 4);
+    unsigned int vert_count = 0, tri_count = 0;
+    // Each sub-mesh lists the polygon's own vertices first (dtCreateNavMeshData drops them).
+    for (const Vec3f& v : loop3) verts.insert(verts.end(), {v.x(), v.y(), v.z()});
+    vert_count = static_cast<unsigned int>(loop3.size());
+    if (whole && q.detail_triangle_count > 0 && q.vertex_count + q.detail_vertex_count <= 255) {
+      for (int32_t k = 0; k < q.detail_vertex_count; ++k) {
+        const Vec3f v = rot * m.detail_vertices[q.first_detail_vertex + k];
+        verts.insert(verts.end(), {v.x(), v.y(), v.z()});
+      }
+      vert_count += static_cast<unsigned int>(q.detail_vertex_count);
+      for (int32_t t = 0; t < q.detail_triangle_count; ++t) {
+        const auto& tri = m.detail_triangles[q.first_detail_triangle + t];
+        std::array<Vec3f, 3> corners;
+        for (int k = 0; k < 3; ++k) corners[k] = rot * m.detail_corner(src, tri[k]);
+        tris.insert(tris.end(), {static_cast<unsigned char>(tri[0]), static_cast<unsigned char>(tri[1]),
+                                 static_cast<unsigned char>(tri[2]), detail_edge_flags(corners, loop3)});
+        ++tri_count;
+      }
+    } else {
+      for (size_t k = 1; k + 1 < loops[i].size(); ++k) {
+        const std::array<Vec3f, 3> corners = {loop3[0], loop3[k], loop3[k + 1]};
+        tris.insert(tris.end(), {0, static_cast<unsigned char>(k), static_cast<unsigned char>(k + 1),
+                                 detail_edge_flags(corners, loop3)});
+        ++tri_count;
+      }
+    }
+    meshes.insert(meshes.end(), {vert_base, vert_count, tri_base, tri_count});
+  }
 }
 
 }  // namespace
@@ -133,7 +207,22 @@ std::string detour_navmesh_file(const NavMesh& m, const Vec3f& up, const DetourE
     flags[i] = src.walkable ? 1 : 0;
     areas[i] = src.walkable ? 63 : 0;  // RC_WALKABLE_AREA, RC_NULL_AREA
   }
+  // Detail meshes (a heightfield's polygons): copied for polygons exported whole, a fan for the
+  // pieces of split ones; none at all when every polygon is planar (Detour makes the fans).
+  std::vector<unsigned int> detail_meshes;
+  std::vector<float> detail_verts;
+  std::vector<unsigned char> detail_tris;
+  if (!m.detail_triangles.empty()) {
+    export_detail(m, rot, loops, source, detail_meshes, detail_verts, detail_tris);
+  }
   dtNavMeshCreateParams p = {};
+  if (!detail_meshes.empty()) {
+    p.detailMeshes = detail_meshes.data();
+    p.detailVerts = detail_verts.data();
+    p.detailVertsCount = static_cast<int>(detail_verts.size() / 3);
+    p.detailTris = detail_tris.data();
+    p.detailTriCount = static_cast<int>(detail_tris.size() / 4);
+  }
   p.verts = verts.data();
   p.vertCount = static_cast<int>(v.size());
   p.polys = polys.data();

@@ -63,6 +63,14 @@ nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input)
                   {"min_region_triangles", c.regions.min_region_triangles},
                   {"max_simplification_error", c.regions.max_simplification_error},
                   {"max_verts_per_poly", c.regions.max_verts_per_poly}};
+  if (c.method == Method::kHeightfield) {
+    p["heightfield"] = {{"voxel_size", c.heightfield.cell_size},
+                        {"voxel_height", c.heightfield.cell_height},
+                        {"contour_error", c.heightfield.contour_error},
+                        {"max_edge_length", c.heightfield.max_edge_length},
+                        {"detail_sample_dist", c.heightfield.detail_sample_dist},
+                        {"detail_max_error", c.heightfield.detail_max_error}};
+  }
   p["phi_test"] = c.unify.phi_test;
   p["phi_obstacle"] = c.unify.phi_obstacle;
   p["unification_index"] = c.unify.unification_index;
@@ -75,6 +83,40 @@ nlohmann::ordered_json params_json(const BuildConfig& c, const InputInfo& input)
   p["agent_radius"] = c.connect.agent_radius;
   p["step_height"] = c.connect.step_height;
   return p;
+}
+
+// A polygon's "detail" object into m (appended) and q's detail ranges; throws Error naming the
+// file and the polygon for anything malformed.
+void read_detail(const nlohmann::json& d, const std::string& path, int32_t index, NavMesh& m,
+                 NavPolygon& q) {
+  const std::string where = path + ": polygon " + std::to_string(index) + ": detail ";
+  require(d.is_object() && d.contains("vertices") && d["vertices"].is_array() &&
+              d.contains("triangles") && d["triangles"].is_array(),
+          where + "needs \"vertices\" and \"triangles\" lists");
+  q.first_detail_vertex = static_cast<int32_t>(m.detail_vertices.size());
+  for (const auto& v : d["vertices"]) {
+    require(v.is_array() && v.size() == 3 && v[0].is_number() && v[1].is_number() &&
+                v[2].is_number(),
+            where + "vertex is not [x, y, z]");
+    const Vec3f p(v[0].get<float>(), v[1].get<float>(), v[2].get<float>());
+    require(p.allFinite(), where + "vertex is not finite");
+    m.detail_vertices.push_back(p);
+  }
+  q.detail_vertex_count = static_cast<int32_t>(m.detail_vertices.size()) - q.first_detail_vertex;
+  const int64_t corners = int64_t{q.vertex_count} + q.detail_vertex_count;
+  q.first_detail_triangle = static_cast<int32_t>(m.detail_triangles.size());
+  for (const auto& t : d["triangles"]) {
+    require(t.is_array() && t.size() == 3, where + "triangle is not [a, b, c]");
+    std::array<int32_t, 3> tri{};
+    for (int k = 0; k < 3; ++k) {
+      require(t[k].is_number_integer() && t[k].get<int64_t>() >= 0 && t[k].get<int64_t>() < corners,
+              where + "triangle corner out of range (0.." + std::to_string(corners - 1) + ")");
+      tri[k] = t[k].get<int32_t>();
+    }
+    m.detail_triangles.push_back(tri);
+  }
+  q.detail_triangle_count =
+      static_cast<int32_t>(m.detail_triangles.size()) - q.first_detail_triangle;
 }
 
 }  // namespace
@@ -140,6 +182,20 @@ void write_navmesh_json(const TextSink& sink, const BuildResult& r, const BuildC
     w.number(p.area);
     w.raw(", \"neighbors\": ");
     w.int_list(m.neighbors_of(static_cast<int32_t>(i)));
+    if (p.detail_triangle_count > 0) {
+      // Detail heights: triangles over the polygon's vertices (0 .. n-1) and these (n ...).
+      w.raw(", \"detail\": {\"vertices\": [");
+      for (int32_t k = 0; k < p.detail_vertex_count; ++k) {
+        if (k) w.raw(", ");
+        w.vec3(m.detail_vertices[p.first_detail_vertex + k]);
+      }
+      w.raw("], \"triangles\": [");
+      for (int32_t k = 0; k < p.detail_triangle_count; ++k) {
+        if (k) w.raw(", ");
+        w.int_list(m.detail_triangles[p.first_detail_triangle + k]);
+      }
+      w.raw("]}");
+    }
     w.raw('}');
   }
   w.raw(m.polygons.empty() ? "],\n" : "\n  ],\n");
@@ -430,6 +486,7 @@ LoadedNavMesh parse_navmesh_json(const std::string& text, const std::string& pat
     q.component = p["component"].get<int32_t>();
     q.walkable = p["walkable"].get<bool>();
     q.area = p.value("area", 0.0f);
+    if (p.contains("detail")) read_detail(p["detail"], path, static_cast<int32_t>(i), m, q);
   }
   // Portals from the shared edges of the listed neighbours (numbered as connect_polygons does);
   // every listed neighbour must share an edge.

@@ -64,10 +64,15 @@ std::vector<std::pair<const char*, StatsBlock>> stage_blocks(const BuildStats& s
                     {"regions", h->regions},
                     {"chains", h->chains},
                     {"restored_chains", h->restored_chains},
+                    {"detail_vertices", h->detail_vertices},
+                    {"detail_triangles", h->detail_triangles},
+                    {"detail_capped_polygons", h->detail_capped_polygons},
+                    {"detail_capped_error", h->detail_capped_error},
                     {"rasterize_ms", h->rasterize_ms},
                     {"filter_ms", h->filter_ms},
                     {"regions_ms", h->regions_ms},
-                    {"outlines_ms", h->outline_ms}}});
+                    {"outlines_ms", h->outline_ms},
+                    {"detail_ms", h->detail_ms}}});
   }
   if (const auto& u = s.unify) {
     out.push_back({"unify",

@@ -38,13 +38,56 @@ bool contains(const PathIndex& index, int32_t poly, const Eigen::Vector2f& pt, f
   return false;
 }
 
-// Closest point to p on the (convex, planar) polygon's boundary or interior, along its normal.
+// p moved along `dir` onto polygon poly's surface: onto its detail triangle over p (projected
+// along dir; the nearest one when p is just outside), or onto its plane when it has none.
+// Returns false when the surface is parallel to dir. `height`: how far along dir it moved.
+bool onto_surface(const PathIndex& index, int32_t poly, const Vec3f& p, const Vec3f& dir,
+                  Vec3f& hit, float& height) {
+  const NavMesh& m = *index.mesh;
+  const NavPolygon& q = m.polygons[poly];
+  Vec3f n = q.normal, on = m.vertices[m.vertices_of(poly)[0]];
+  if (q.detail_triangle_count > 0) {
+    const Vec3f ex = dir.unitOrthogonal(), ey = dir.cross(ex);
+    const Eigen::Vector2f pt(p.dot(ex), p.dot(ey));
+    float best = std::numeric_limits<float>::infinity();
+    for (int32_t t = q.first_detail_triangle; t < q.first_detail_triangle + q.detail_triangle_count;
+         ++t) {
+      const auto& tri = m.detail_triangles[t];
+      const Vec3f &a = m.detail_corner(poly, tri[0]), &b = m.detail_corner(poly, tri[1]),
+                  &c = m.detail_corner(poly, tri[2]);
+      const Eigen::Vector2f a2(a.dot(ex), a.dot(ey)), b2(b.dot(ex), b.dot(ey)), c2(c.dot(ex), c.dot(ey));
+      auto cross2 = [](const Eigen::Vector2f& u, const Eigen::Vector2f& v, const Eigen::Vector2f& w) {
+        return (v.x() - u.x()) * (w.y() - u.y()) - (v.y() - u.y()) * (w.x() - u.x());
+      };
+      const float d = cross2(a2, b2, c2);
+      if (std::abs(d) < 1e-12f) continue;
+      // How far outside the triangle p lies (0 inside), in barycentric units.
+      const float u = cross2(b2, c2, pt) / d, v = cross2(c2, a2, pt) / d, w = cross2(a2, b2, pt) / d;
+      const float outside = std::max({0.0f, -u, -v, -w});
+      if (outside < best) {
+        best = outside;
+        n = (b - a).cross(c - a).normalized();
+        on = a;
+      }
+      if (outside == 0) break;
+    }
+  }
+  const float facing = dir.dot(n);
+  if (std::abs(facing) <= 1e-3f) return false;
+  height = n.dot(on - p) / facing;  // p + height * dir lies on the surface
+  hit = p + height * dir;
+  return true;
+}
+
+// Closest point to p on the (convex) polygon's boundary or interior, along its normal (its
+// surface, for a polygon with detail heights).
 Vec3f closest_on_polygon(const PathIndex& index, int32_t poly, const Vec3f& p) {
   const NavMesh& m = *index.mesh;
   const Vec3f& n = m.polygons[poly].normal;
   const auto verts = m.vertices_of(poly);
-  const Vec3f& v0 = m.vertices[verts[0]];
-  const Vec3f on_plane = p - n * n.dot(p - v0);
+  Vec3f on_plane;
+  float height = 0;
+  if (!onto_surface(index, poly, p, n, on_plane, height)) on_plane = p;
   if (contains(index, poly, {on_plane.dot(index.ax), on_plane.dot(index.ay)}, 0.0f)) {
     return on_plane;
   }
@@ -67,14 +110,9 @@ Vec3f closest_on_polygon(const PathIndex& index, int32_t poly, const Vec3f& p) {
 // `vertical` [m] of its plane and `edge_tolerance` [m] of its boundary? Sets `hit` and `height`.
 bool over_polygon(const PathIndex& index, int32_t poly, const Vec3f& p, float vertical,
                   float edge_tolerance, Vec3f& hit, float& height) {
-  const NavMesh& m = *index.mesh;
-  const NavPolygon& q = m.polygons[poly];
+  const NavPolygon& q = index.mesh->polygons[poly];
   const Vec3f dir = index.up.squaredNorm() > 0 ? index.up : q.normal;
-  const float facing = dir.dot(q.normal);
-  if (std::abs(facing) <= 1e-3f) return false;
-  const Vec3f& v0 = m.vertices[m.vertices_of(poly)[0]];
-  height = q.normal.dot(v0 - p) / facing;  // p + height * dir lies on the plane
-  hit = p + height * dir;
+  if (!onto_surface(index, poly, p, dir, hit, height)) return false;
   return std::abs(height) <= vertical &&
          contains(index, poly, {hit.dot(index.ax), hit.dot(index.ay)},
                   std::max(edge_tolerance, 1e-6f));
