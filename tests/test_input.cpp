@@ -142,7 +142,7 @@ TEST(Input, MeshThroughTheLoader) {
   EXPECT_EQ(*in.up, Vec3d::UnitY());  // meshes are Y-up unless up is given
   BuildConfig c;
   apply_input(in, c, false);
-  EXPECT_EQ(c.method, Method::kRegions);
+  EXPECT_EQ(c.method, Method::kHeightfield);  // the default for meshes with an up vector
   InputOptions o = with_mesh_loader();
   o.up = Vec3d::UnitZ();
   EXPECT_EQ(*load_input(obj, o).up, Vec3d::UnitZ());

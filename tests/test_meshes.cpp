@@ -336,7 +336,7 @@ TEST(Meshes, BenchPutsRecastBesideDepthnavOnAMesh) {
       0)
       << out;
   EXPECT_NE(out.find("| Recast |"), std::string::npos) << out;
-  EXPECT_NE(out.find("| depthnav regions |"), std::string::npos) << out;
+  EXPECT_NE(out.find("| depthnav heightfield |"), std::string::npos) << out;
   std::ifstream in(dir / "bench.json");
   const nlohmann::json j = nlohmann::json::parse(in);
   ASSERT_EQ(j["inputs"].size(), 1u);

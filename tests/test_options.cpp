@@ -215,7 +215,7 @@ TEST(Options, MessagesInTheCurrentWording) {
   EXPECT_EQ(message("--components", std::string("blob")),
             "--components: expected region or edge, got 'blob'");
   EXPECT_EQ(option_limits_text(*find_option("--min-valid-fraction")), "(0, 1]");
-  EXPECT_EQ(option_limits_text(*find_option("--method")), "planes, regions, unify");
+  EXPECT_EQ(option_limits_text(*find_option("--method")), "planes, regions, heightfield, unify");
   // The rules of two options, after the table.
   BuildConfig c;
   c.unify.phi_test = 60;

@@ -87,9 +87,9 @@ struct RegionsConfig {
 struct HeightfieldConfig {
   double cell_size = 0;  // [m] voxel size in plan; 0 = agent_radius / 2 (Recast's advice), or
                          // 1/1000 of the plan extent (at least 1 cm) without a radius [Limit: >= 0]
-  double cell_height = 0;    // [m] voxel height; 0 = cell_size / 1.5 [Limit: >= 0]
-  double contour_error = 0;  // [m] outline simplification; 0 = 1.3 cells (RecastDemo's)
-                             // [Limit: >= 0]
+  double cell_height = 0;      // [m] voxel height; 0 = cell_size / 1.5 [Limit: >= 0]
+  double contour_error = 0;    // [m] outline simplification; 0 = 1.3 cells (RecastDemo's)
+                               // [Limit: >= 0]
   double max_edge_length = 0;  // [m] longest outline edge; 0 = 40 cells (RecastDemo's 12 m at
                                // 0.3 m) [Limit: >= 0]
   // Detail heights (Detour's detail mesh): surface samples this far apart inside each polygon

@@ -35,12 +35,12 @@ namespace depthnav {
 
 // What the heightfield stage counted (BuildStats::heightfield).
 struct HeightfieldStats {
-  int32_t width = 0, height = 0;  // columns of the grid
+  int32_t width = 0, height = 0;          // columns of the grid
   double cell_size = 0, cell_height = 0;  // [m] as used (auto resolved)
-  int64_t spans = 0;           // solid spans after rasterisation
-  int64_t walkable_spans = 0;  // after the filters
-  int64_t low_clearance_spans = 0;  // left out by agent_height
-  int64_t eroded_spans = 0;         // left out by agent_radius
+  int64_t spans = 0;                      // solid spans after rasterisation
+  int64_t walkable_spans = 0;             // after the filters
+  int64_t low_clearance_spans = 0;        // left out by agent_height
+  int64_t eroded_spans = 0;               // left out by agent_radius
   int64_t regions = 0;
   int64_t chains = 0;           // outline chains (walls and portals)
   int64_t restored_chains = 0;  // simplification undone because loops touched or crossed

@@ -87,8 +87,8 @@ struct BuildStats {
   std::optional<CellStats> cells;
   std::optional<PlaneStats> planes;
   std::optional<LabelStats> labels;
-  std::optional<PolygonStats> polygons;  // planes.hpp
-  std::optional<RegionCounts> regions;   // navmesh.hpp
+  std::optional<PolygonStats> polygons;         // planes.hpp
+  std::optional<RegionCounts> regions;          // navmesh.hpp
   std::optional<HeightfieldStats> heightfield;  // heightfield.hpp
   std::optional<UnifyStats> unify;
   std::optional<AgentStats> agent;          // planes.hpp

@@ -343,8 +343,18 @@ Footprint navmesh_footprint(const NavMesh& m, const Vec3f& up, float cell = 0.01
   f.ax = f.up.unitOrthogonal();
   f.ay = f.up.cross(f.ax);
   for (int32_t p = 0; p < static_cast<int32_t>(m.polygons.size()); ++p) {
-    if (!m.polygons[p].walkable) continue;
+    const NavPolygon& q = m.polygons[p];
+    if (!q.walkable) continue;
     std::vector<Vec3f> loop;
+    if (q.detail_triangle_count > 0) {  // its surface's heights: the detail triangles
+      for (int32_t t = q.first_detail_triangle;
+           t < q.first_detail_triangle + q.detail_triangle_count; ++t) {
+        loop.clear();
+        for (const int32_t c : m.detail_triangles[t]) loop.push_back(m.detail_corner(p, c));
+        rasterize(f, loop);
+      }
+      continue;
+    }
     for (int32_t v : m.vertices_of(p)) loop.push_back(m.vertices[v]);
     rasterize(f, loop);
   }
@@ -870,7 +880,8 @@ Json compare_mesh(const MeshInput& in, const BenchConfig& cfg, const Log& log) {
   log("| | total [ms] median (min-max) | walkable polygons | walkable meshes | walkable [m^2] |");
   log("|---|---|---|---|---|");
   log(format("| depthnav %s | %.2f (%.2f-%.2f) | %lld | %lld | %.1f |", cfg.mesh_method.c_str(),
-             ot.median, ot.min, ot.max, static_cast<long long>(walkable), static_cast<long long>(meshes), area(fa)));
+             ot.median, ot.min, ot.max, static_cast<long long>(walkable),
+             static_cast<long long>(meshes), area(fa)));
   log(format("| Recast | %.2f (%.2f-%.2f) | %lld | %lld | %.1f |", bt.median, bt.min, bt.max,
              static_cast<long long>(recast->polygons), static_cast<long long>(recast->components),
              area(fb)));

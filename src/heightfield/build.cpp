@@ -71,8 +71,8 @@ HeightfieldCells resolve_heightfield_cells(const HeightfieldConfig& config,
   HeightfieldCells c;
   c.cell_size = config.cell_size;
   if (!(c.cell_size > 0)) {
-    c.cell_size = agent.agent_radius > 0 ? agent.agent_radius / 2
-                                         : std::max(0.01, plan_extent / 1000.0);
+    c.cell_size =
+        agent.agent_radius > 0 ? agent.agent_radius / 2 : std::max(0.01, plan_extent / 1000.0);
   }
   c.cell_height = config.cell_height > 0 ? config.cell_height : c.cell_size / 1.5;
   return c;

@@ -98,7 +98,8 @@ class DetailBuilder {
   }
 
   // Ear clipping of the (convex in plan, counter-clockwise) ring; the shortest diagonal first.
-  static void triangulate(const std::vector<GridPoint>& pts, std::vector<std::array<int32_t, 3>>& out) {
+  static void triangulate(const std::vector<GridPoint>& pts,
+                          std::vector<std::array<int32_t, 3>>& out) {
     std::vector<int32_t> ring(pts.size());
     for (size_t i = 0; i < ring.size(); ++i) ring[i] = static_cast<int32_t>(i);
     while (ring.size() > 3) {
@@ -106,7 +107,8 @@ class DetailBuilder {
       size_t best = n;
       double best_len = INFINITY;
       for (size_t i = 0; i < n; ++i) {
-        const GridPoint &a = pts[ring[(i + n - 1) % n]], &b = pts[ring[i]], &c = pts[ring[(i + 1) % n]];
+        const GridPoint &a = pts[ring[(i + n - 1) % n]], &b = pts[ring[i]],
+                        &c = pts[ring[(i + 1) % n]];
         if (cross(a, b, c) <= 1e-9) continue;
         bool empty = true;
         for (size_t k = 0; k < n && empty; ++k) {
@@ -268,7 +270,8 @@ class DetailBuilder {
     while (static_cast<int32_t>(pts.size()) < kMaxCorners) {
       Sample* worst = nullptr;
       for (Sample& s : samples) {
-        if (!s.used && s.triangle >= 0 && s.error > max_error_ && (!worst || s.error > worst->error))
+        if (!s.used && s.triangle >= 0 && s.error > max_error_ &&
+            (!worst || s.error > worst->error))
           worst = &s;
       }
       if (!worst) break;

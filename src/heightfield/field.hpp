@@ -2,8 +2,8 @@
 // include/depthnav/heightfield.hpp).
 #pragma once
 #include <array>
-#include <span>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "depthnav/heightfield.hpp"
@@ -65,7 +65,8 @@ constexpr int32_t kOpenTop = 1 << 28;
 
 struct OpenField {
   HeightGrid grid;
-  std::vector<int32_t> first;  // per column, width * height + 1 entries: spans [first[c], first[c+1])
+  std::vector<int32_t>
+      first;  // per column, width * height + 1 entries: spans [first[c], first[c+1])
   std::vector<OpenSpan> spans;
   std::vector<std::array<double, 3>> surface_planes;
   int32_t regions = 0;

@@ -32,12 +32,17 @@ uint64_t point_key(int64_t corner, int32_t span) {
 }
 
 // The corner's endpoints of edge (cell x, y; direction d), counter-clockwise about the cell.
-std::pair<std::array<int32_t, 2>, std::array<int32_t, 2>> edge_corners(int32_t x, int32_t y, int d) {
+std::pair<std::array<int32_t, 2>, std::array<int32_t, 2>> edge_corners(int32_t x, int32_t y,
+                                                                       int d) {
   switch (d) {
-    case 0: return {{x, y + 1}, {x, y}};
-    case 1: return {{x + 1, y + 1}, {x, y + 1}};
-    case 2: return {{x + 1, y}, {x + 1, y + 1}};
-    default: return {{x, y}, {x + 1, y}};
+    case 0:
+      return {{x, y + 1}, {x, y}};
+    case 1:
+      return {{x + 1, y + 1}, {x, y + 1}};
+    case 2:
+      return {{x + 1, y}, {x + 1, y + 1}};
+    default:
+      return {{x, y}, {x + 1, y}};
   }
 }
 
@@ -137,14 +142,15 @@ std::vector<RawLoop> trace_loops(const OpenField& f, const std::vector<BoundaryE
       while (!used[e]) {
         used[e] = 1;
         const BoundaryEdge& b = edges[e];
-        const int32_t cx = static_cast<int32_t>(b.from % row), cy = static_cast<int32_t>(b.from / row);
+        const int32_t cx = static_cast<int32_t>(b.from % row),
+                      cy = static_cast<int32_t>(b.from / row);
         loop.keys.push_back(point_key(b.from, corner_span(f, b.span, cx, cy)));
         loop.across.push_back(b.across);
         // The unused edge leaving this one's end corner.
-        auto it = std::lower_bound(
-            edges.begin() + static_cast<std::ptrdiff_t>(begin),
-            edges.begin() + static_cast<std::ptrdiff_t>(end), b.to,
-            [](const BoundaryEdge& x, int64_t corner) { return x.from < corner; });
+        auto it =
+            std::lower_bound(edges.begin() + static_cast<std::ptrdiff_t>(begin),
+                             edges.begin() + static_cast<std::ptrdiff_t>(end), b.to,
+                             [](const BoundaryEdge& x, int64_t corner) { return x.from < corner; });
         size_t next = e;
         for (; it != edges.begin() + static_cast<std::ptrdiff_t>(end) && it->from == b.to; ++it) {
           const size_t k = static_cast<size_t>(it - edges.begin());
@@ -207,7 +213,8 @@ struct Chain {
 
 struct ChainIdHash {
   size_t operator()(const std::array<uint64_t, 3>& k) const {
-    return std::hash<uint64_t>()(k[0] * 0x9E3779B97F4A7C15ull ^ k[1] * 0xC2B2AE3D27D4EB4Full ^ k[2]);
+    return std::hash<uint64_t>()(k[0] * 0x9E3779B97F4A7C15ull ^ k[1] * 0xC2B2AE3D27D4EB4Full ^
+                                 k[2]);
   }
 };
 
@@ -456,7 +463,8 @@ class OutlineBuilder {
     std::vector<int64_t> count(out_.regions.size(), 0);
     for (int32_t r = 0; r < out_.rings(); ++r) {
       for (int32_t i = out_.ring_offsets[r]; i < out_.ring_offsets[r + 1]; ++i) {
-        sum[out_.ring_region[r]] += (out_.vertices[out_.ring_vertices[i]] - f_.grid.origin).dot(f_.grid.up);
+        sum[out_.ring_region[r]] +=
+            (out_.vertices[out_.ring_vertices[i]] - f_.grid.origin).dot(f_.grid.up);
         ++count[out_.ring_region[r]];
       }
     }
@@ -473,12 +481,14 @@ class OutlineBuilder {
       for (int32_t i = out_.ring_offsets[r]; i < out_.ring_offsets[r + 1]; ++i) {
         const int32_t q = out_.ring_across[i];
         if (q >= 0 && q != out_.ring_region[r]) {
-          out_.connected.emplace_back(std::min(q, out_.ring_region[r]), std::max(q, out_.ring_region[r]));
+          out_.connected.emplace_back(std::min(q, out_.ring_region[r]),
+                                      std::max(q, out_.ring_region[r]));
         }
       }
     }
     std::sort(out_.connected.begin(), out_.connected.end());
-    out_.connected.erase(std::unique(out_.connected.begin(), out_.connected.end()), out_.connected.end());
+    out_.connected.erase(std::unique(out_.connected.begin(), out_.connected.end()),
+                         out_.connected.end());
     out_.up = f_.grid.up;
   }
 };

@@ -144,7 +144,8 @@ void rasterize_triangles(const SurfaceMesh& mesh, const HeightGrid& g, double ma
           p2(tri[2].x, tri[2].y, tri[2].h);
       const Vec3d m = (p1 - p0).cross(p2 - p0);
       if (std::abs(m.z()) > 1e-12) {
-        out.surface_planes[t] = {-m.x() / m.z(), -m.y() / m.z(), p0.z() + (m.x() * p0.x() + m.y() * p0.y()) / m.z()};
+        out.surface_planes[t] = {-m.x() / m.z(), -m.y() / m.z(),
+                                 p0.z() + (m.x() * p0.x() + m.y() * p0.y()) / m.z()};
       }
     }
     // Plan area (cells^2): a vertical triangle (a wall) has none. A wall on a cell line blocks
@@ -160,7 +161,8 @@ void rasterize_triangles(const SurfaceMesh& mesh, const HeightGrid& g, double ma
     };
     double x0 = tri[0].x, x1 = x0, y0 = tri[0].y, y1 = y0;
     for (const GridPoint& p : tri) {
-      x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
+      x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y),
+      y1 = std::max(y1, p.y);
     }
     const int32_t ya = std::max(0, static_cast<int32_t>(std::floor(y0)));
     const int32_t yb = std::min(g.height - 1, static_cast<int32_t>(std::floor(y1)));

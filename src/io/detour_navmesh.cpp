@@ -114,15 +114,17 @@ void export_detail(const NavMesh& m, const Eigen::Matrix3f& rot,
         const auto& tri = m.detail_triangles[q.first_detail_triangle + t];
         std::array<Vec3f, 3> corners;
         for (int k = 0; k < 3; ++k) corners[k] = rot * m.detail_corner(src, tri[k]);
-        tris.insert(tris.end(), {static_cast<unsigned char>(tri[0]), static_cast<unsigned char>(tri[1]),
-                                 static_cast<unsigned char>(tri[2]), detail_edge_flags(corners, loop3)});
+        tris.insert(tris.end(),
+                    {static_cast<unsigned char>(tri[0]), static_cast<unsigned char>(tri[1]),
+                     static_cast<unsigned char>(tri[2]), detail_edge_flags(corners, loop3)});
         ++tri_count;
       }
     } else {
       for (size_t k = 1; k + 1 < loops[i].size(); ++k) {
         const std::array<Vec3f, 3> corners = {loop3[0], loop3[k], loop3[k + 1]};
-        tris.insert(tris.end(), {0, static_cast<unsigned char>(k), static_cast<unsigned char>(k + 1),
-                                 detail_edge_flags(corners, loop3)});
+        tris.insert(tris.end(),
+                    {0, static_cast<unsigned char>(k), static_cast<unsigned char>(k + 1),
+                     detail_edge_flags(corners, loop3)});
         ++tri_count;
       }
     }

@@ -95,9 +95,9 @@ void read_detail(const nlohmann::json& d, const std::string& path, int32_t index
           where + "needs \"vertices\" and \"triangles\" lists");
   q.first_detail_vertex = static_cast<int32_t>(m.detail_vertices.size());
   for (const auto& v : d["vertices"]) {
-    require(v.is_array() && v.size() == 3 && v[0].is_number() && v[1].is_number() &&
-                v[2].is_number(),
-            where + "vertex is not [x, y, z]");
+    require(
+        v.is_array() && v.size() == 3 && v[0].is_number() && v[1].is_number() && v[2].is_number(),
+        where + "vertex is not [x, y, z]");
     const Vec3f p(v[0].get<float>(), v[1].get<float>(), v[2].get<float>());
     require(p.allFinite(), where + "vertex is not finite");
     m.detail_vertices.push_back(p);

@@ -55,14 +55,17 @@ bool onto_surface(const PathIndex& index, int32_t poly, const Vec3f& p, const Ve
       const auto& tri = m.detail_triangles[t];
       const Vec3f &a = m.detail_corner(poly, tri[0]), &b = m.detail_corner(poly, tri[1]),
                   &c = m.detail_corner(poly, tri[2]);
-      const Eigen::Vector2f a2(a.dot(ex), a.dot(ey)), b2(b.dot(ex), b.dot(ey)), c2(c.dot(ex), c.dot(ey));
-      auto cross2 = [](const Eigen::Vector2f& u, const Eigen::Vector2f& v, const Eigen::Vector2f& w) {
+      const Eigen::Vector2f a2(a.dot(ex), a.dot(ey)), b2(b.dot(ex), b.dot(ey)),
+          c2(c.dot(ex), c.dot(ey));
+      auto cross2 = [](const Eigen::Vector2f& u, const Eigen::Vector2f& v,
+                       const Eigen::Vector2f& w) {
         return (v.x() - u.x()) * (w.y() - u.y()) - (v.y() - u.y()) * (w.x() - u.x());
       };
       const float d = cross2(a2, b2, c2);
       if (std::abs(d) < 1e-12f) continue;
       // How far outside the triangle p lies (0 inside), in barycentric units.
-      const float u = cross2(b2, c2, pt) / d, v = cross2(c2, a2, pt) / d, w = cross2(a2, b2, pt) / d;
+      const float u = cross2(b2, c2, pt) / d, v = cross2(c2, a2, pt) / d,
+                  w = cross2(a2, b2, pt) / d;
       const float outside = std::max({0.0f, -u, -v, -w});
       if (outside < best) {
         best = outside;
