@@ -104,6 +104,18 @@ struct CellGrid {
   std::vector<uint8_t> edge;  // 1: a depth edge runs through it (see compute_cells)
   int64_t valid_pixels = 0;
 
+  // The ray tables of compute_cells, kept for reuse: rebuilt only when the intrinsics, the
+  // frame size or the cell size change. Pixel (u, v)'s ray is (cell_ray_x[u / cell_size] +
+  // ray_dx[u], cell_ray_y[v / cell_size] + ray_dy[v], 1): its cell's centre ray plus a small
+  // offset, so that the sums are taken in the cell's own frame (see compute_cells).
+  struct RayTables {
+    Intrinsics k;
+    int cell_size = 0;
+    std::vector<float> ray_dx, ray_dy;           // per column, per row
+    std::vector<double> cell_ray_x, cell_ray_y;  // per cell column, per cell row
+    std::vector<int32_t> inner_col;  // per column: 1 when the pixel to its left is in its cell
+  } rays;
+
   int index(int i, int j) const { return j * cols + i; }
 };
 

@@ -85,72 +85,213 @@ std::optional<Vec3d> ray_plane(const Vec3d& ray, const Plane& plane) {
 
 namespace {
 
+// The sums below are separate arrays: no iteration of their loops reads what another writes
+// (GCC would otherwise test every pair of them for overlap at run time, then give up).
+#if defined(__GNUC__) && !defined(__clang__)
+#define DEPTHNAV_IVDEP _Pragma("GCC ivdep")
+#else
+#define DEPTHNAV_IVDEP
+#endif
+
 // sin(5 degrees): a cell's plane must face its viewing ray by more than this.
 constexpr double kSinMinViewAngle = 0.0871557;
 
-// Pixel rows v0..v1-1 (whole cell rows) into their cells: depth edges and point sums. x = z tx,
-// y = z ty with ty constant along a row: per row segment of a cell, six sums of z and tx give
-// all nine of the points (Sx = S(z tx), Sxy = ty S(z^2 tx), ...). A depth edge inside a cell: two
-// 4-neighbours with readings whose depths differ by more than max_depth_jump of the nearer (as
-// the triangulation cuts there). Points on both sides of an occlusion can fit a plane that
-// bridges the gap; such cells are not planar.
-void sum_rows(const DepthImage& depth, const Intrinsics& k, const TriangulateConfig& range,
-              CellGrid& g, int v0, int v1) {
-  const int w = depth.width, cs = g.cell_size;
-  const float jump = static_cast<float>(range.max_depth_jump);
-  const double lo = range.min_depth;
-  const double hi = range.max_depth > 0 ? range.max_depth : INFINITY;
-  const double inv_fx = 1.0 / k.fx, inv_fy = 1.0 / k.fy;
-  for (int v = v0; v < v1; ++v) {
-    const float* row = depth.depth.data() + static_cast<size_t>(v) * w;
-    const float* above = v % cs ? row - w : nullptr;  // the row above within the same cell
-    uint8_t* edge_row = g.edge.data() + static_cast<size_t>(v / cs) * g.cols;
-    for (int c = 0; c < g.cols; ++c) {
-      const int u0 = c * cs, u1 = std::min(w, u0 + cs);
-      bool edge = false;
-      for (int u = u0 + 1; u < u1; ++u) {
-        const float a = row[u - 1], b = row[u];
-        edge |= a > 0 && b > 0 && std::abs(a - b) > jump * std::min(a, b);
-      }
-      if (above) {
-        for (int u = u0; u < u1; ++u) {
-          const float a = above[u], b = row[u];
-          edge |= a > 0 && b > 0 && std::abs(a - b) > jump * std::min(a, b);
+// The ray tables of `k` for `cs` x `cs` cells (see CellGrid::RayTables), rebuilt when stale.
+void update_rays(const Intrinsics& k, int w, int h, int cs, CellGrid::RayTables& t) {
+  if (t.cell_size == cs && t.k.width == w && t.k.height == h && t.k.fx == k.fx && t.k.fy == k.fy &&
+      t.k.cx == k.cx && t.k.cy == k.cy) {
+    return;
+  }
+  t.k = k, t.k.width = w, t.k.height = h, t.cell_size = cs;
+  auto axis = [cs](int n, double c, double f, std::vector<float>& offset,
+                   std::vector<double>& centre) {
+    offset.resize(static_cast<size_t>(n));
+    centre.resize(static_cast<size_t>((n + cs - 1) / cs));
+    for (int i = 0; i * cs < n; ++i) {
+      const int a = i * cs, b = std::min(n, a + cs);
+      centre[i] = (0.5 * (a + b - 1) - c) / f;
+      for (int u = a; u < b; ++u) offset[u] = static_cast<float>((u - c) / f - centre[i]);
+    }
+  };
+  axis(w, k.cx, k.fx, t.ray_dx, t.cell_ray_x);
+  axis(h, k.cy, k.fy, t.ray_dy, t.cell_ray_y);
+  t.inner_col.resize(static_cast<size_t>(w));
+  for (int u = 0; u < w; ++u) t.inner_col[u] = u % cs != 0;
+}
+
+// The smallest float >= x and the largest float <= x: float depths compare with them exactly
+// as with x.
+float float_at_least(double x) {
+  float f = static_cast<float>(x);
+  return f < x ? std::nextafter(f, INFINITY) : f;
+}
+float float_at_most(double x) {
+  float f = static_cast<float>(x);
+  return f > x ? std::nextafter(f, -INFINITY) : f;
+}
+
+// Per-column running sums over the rows of one cell row, in each cell's own frame: a pixel's
+// point p = z (tx, ty, 1) is p0 + M q, with p0 = z0 (cx, cy, 1) the point at the cell's
+// reference depth z0 on its centre ray (cx, cy), q = (z dx, z dy, z - z0) (dx, dy: the pixel's
+// ray offset from the centre ray) and M = [1 0 cx; 0 1 cy; 0 0 1]. With dx constant down a
+// column, six float sums per column give all of q's: n, S(dz), S(dz^2), S(b), S(b^2), S(b dz)
+// with b = z dy, dz = z - z0 (and S(z dx) = dx (z0 n + S(dz)), ...). Every summand is of the
+// size of the cell's extent, so float sums keep the points' spread to ~1e-6 of itself.
+struct ColumnSums {
+  std::vector<float> n, dz, dzz, b, bb, bdz, z0;
+  std::vector<int32_t> edge;  // per column: a depth edge (int32: the loops vectorise unpacked)
+  explicit ColumnSums(int w)
+      : n(w), dz(w), dzz(w), b(w), bb(w), bdz(w), z0(w), edge(static_cast<size_t>(w)) {}
+};
+
+// Cell row j's reference depth per column: its cell's first reading in range (0: none).
+void reference_depths(const DepthImage& depth, int cs, int j, float lo, float hi, ColumnSums& s) {
+  const int w = depth.width, v0 = j * cs, v1 = std::min(depth.height, v0 + cs);
+  for (int u0 = 0; u0 < w; u0 += cs) {
+    const int u1 = std::min(w, u0 + cs);
+    float z0 = 0;
+    for (int v = v0; v < v1 && z0 == 0; ++v) {
+      const float* row = depth.depth.data() + static_cast<size_t>(v) * w;
+      for (int u = u0; u < u1; ++u) {
+        if (row[u] >= lo && row[u] <= hi && row[u] > 0) {
+          z0 = row[u];
+          break;
         }
       }
-      edge_row[c] |= edge;
+    }
+    std::fill(s.z0.begin() + u0, s.z0.begin() + u1, z0);
+  }
+}
+
+// A depth edge between two 4-neighbours of one cell: both have readings and their depths differ
+// by more than `jump` of the nearer (as the triangulation cuts there). Points on both sides of
+// an occlusion can fit a plane that bridges the gap; such cells are not planar.
+inline int32_t depth_cut(float p, float q, float jump) {
+  const float nearer = p < q ? p : q;
+  return static_cast<int32_t>((p > 0) & (q > 0) & (std::abs(p - q) > jump * nearer));
+}
+
+// Pixel rows `row` and, if `kTwo`, `row2` (the next one, ray offset dy2) into the column sums
+// and depth-edge flags: loops the compiler vectorises, two rows per pass to halve the traffic
+// of the sums. `above` is the row above `row` within the cell, or null; `inner[u]` is 1 when
+// pixel u - 1 lies in u's cell.
+template <bool kTwo>
+void add_rows(const float* __restrict row, const float* __restrict row2,
+              const float* __restrict above, float dy, float dy2, float lo, float hi, float jump,
+              const int32_t* __restrict inner, int w, ColumnSums& s) {
+  float* __restrict n = s.n.data();
+  float* __restrict dz = s.dz.data();
+  float* __restrict dzz = s.dzz.data();
+  float* __restrict b = s.b.data();
+  float* __restrict bb = s.bb.data();
+  float* __restrict bdz = s.bdz.data();
+  const float* __restrict z0 = s.z0.data();
+  int32_t* __restrict edge = s.edge.data();
+  // Branch-free: `in` is 1 for a reading in range, else 0 (depths are finite).
+  DEPTHNAV_IVDEP
+  for (int u = 0; u < w; ++u) {
+    const float z = row[u];
+    const float in = static_cast<float>((z >= lo) & (z <= hi) & (z > 0));
+    const float d = in * (z - z0[u]), y = in * z * dy;
+    if constexpr (kTwo) {
+      const float z2 = row2[u];
+      const float in2 = static_cast<float>((z2 >= lo) & (z2 <= hi) & (z2 > 0));
+      const float d2 = in2 * (z2 - z0[u]), y2 = in2 * z2 * dy2;
+      n[u] += in + in2;
+      dz[u] += d + d2;
+      dzz[u] += d * d + d2 * d2;
+      b[u] += y + y2;
+      bb[u] += y * y + y2 * y2;
+      bdz[u] += y * d + y2 * d2;
+    } else {
+      n[u] += in;
+      dz[u] += d;
+      dzz[u] += d * d;
+      b[u] += y;
+      bb[u] += y * y;
+      bdz[u] += y * d;
     }
   }
-  for (int v = v0; v < v1; ++v) {
-    const float* row = depth.depth.data() + static_cast<size_t>(v) * w;
-    const double ty = (v - k.cy) * inv_fy;
-    PointSums* cell_row = g.sums.data() + static_cast<size_t>(v / cs) * g.cols;
-    for (int c = 0; c < g.cols; ++c) {
-      const int u0 = c * cs, u1 = std::min(w, u0 + cs);
-      double cnt = 0, sz = 0, szz = 0, szt = 0, szzt = 0, szztt = 0;
-      for (int u = u0; u < u1; ++u) {
-        double z = row[u];
-        if (!(z >= lo && z <= hi)) z = 0;
-        const double t = (u - k.cx) * inv_fx;
-        const double zz = z * z;
-        cnt += z > 0 ? 1.0 : 0.0;
-        sz += z;
-        szz += zz;
-        szt += z * t;
-        szzt += zz * t;
-        szztt += zz * t * t;
+  for (int u = 1; u < w; ++u) {
+    int32_t e = depth_cut(row[u - 1], row[u], jump);
+    if constexpr (kTwo) e |= depth_cut(row2[u - 1], row2[u], jump);
+    edge[u] |= e & inner[u];
+  }
+  if (above) {
+    for (int u = 0; u < w; ++u) edge[u] |= depth_cut(above[u], row[u], jump);
+  }
+  if constexpr (kTwo) {
+    for (int u = 0; u < w; ++u) edge[u] |= depth_cut(row[u], row2[u], jump);
+  }
+}
+
+// Cell (i, j)'s point sums in the camera frame from its columns' sums (double from here on).
+PointSums cell_sums(const ColumnSums& s, const CellGrid::RayTables& t, int i, int j, int u0,
+                    int u1) {
+  const double z0 = s.z0[u0];
+  // q's sums: a = z dx, b = z dy, c = z - z0.
+  double n = 0, a = 0, b = 0, c = 0, aa = 0, ab = 0, ac = 0, bb = 0, bc = 0, cc = 0;
+  for (int u = u0; u < u1; ++u) {
+    const double dx = t.ray_dx[u], nu = s.n[u], cu = s.dz[u], ccu = s.dzz[u], bu = s.b[u];
+    const double bcu = s.bdz[u];
+    n += nu, c += cu, cc += ccu, b += bu, bb += s.bb[u], bc += bcu;
+    a += dx * (z0 * nu + cu);
+    aa += dx * dx * (z0 * z0 * nu + 2 * z0 * cu + ccu);
+    ac += dx * (z0 * cu + ccu);
+    ab += dx * (z0 * bu + bcu);
+  }
+  // r = M q, then p = p0 + r.
+  const double cx = t.cell_ray_x[i], cy = t.cell_ray_y[j];
+  const double rx = a + cx * c, ry = b + cy * c, rz = c;
+  const double rxx = aa + 2 * cx * ac + cx * cx * cc;
+  const double rxy = ab + cx * bc + cy * ac + cx * cy * cc;
+  const double rxz = ac + cx * cc, ryy = bb + 2 * cy * bc + cy * cy * cc, ryz = bc + cy * cc;
+  const double px = z0 * cx, py = z0 * cy, pz = z0;
+  PointSums p;
+  p.n = n;
+  p.x = n * px + rx, p.y = n * py + ry, p.z = n * pz + rz;
+  p.xx = n * px * px + 2 * px * rx + rxx;
+  p.xy = n * px * py + px * ry + py * rx + rxy;
+  p.xz = n * px * pz + px * rz + pz * rx + rxz;
+  p.yy = n * py * py + 2 * py * ry + ryy;
+  p.yz = n * py * pz + py * rz + pz * ry + ryz;
+  p.zz = n * pz * pz + 2 * pz * rz + cc;
+  return p;
+}
+
+// Cell rows j0..j1-1: their depth edges and point sums.
+void sum_rows(const DepthImage& depth, const TriangulateConfig& range, CellGrid& g, int j0,
+              int j1) {
+  const int w = depth.width, h = depth.height, cs = g.cell_size;
+  const float jump = static_cast<float>(range.max_depth_jump);
+  const float lo = float_at_least(range.min_depth);
+  const float hi = range.max_depth > 0 ? float_at_most(range.max_depth) : INFINITY;
+  const CellGrid::RayTables& t = g.rays;
+  ColumnSums s(w);
+  for (int j = j0; j < j1; ++j) {
+    for (std::vector<float>* a : {&s.n, &s.dz, &s.dzz, &s.b, &s.bb, &s.bdz}) {
+      std::fill(a->begin(), a->end(), 0.0f);
+    }
+    std::fill(s.edge.begin(), s.edge.end(), 0);
+    reference_depths(depth, cs, j, lo, hi, s);
+    const int v0 = j * cs, v1 = std::min(h, v0 + cs);
+    for (int v = v0; v < v1; v += 2) {
+      const float* row = depth.depth.data() + static_cast<size_t>(v) * w;
+      const float* above = v > v0 ? row - w : nullptr;
+      if (v + 1 < v1) {
+        add_rows<true>(row, row + w, above, t.ray_dy[v], t.ray_dy[v + 1], lo, hi, jump,
+                       t.inner_col.data(), w, s);
+      } else {
+        add_rows<false>(row, nullptr, above, t.ray_dy[v], 0, lo, hi, jump, t.inner_col.data(), w,
+                        s);
       }
-      PointSums& s = cell_row[c];
-      s.n += cnt;
-      s.x += szt;
-      s.y += ty * sz;
-      s.z += sz;
-      s.xx += szztt;
-      s.xy += ty * szzt;
-      s.xz += szzt;
-      s.yy += ty * ty * szz;
-      s.yz += ty * szz;
-      s.zz += szz;
+    }
+    for (int i = 0; i < g.cols; ++i) {
+      const int u0 = i * cs, u1 = std::min(w, u0 + cs);
+      const size_t idx = static_cast<size_t>(g.index(i, j));
+      g.sums[idx] = cell_sums(s, t, i, j, u0, u1);
+      g.edge[idx] =
+          std::any_of(s.edge.begin() + u0, s.edge.begin() + u1, [](int32_t e) { return e != 0; });
     }
   }
 }
@@ -210,11 +351,12 @@ void compute_cells(const DepthImage& depth, const Intrinsics& k, const PlanesCon
   g.state.assign(n, CellState::kEmpty);
   g.valid_pixels = 0;
   g.edge.assign(n, 0);
+  update_rays(k, w, h, cs, g.rays);
   const double k2 = config.noise_multiple * config.noise_multiple;
   std::vector<int64_t> valid(static_cast<size_t>(std::max(1, config.threads)), 0);
   // Bands of cell rows: each writes only its cells.
   detail::for_each_band(config.threads, g.rows, [&](int band, int j0, int j1) {
-    sum_rows(depth, k, range, g, j0 * cs, std::min(h, j1 * cs));
+    sum_rows(depth, range, g, j0, j1);
     valid[band] = fit_cells(g, config, k2, j0, j1, w, h);
   });
   for (const int64_t v : valid) g.valid_pixels += v;
