@@ -17,6 +17,7 @@
 #include "depthnav/surface.hpp"
 #include "depthnav/synth.hpp"
 #include "navmesh/partition.hpp"
+#include "planes/pixel_planes.hpp"
 #include "support.hpp"
 
 using namespace depthnav;
@@ -175,6 +176,83 @@ TEST(PlanesCells, ExactPlanesAreFittedExactly) {
   EXPECT_LT(worst, 0.05);  // float depths: exact to a few thousandths of a degree
 }
 
+// The cell pass sums in float, in each cell's own frame (planes.hpp, compute_cells): its sums
+// must match sums of the same points taken in double, pixel by pixel, on a noisy tilted wall
+// seen at 0.5 m and at 8 m. Stated tolerance: the means within 1e-7 of the depth, the
+// covariance within 1e-3 of the depth noise variance sigma(z)^2 (the planarity test's scale),
+// the fitted normals within 0.01 degree and the fitted residuals within 1% of sigma(z)^2.
+TEST(PlanesCells, FloatCellSumsMatchDoubleSumsNearAndFar) {
+  const Intrinsics k;
+  for (const double dist : {0.5, 8.0}) {
+    const Plane wall = make_plane(Vec3d(0.3, -0.2, -1), Vec3d(0, 0, dist));
+    DepthImage d{k.width, k.height, std::vector<float>(static_cast<size_t>(k.width) * k.height)};
+    for (int v = 0; v < k.height; ++v) {
+      for (int u = 0; u < k.width; ++u) {
+        const auto x = ray_plane(pixel_ray(u, v, k), wall);
+        if (x && (u + 3 * v) % 17 != 0) d.depth[static_cast<size_t>(v) * k.width + u] = x->z();
+      }
+    }
+    add_noise(d, 5);
+    PlanesConfig pc;
+    CellGrid g;
+    compute_cells(d, k, pc, TriangulateConfig{}, g);
+    int checked = 0;
+    double worst_mean = 0, worst_cov = 0, worst_deg = 0, worst_mse = 0;
+    for (int j = 0; j < g.rows; ++j) {
+      for (int i = 0; i < g.cols; ++i) {
+        PointSums ref;
+        for (int v = j * g.cell_size; v < std::min(k.height, (j + 1) * g.cell_size); ++v) {
+          for (int u = i * g.cell_size; u < std::min(k.width, (i + 1) * g.cell_size); ++u) {
+            const double z = d.depth[static_cast<size_t>(v) * k.width + u];
+            if (z > 0) ref.add(z * pixel_ray(u, v, k));
+          }
+        }
+        const PointSums& got = g.sums[g.index(i, j)];
+        ASSERT_EQ(got.n, ref.n);
+        if (ref.n < 6) continue;
+        ++checked;
+        const double z = ref.mean().z(), var = depth_noise_variance(z, pc.disparity_step);
+        worst_mean = std::max(worst_mean, (got.mean() - ref.mean()).norm() / z);
+        worst_cov =
+            std::max(worst_cov, (got.covariance() - ref.covariance()).cwiseAbs().maxCoeff() / var);
+        const PlaneFit a = fit_plane(got), b = fit_plane(ref);
+        ASSERT_TRUE(a.ok && b.ok);
+        worst_deg = std::max(worst_deg, degrees(a.plane.normal, b.plane.normal));
+        worst_mse = std::max(worst_mse, std::abs(a.mse - b.mse) / var);
+      }
+    }
+    EXPECT_GT(checked, 2500) << dist;
+    EXPECT_LT(worst_mean, 1e-7) << dist;
+    EXPECT_LT(worst_cov, 1e-3) << dist;
+    EXPECT_LT(worst_deg, 0.01) << dist;
+    EXPECT_LT(worst_mse, 0.01) << dist;
+    std::printf(
+        "[ float   ] %.1f m: mean %.2g of z, covariance %.2g, residual %.2g of sigma^2, "
+        "normal %.2g deg\n",
+        dist, worst_mean, worst_cov, worst_mse, worst_deg);
+  }
+}
+
+// The ray tables are kept in the grid and rebuilt when the camera changes: a grid reused for
+// other intrinsics gives the sums of a fresh one, bit for bit.
+TEST(PlanesCells, RayTablesFollowTheIntrinsics) {
+  const Intrinsics a;
+  Intrinsics b = a;
+  b.fx = 580, b.cy = 250.25;
+  DepthImage d = render_planes({{floor_plane()}}, a);
+  add_noise(d, 9);
+  CellGrid reused, fresh;
+  compute_cells(d, a, PlanesConfig{}, TriangulateConfig{}, reused);
+  compute_cells(d, b, PlanesConfig{}, TriangulateConfig{}, reused);
+  compute_cells(d, b, PlanesConfig{}, TriangulateConfig{}, fresh);
+  ASSERT_EQ(reused.sums.size(), fresh.sums.size());
+  for (size_t c = 0; c < fresh.sums.size(); ++c) {
+    ASSERT_EQ(reused.sums[c].x, fresh.sums[c].x) << c;
+    ASSERT_EQ(reused.sums[c].yy, fresh.sums[c].yy) << c;
+    ASSERT_EQ(reused.sums[c].xz, fresh.sums[c].xz) << c;
+  }
+}
+
 TEST(PlanesCells, DepthEdgesAndMissingPixelsAreNotPlanar) {
   const Intrinsics k;
   // A wall facing the camera 2 m away, a board 1 m away in front of its left half.
@@ -317,6 +395,152 @@ TEST(PlanesLabels, CreaseBetweenTwoPlanesIsPixelExact) {
     off += std::abs(got - truth) > 2;
   }
   EXPECT_LE(off, columns / 20) << off << " of " << columns << " columns more than 2 px off";
+}
+
+namespace {
+
+// A frame's labels and, per cell, the candidate planes refine_labels gives its pixels (the
+// planes of its 3x3 cell neighbourhood, in order of first appearance), with crease votes set
+// by `sign_of(x, y)`.
+struct LabelRun {
+  CellGrid g;
+  PlaneSet set;
+  std::vector<PlaneClass> classes;
+  LabelImage labels;
+  PlanesConfig pc;
+  double climb = 0.05;
+};
+void run_labels(const DepthImage& d, const Intrinsics& k, LabelRun& r) {
+  compute_cells(d, k, r.pc, TriangulateConfig{}, r.g);
+  grow_planes(r.g, r.pc, r.set);
+  const PlanesUpEstimate up = estimate_up_from_planes(r.set);
+  ASSERT_TRUE(up.found);
+  classify_planes(r.set, up.up, 45, r.classes);
+  refine_labels(d, k, r.g, r.set, r.classes, r.pc, r.climb, r.labels);
+}
+detail::PixelPlanes planes_near(const LabelRun& r, int i, int j, int flavour) {
+  detail::PixelPlanes p;
+  for (int jj = j - 1; jj <= j + 1; ++jj) {
+    for (int ii = i - 1; ii <= i + 1; ++ii) {
+      if (ii < 0 || jj < 0 || ii >= r.g.cols || jj >= r.g.rows) continue;
+      const int32_t q = r.set.cell_plane[r.g.index(ii, jj)];
+      bool seen = q < 0;
+      for (int x = 0; x < p.n; ++x) seen = seen || p.c[x].plane == q;
+      if (seen) continue;
+      detail::PixelPlane& c = p.c[p.n++];
+      c.plane = q;
+      c.normal = r.set.planes[q].plane.normal;
+      c.d = r.set.planes[q].plane.d;
+      c.dd = std::abs(c.d);
+      c.walkable = r.classes[q] == PlaneClass::kWalkable;
+    }
+  }
+  for (int x = 0; x < p.n; ++x) {
+    for (int y = 0; y < p.n; ++y) {
+      const int v = flavour == 0 ? 0 : ((x + y + flavour) % 3) - 1;  // votes of every kind
+      p.sign[static_cast<size_t>(x) * p.n + y] = x == y ? 0 : v;
+    }
+  }
+  return p;
+}
+
+// Pixel by pixel over every cell with two or more candidate planes (the boundary cells, where
+// the tests decide): the ray-frame test against the direct one (depths by division), with
+// crease votes of every kind. Returns {pixels compared, disagreements}.
+std::pair<int64_t, int64_t> compare_pixel_tests(const DepthImage& d, const Intrinsics& k,
+                                                const LabelRun& r) {
+  int64_t compared = 0, differ = 0;
+  for (int j = 0; j < r.g.rows; ++j) {
+    for (int i = 0; i < r.g.cols; ++i) {
+      for (int flavour = 0; flavour < 3; ++flavour) {
+        detail::PixelPlanes p = planes_near(r, i, j, flavour);
+        if (p.n < 1) continue;
+        for (int v = j * r.g.cell_size; v < std::min(k.height, (j + 1) * r.g.cell_size); ++v) {
+          const double ty = (v - k.cy) / k.fy;
+          for (int x = 0; x < p.n; ++x) p.c[x].set_row(ty);
+          for (int u = i * r.g.cell_size; u < std::min(k.width, (i + 1) * r.g.cell_size); ++u) {
+            const double z = d.depth[static_cast<size_t>(v) * k.width + u];
+            if (!(z > 0)) continue;
+            const double tx = (u - k.cx) / k.fx;
+            const double tol2 = 9 * depth_noise_variance(z, r.pc.disparity_step);
+            ++compared;
+            differ += detail::pixel_plane(p, z, tx, ty, tol2, r.climb) !=
+                      detail::pixel_plane_direct(p, z, tx, ty, tol2, r.climb);
+          }
+        }
+      }
+    }
+  }
+  return {compared, differ};
+}
+
+// Pixels of block cells inside one plane (labelled without per-pixel tests) against the
+// per-pixel test: the share of their readings that the test would not give that plane.
+double block_disagreement(const DepthImage& d, const Intrinsics& k, const LabelRun& r) {
+  int64_t n = 0, differ = 0;
+  for (int j = 0; j < r.g.rows; ++j) {
+    for (int i = 0; i < r.g.cols; ++i) {
+      const int32_t own = r.labels.cell_block[r.g.index(i, j)];
+      if (own < 0) continue;
+      detail::PixelPlanes p = planes_near(r, i, j, 0);
+      bool inside = p.n == 1;  // all 8 neighbours in its plane (the rest is by design coarse)
+      for (int jj = j - 1; jj <= j + 1; ++jj) {
+        for (int ii = i - 1; ii <= i + 1; ++ii) {
+          inside = inside && ii >= 0 && jj >= 0 && ii < r.g.cols && jj < r.g.rows &&
+                   r.set.cell_plane[r.g.index(ii, jj)] == own;
+        }
+      }
+      if (!inside) continue;
+      for (int v = j * r.g.cell_size; v < std::min(k.height, (j + 1) * r.g.cell_size); ++v) {
+        const double ty = (v - k.cy) / k.fy;
+        for (int x = 0; x < p.n; ++x) p.c[x].set_row(ty);
+        for (int u = i * r.g.cell_size; u < std::min(k.width, (i + 1) * r.g.cell_size); ++u) {
+          const double z = d.depth[static_cast<size_t>(v) * k.width + u];
+          if (!(z > 0)) continue;
+          ++n;
+          const double tol2 = 9 * depth_noise_variance(z, r.pc.disparity_step);
+          differ += detail::pixel_plane(p, z, (u - k.cx) / k.fx, ty, tol2, 0) != own;
+        }
+      }
+    }
+  }
+  return n ? static_cast<double>(differ) / n : 1.0;
+}
+
+}  // namespace
+
+// The labels' per-pixel test in the ray frame (two multiply-adds per plane, no division) decides
+// as the direct one does on a noisy synthetic table and on a real frame; and the pixels of cells
+// labelled as blocks inside a plane are those the per-pixel test would give it (clean frame: all
+// but 1e-3; noisy: but the outliers beyond 3 sigma).
+TEST(PlanesLabels, RayFrameTestDecidesAsTheDirectOne) {
+  SynthConfig s;
+  s.noise = true;
+  s.disparity = true;
+  const SynthFrame f = render_scene(s);
+  LabelRun synth;
+  run_labels(f.depth, s.intrinsics, synth);
+  const auto [n1, d1] = compare_pixel_tests(f.depth, s.intrinsics, synth);
+  EXPECT_GT(n1, 100000);
+  EXPECT_LE(d1, n1 / 100000) << d1 << " of " << n1;
+  EXPECT_LT(block_disagreement(f.depth, s.intrinsics, synth), 0.01);
+  SynthConfig clean_config;
+  const SynthFrame clean = render_scene(clean_config);
+  LabelRun exact;
+  run_labels(clean.depth, clean_config.intrinsics, exact);
+  EXPECT_LT(block_disagreement(clean.depth, clean_config.intrinsics, exact), 1e-3);
+  const std::string path = test::shared_data("tum_fr1_xyz_pair/depth/1305031102.160407.png");
+  if (path.empty()) GTEST_SKIP() << "shared data not present";
+  const DepthImage d = load_depth_png(path, 5000);
+  const Intrinsics k{640, 480, 517.3, 516.5, 318.6, 255.3};
+  LabelRun real;
+  run_labels(d, k, real);
+  const auto [n2, d2] = compare_pixel_tests(d, k, real);
+  EXPECT_GT(n2, 100000);
+  EXPECT_LE(d2, n2 / 100000) << d2 << " of " << n2;
+  std::printf("[ labels  ] ray-frame vs direct: %ld of %ld (synthetic), %ld of %ld (TUM)\n",
+              static_cast<long>(d1), static_cast<long>(n1), static_cast<long>(d2),
+              static_cast<long>(n2));
 }
 
 TEST(PlanesLoops, SquaresHolesAndNeighbours) {

@@ -6,8 +6,9 @@
 //     --make_planar_polygons--> PlanarPolygons --apply_agent--> PlanarPolygons
 //     --partition_planar_polygons--> NavMesh
 //
-// Per-pixel work happens twice: once to sum the points of every cell, and once for the pixels of
-// boundary cells. Everything else works on cells, planes and boundary loops. All geometry is in the
+// Per-pixel work happens twice: once to sum the points of every cell (vectorised float sums in
+// each cell's own frame), and once for the pixels of boundary cells (two multiply-adds per plane
+// around them). Everything else works on cells, planes and boundary loops. All geometry is in the
 // camera frame (x right, y down, z forward) in metres; the pipeline maps the result to the world.
 // Each stage writes into caller-owned buffers, so a FrameBuilder (pipeline.hpp) reuses them.
 #pragma once
@@ -125,6 +126,14 @@ struct CellGrid {
 // edge-on, and no depth edge runs through it (4-neighbours differing by more than
 // range.max_depth_jump of the nearer depth). Depths outside [min_depth, max_depth] (0 = none)
 // count as no reading. Cost O(pixels) + O(cells).
+// How it runs at memory speed: the rays come from the grid's tables (CellGrid::rays, built once
+// per camera); a pixel's point is taken in its cell's own frame (relative to the point at the
+// cell's first reading's depth on the cell's centre ray), where six float sums per pixel
+// column, down the rows of a cell, are all the nine sums need; the loops over a row are
+// branch-free and vectorised (two rows a pass), and the columns are summed into each cell in
+// double. In that frame every summand is of the size of the cell's extent, so float keeps the
+// points' spread to ~1e-6 of the depth noise variance at 0.5 m as at 8 m (tested). About 0.9 ms
+// for 640 x 480 with 10-pixel cells (of which ~0.3 ms the 3,072 plane fits), from 1.5-1.7 ms.
 void compute_cells(const DepthImage& depth, const Intrinsics& intrinsics,
                    const PlanesConfig& config, const TriangulateConfig& range, CellGrid& cells);
 
@@ -232,6 +241,13 @@ struct LabelImage {
 // resolution (walls and clutter stay coarse). Finally no plane may touch itself only diagonally
 // at a pixel corner (a "pinch", which would make its boundary non-simple): one pixel of each such
 // pair goes to none. Cost O(block cells) + O(boundary pixels x candidates).
+// How it stays cheap: cells with no reading at all are filled as none without a test; a pixel's
+// test against a plane is in the ray frame (planes/pixel_planes.hpp: the plane's depth d / g
+// along the ray with g = gx tx + g0, g0 per row, and the residual test e^2 <= tol^2 g^2 with
+// e = z g - d: no division; it decides as the division does on every pixel of the tests'
+// frames); a speck search starts only where the pixel's left and upper neighbours in its cell
+// are of another plane, and the pinch search only in rows of vertices where a branch-free scan
+// finds one. About 1.1 ms on a real 640 x 480 frame (~113,000 boundary pixels), from 1.9 ms.
 // With climb > 0 (the step height [m]), a pixel that fits no plane but lies less than climb
 // above (and within the noise below) a walkable plane among its candidates joins it: low clutter
 // such as a cable is walkable, as Recast's walkable climb makes it.
