@@ -2,6 +2,7 @@
 // the up estimate, pixel-exact creases, loops, crease vertices, and the navmesh contract.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -152,6 +153,43 @@ TEST(PointSums, FitIsExactOnAPlane) {
   h1.add(h2);
   EXPECT_EQ(h1.n, 10);
   EXPECT_FALSE(fit_plane(h1).ok);  // collinear points fit no plane
+}
+
+// fit_plane's eigen solver (Newton on the characteristic polynomial, the general solver where
+// the smallest eigenvalue is not well apart) against Eigen's iterative one, on points round
+// planes of every tilt, size (1 cm .. 10 m) and thickness (1e-5 .. 1 of the size), and on
+// near-lines (whose normal is rounding noise either way: not compared). Normals within 1e-6 rad,
+// residuals within 1e-9 of themselves (+ 1e-14 of the largest eigenvalue).
+TEST(PointSums, FitMatchesTheGeneralEigenSolver) {
+  uint64_t state = 11;
+  auto uniform = [&state] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return (static_cast<double>(state >> 11) + 0.5) / 9007199254740992.0 - 0.5;
+  };
+  int compared = 0;
+  for (int t = 0; t < 2000; ++t) {
+    const Vec3d n = Vec3d(uniform(), uniform(), uniform()).normalized();
+    const Vec3d a = n.unitOrthogonal(), b = n.cross(a);
+    const double thickness = std::pow(10.0, -5 + 5 * (uniform() + 0.5));
+    const double extent = std::pow(10.0, -2 + 3 * (uniform() + 0.5));
+    const double width = t % 7 == 0 ? 1e-9 : 1.0;  // a near-line
+    const Vec3d centre = 5 * Vec3d(uniform(), uniform(), uniform() + 1);
+    PointSums s;
+    for (int i = 0; i < 100; ++i) {
+      s.add(centre + extent * (uniform() * a + width * uniform() * b + thickness * uniform() * n));
+    }
+    const PlaneFit got = fit_plane(s);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(s.covariance());
+    const Eigen::Vector3d values = eig.eigenvalues();
+    if (!(values(1) > 1e-4 * values(2))) continue;  // a line: its "normal" is rounding noise
+    ++compared;
+    ASSERT_TRUE(got.ok) << t;
+    const Vec3d truth = eig.eigenvectors().col(0);
+    EXPECT_LT(std::acos(std::min(1.0, std::abs(got.plane.normal.dot(truth)))), 1e-6)
+        << t << " thickness " << thickness << " values " << values.transpose();
+    EXPECT_NEAR(got.mse, std::max(0.0, values(0)), 1e-9 * values(0) + 1e-14 * values(2)) << t;
+  }
+  EXPECT_GT(compared, 1500);
 }
 
 TEST(PlanesCells, ExactPlanesAreFittedExactly) {

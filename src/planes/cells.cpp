@@ -40,15 +40,63 @@ Eigen::Matrix3d PointSums::covariance() const {
   return c;
 }
 
+namespace {
+
+// The eigenvalues (ascending) of covariance c and the eigenvector of the smallest, without
+// trigonometry: on c / trace(c), whose characteristic polynomial is p(l) = l^3 - l^2 + c1 l - c0,
+// Newton's method from l = 0 climbs monotonically to the smallest root (p is increasing and
+// concave below 1/3, where that root lies; to 1e-12 of itself); the other two solve the remaining
+// quadratic, and the eigenvector is the longest cross product of two rows of c - l0 I. False (use
+// the general solver) when the smallest root is not well apart from the next (1e-4 of the trace: no
+// plane there to speak of) or Newton does not settle in 8 steps. About 3x cheaper than Eigen's
+// closed form with its atan2 and sincos.
+bool smallest_eigen(const Eigen::Matrix3d& c, Eigen::Vector3d& values, Vec3d& n) {
+  const double tr = c.trace();
+  if (!(tr > 0) || !std::isfinite(tr)) return false;
+  const Eigen::Matrix3d a = c * (1.0 / tr);
+  const double c1 = a(0, 0) * a(1, 1) - a(0, 1) * a(0, 1) + a(0, 0) * a(2, 2) - a(0, 2) * a(0, 2) +
+                    a(1, 1) * a(2, 2) - a(1, 2) * a(1, 2);
+  const double c0 = a.determinant();
+  double l = 0;
+  bool settled = false;
+  for (int it = 0; it < 8 && !settled; ++it) {
+    const double p = ((l - 1) * l + c1) * l - c0, dp = (3 * l - 2) * l + c1;
+    if (!(dp > 0)) return false;
+    const double next = l - p / dp;
+    settled = !(next - l > 1e-12 * next);
+    l = std::max(l, next);
+  }
+  if (!settled) return false;
+  const double q = 1 - l, r = std::max(0.0, c1 - l * q);  // l1 + l2, l1 l2
+  const double root = std::sqrt(std::max(0.0, q * q - 4 * r));
+  const double l2 = 0.5 * (q + root), l1 = l2 > 0 ? r / l2 : 0.0;
+  if (!(l1 - l > 1e-4)) return false;
+  const Eigen::Matrix3d m = a - l * Eigen::Matrix3d::Identity();
+  const Vec3d r0 = m.row(0), r1 = m.row(1), r2 = m.row(2);
+  const Vec3d x[3] = {r0.cross(r1), r0.cross(r2), r1.cross(r2)};
+  const double len[3] = {x[0].squaredNorm(), x[1].squaredNorm(), x[2].squaredNorm()};
+  const int best = len[0] >= len[1] ? (len[0] >= len[2] ? 0 : 2) : (len[1] >= len[2] ? 1 : 2);
+  if (!(len[best] > 0)) return false;
+  n = x[best] * (1.0 / std::sqrt(len[best]));
+  values = Eigen::Vector3d(l, l1, l2) * tr;
+  return true;
+}
+
+}  // namespace
+
 PlaneFit fit_plane(const PointSums& s) {
   PlaneFit out;
   if (!(s.n >= 3)) return out;
   const Vec3d m = s.mean();
   const Eigen::Matrix3d c = s.covariance();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-  eig.computeDirect(c);
-  const Eigen::Vector3d values = eig.eigenvalues();  // ascending
-  Vec3d n = eig.eigenvectors().col(0);
+  Eigen::Vector3d values;  // ascending
+  Vec3d n;
+  if (!smallest_eigen(c, values, n)) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(c);
+    values = eig.eigenvalues();
+    n = eig.eigenvectors().col(0);
+  }
   // Collinear (or coincident) points span no plane.
   if (!n.allFinite() || !(values(1) > 1e-9 * values(2)) || n.squaredNorm() < 0.5) return out;
   n.normalize();
@@ -91,6 +139,15 @@ namespace {
 #define DEPTHNAV_IVDEP _Pragma("GCC ivdep")
 #else
 #define DEPTHNAV_IVDEP
+#endif
+// On x86-64 with GCC (ELF, ifunc), the row loops also come in an AVX2 build, picked at run time
+// by the CPU: twice the lanes. The same IEEE operations in the same order (AVX2 without FMA:
+// nothing is contracted), so the sums are bit for bit those of the SSE2 build (checked on the
+// shared frames).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__)
+#define DEPTHNAV_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define DEPTHNAV_VECTOR_CLONES
 #endif
 
 // sin(5 degrees): a cell's plane must face its viewing ray by more than this.
@@ -176,9 +233,10 @@ inline int32_t depth_cut(float p, float q, float jump) {
 // of the sums. `above` is the row above `row` within the cell, or null; `inner[u]` is 1 when
 // pixel u - 1 lies in u's cell.
 template <bool kTwo>
-void add_rows(const float* __restrict row, const float* __restrict row2,
-              const float* __restrict above, float dy, float dy2, float lo, float hi, float jump,
-              const int32_t* __restrict inner, int w, ColumnSums& s) {
+DEPTHNAV_VECTOR_CLONES void add_rows(const float* __restrict row, const float* __restrict row2,
+                                     const float* __restrict above, float dy, float dy2, float lo,
+                                     float hi, float jump, const int32_t* __restrict inner, int w,
+                                     ColumnSums& s) {
   float* __restrict n = s.n.data();
   float* __restrict dz = s.dz.data();
   float* __restrict dzz = s.dzz.data();
