@@ -130,10 +130,11 @@ struct CellGrid {
 // per camera); a pixel's point is taken in its cell's own frame (relative to the point at the
 // cell's first reading's depth on the cell's centre ray), where six float sums per pixel
 // column, down the rows of a cell, are all the nine sums need; the loops over a row are
-// branch-free and vectorised (two rows a pass), and the columns are summed into each cell in
-// double. In that frame every summand is of the size of the cell's extent, so float keeps the
-// points' spread to ~1e-6 of the depth noise variance at 0.5 m as at 8 m (tested). About 0.9 ms
-// for 640 x 480 with 10-pixel cells (of which ~0.3 ms the 3,072 plane fits), from 1.5-1.7 ms.
+// branch-free and vectorised (two rows a pass; an AVX2 build picked at run time gives the same
+// bits), and the columns are summed into each cell in double. In that frame every summand is of
+// the size of the cell's extent, so float keeps the points' spread to ~1e-6 of the depth noise
+// variance at 0.5 m as at 8 m (tested). The fits solve their 3x3 eigenproblems by Newton's method
+// (fit_plane). About 0.7 ms for 640 x 480 with 10-pixel cells on one core (was 1.5-1.6 ms).
 void compute_cells(const DepthImage& depth, const Intrinsics& intrinsics,
                    const PlanesConfig& config, const TriangulateConfig& range, CellGrid& cells);
 
@@ -247,10 +248,7 @@ struct LabelImage {
 // e = z g - d: no division; it decides as the division does on every pixel of the tests'
 // frames); a speck search starts only where the pixel's left and upper neighbours in its cell
 // are of another plane, and the pinch search only in rows of vertices where a branch-free scan
-// finds one. About 1.1 ms on a real 640 x 480 frame (~113,000 boundary pixels), from 1.9 ms.
-// With climb > 0 (the step height [m]), a pixel that fits no plane but lies less than climb
-// above (and within the noise below) a walkable plane among its candidates joins it: low clutter
-// such as a cable is walkable, as Recast's walkable climb makes it.
+// finds one. On real 640 x 480 frames (80,000-120,000 boundary pixels) 1-1.7 ms on one core.
 void refine_labels(const DepthImage& depth, const Intrinsics& intrinsics, const CellGrid& cells,
                    const PlaneSet& planes, const std::vector<PlaneClass>& classes,
                    const PlanesConfig& config, double climb, LabelImage& out);
