@@ -94,11 +94,13 @@ NavMesh build_heightfield(const SurfaceMesh& mesh, const BuildConfig& config,
   };
   const int32_t climb = agent.step_height > 0 ? cells(agent.step_height, true) : 0;
   const int32_t clearance = agent.agent_height > 0 ? cells(agent.agent_height, false) : 0;
-  detail::SolidField solid;
+  // Buffers reused from build to build on this thread (a level's voxels are megabytes: fresh
+  // pages would cost more than the work).
+  thread_local detail::SolidField solid;
+  thread_local detail::OpenField field;
   detail::rasterize_triangles(mesh, grid, agent.max_slope, climb, solid, stats);
   stats.rasterize_ms = ms_since(t);
   t = Clock::now();
-  detail::OpenField field;
   detail::open_spans(solid, climb, agent.step_height, clearance, field, stats);
   require(stats.walkable_spans > 0,
           "--method heightfield: nothing walkable (no triangle within --max-slope of up with "

@@ -27,6 +27,7 @@ void open_spans(const SolidField& solid, int32_t climb, double climb_m, int32_t 
   out.surface_planes = solid.surface_planes;
   out.regions = 0;
   out.spans.clear();
+  out.spans.reserve(solid.spans.size() - solid.free.size());
   out.first.assign(static_cast<size_t>(g.width) * g.height + 1, 0);
   stats.walkable_spans = stats.low_clearance_spans = 0;
   const int32_t columns = g.width * g.height;

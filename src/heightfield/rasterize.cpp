@@ -1,6 +1,7 @@
 // Stage 1 of --method heightfield: triangles into solid spans (conservative voxelisation: each
 // triangle clipped to every cell it overlaps, its height range there becoming a span).
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "heightfield/field.hpp"
@@ -11,7 +12,17 @@ namespace {
 struct GridPoint {
   double x, y, h;  // cells, cells, metres
 };
-using Clip = std::vector<GridPoint>;
+// A convex polygon of at most 12 points (a triangle clipped by four lines has at most 7).
+struct Clip {
+  std::array<GridPoint, 12> p;
+  size_t n = 0;
+  size_t size() const { return n; }
+  void clear() { n = 0; }
+  void push_back(const GridPoint& q) { p[n++] = q; }
+  const GridPoint& operator[](size_t i) const { return p[i]; }
+  const GridPoint* begin() const { return p.data(); }
+  const GridPoint* end() const { return p.data() + n; }
+};
 
 // The part of polygon `in` with coordinate `axis` (0: x, 1: y) on the `above` side of v.
 void clip_polygon(const Clip& in, int axis, double v, bool above, Clip& out) {
@@ -22,7 +33,7 @@ void clip_polygon(const Clip& in, int axis, double v, bool above, Clip& out) {
   };
   for (size_t i = 0; i < in.size(); ++i) {
     const GridPoint& a = in[i];
-    const GridPoint& b = in[(i + 1) % in.size()];
+    const GridPoint& b = in[i + 1 == in.size() ? 0 : i + 1];
     const double da = side(a), db = side(b);
     if (da >= 0) out.push_back(a);
     if ((da < 0 && db > 0) || (da > 0 && db < 0)) {
@@ -128,7 +139,7 @@ void rasterize_triangles(const SurfaceMesh& mesh, const HeightGrid& g, double ma
   out.surface_planes.assign(mesh.triangles.size(), {0.0, 0.0, 0.0});
   const double cos_slope = std::cos(max_slope * M_PI / 180.0);
   const double ich = 1.0 / g.cell_height;
-  Clip tri, row, rest, cell, tmp;
+  Clip tri, row, cell, tmp;
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto& ids = mesh.triangles[t];
     tri.clear();
