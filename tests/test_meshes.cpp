@@ -481,23 +481,30 @@ TEST(Meshes, StaircaseIsOneWalkableMeshWithStepConnections) {
   }
 }
 
-TEST(Meshes, CurvedRampIsOneWalkableMesh) {
-  // Half a turn of a spiral ramp (inner radius 2 m, outer 4.5 m, rising 2 m, Y-up) in 24 quads of
-  // two triangles each: no two triangles of a quad are coplanar, so the regions method makes
-  // many planar pieces meeting at small creases; they are joined, the agent erodes the sides
-  // and the open ends only, and a path climbs the ramp.
+// Half a turn of a spiral ramp (inner radius 2 m, outer 4.5 m, rising 2 m, Y-up) in 24 quads of
+// two triangles each; ramp_point(r, i): radius r at the start of quad i.
+constexpr int kSegments = 24;
+constexpr float kInner = 2.0f, kOuter = 4.5f, kRise = 2.0f;
+Vec3f ramp_point(float r, int i) {
+  const float a = static_cast<float>(std::numbers::pi) * static_cast<float>(i) / kSegments;
+  return Vec3f(r * std::cos(a), kRise * static_cast<float>(i) / kSegments, r * std::sin(a));
+}
+SurfaceMesh spiral_ramp() {
   QuadBuilder q;
-  constexpr int kSegments = 24;
-  constexpr float kInner = 2.0f, kOuter = 4.5f, kRise = 2.0f;
-  auto at = [&](float r, int i) {
-    const float a = static_cast<float>(std::numbers::pi) * static_cast<float>(i) / kSegments;
-    return Vec3f(r * std::cos(a), kRise * static_cast<float>(i) / kSegments, r * std::sin(a));
-  };
   for (int i = 0; i < kSegments; ++i) {
     // Seen from above (+y), with the angle growing from +x to +z: outer, outer next, inner next.
-    q.quad(at(kInner, i), at(kInner, i + 1), at(kOuter, i + 1), at(kOuter, i));
+    q.quad(ramp_point(kInner, i), ramp_point(kInner, i + 1), ramp_point(kOuter, i + 1),
+           ramp_point(kOuter, i));
   }
-  const SurfaceMesh ramp = q.surface();
+  return q.surface();
+}
+
+TEST(Meshes, CurvedRampIsOneWalkableMesh) {
+  // No two triangles of a quad of the spiral ramp are coplanar, so the regions method makes many
+  // planar pieces meeting at small creases; they are joined, the agent erodes the sides and the
+  // open ends only, and a path climbs the ramp.
+  const auto at = ramp_point;
+  const SurfaceMesh ramp = spiral_ramp();
   ASSERT_GT(ramp.normals[0].y(), 0.9f) << "the test's winding";
   const double radius = 0.3;
   const BuildResult r = build_from_mesh(ramp, agent_on_mesh(radius, 0.25));
@@ -609,17 +616,8 @@ TEST(Heightfield, StaircaseIsOneWalkableMeshAndAPathClimbsIt) {
 }
 
 TEST(Heightfield, CurvedRampIsOneMeshWithItsVerticesOnTheSurface) {
-  QuadBuilder q;
-  constexpr int kSegments = 24;
-  constexpr float kInner = 2.0f, kOuter = 4.5f, kRise = 2.0f;
-  auto at = [&](float r, int i) {
-    const float a = static_cast<float>(std::numbers::pi) * static_cast<float>(i) / kSegments;
-    return Vec3f(r * std::cos(a), kRise * static_cast<float>(i) / kSegments, r * std::sin(a));
-  };
-  for (int i = 0; i < kSegments; ++i) {
-    q.quad(at(kInner, i), at(kInner, i + 1), at(kOuter, i + 1), at(kOuter, i));
-  }
-  const SurfaceMesh ramp = q.surface();
+  const auto at = ramp_point;
+  const SurfaceMesh ramp = spiral_ramp();
   const double radius = 0.3;
   const BuildResult r = build_from_mesh(ramp, heightfield_on_mesh(radius, 0.25));
   EXPECT_EQ(walkable_meshes(r.navmesh), 1);

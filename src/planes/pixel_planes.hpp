@@ -38,6 +38,29 @@ struct PixelPlanes {
   std::array<double, 81> sign{};
 };
 
+// The fallback of pixel_plane: with climb > 0, the lowest walkable candidate (among those
+// `ahead` accepts: in front of the camera along the ray) that the point z (tx, ty, 1) lies less
+// than climb above, and within the noise below. -1 if none.
+template <class Ahead>
+inline int32_t lowest_within_climb(const PixelPlanes& p, double z, double tx, double ty,
+                                   double tol2, double climb, const Ahead& ahead) {
+  int32_t best = -1;
+  if (!(climb > 0)) return best;
+  const Vec3d pt = z * Vec3d(tx, ty, 1.0);
+  double lowest = INFINITY;
+  for (int c = 0; c < p.n; ++c) {
+    const PixelPlane& q = p.c[c];
+    if (!q.walkable || !ahead(c)) continue;
+    const double above = q.normal.dot(pt) + q.d;
+    const double below_tol = std::sqrt(tol2) * std::abs(q.normal.dot(pt)) / pt.norm();
+    if (above >= -below_tol && above <= climb && above < lowest) {
+      lowest = above;
+      best = q.plane;
+    }
+  }
+  return best;
+}
+
 // The plane among `p` that pixel ray (tx, ty, 1) with reading z > 0 lies on: the one whose depth
 // along the ray is within tol (tol2 = tol^2) of z; where several are, the crease decides (at a
 // convex one the farther plane, at a concave one the nearer), else the smaller residual. Else,
@@ -64,23 +87,10 @@ inline int32_t pixel_plane(const PixelPlanes& p, double z, double tx, double ty,
     x = c, gx_ = g, ex_ = e;
   }
   if (x >= 0) return p.c[x].plane;
-  int32_t best = -1;
-  if (climb > 0) {
-    const Vec3d pt = z * Vec3d(tx, ty, 1.0);
-    double lowest = INFINITY;
-    for (int c = 0; c < p.n; ++c) {
-      const PixelPlane& q = p.c[c];
-      const double g = q.gx * tx + q.g;
-      if (!q.walkable || !(g >= 1e-9) || !(q.dd > 0)) continue;
-      const double above = q.normal.dot(pt) + q.d;
-      const double below_tol = std::sqrt(tol2) * std::abs(q.normal.dot(pt)) / pt.norm();
-      if (above >= -below_tol && above <= climb && above < lowest) {
-        lowest = above;
-        best = q.plane;
-      }
-    }
-  }
-  return best;
+  return lowest_within_climb(p, z, tx, ty, tol2, climb, [&](int c) {
+    const PixelPlane& q = p.c[c];
+    return q.gx * tx + q.g >= 1e-9 && q.dd > 0;
+  });
 }
 
 // The same decision with the planes' depths along the ray by division (zp = -d / (n . r)), as
@@ -105,22 +115,7 @@ inline int32_t pixel_plane_direct(const PixelPlanes& p, double z, double tx, dou
     x = c;
   }
   if (x >= 0) return p.c[x].plane;
-  int32_t best = -1;
-  if (climb > 0) {
-    const Vec3d pt = z * Vec3d(tx, ty, 1.0);
-    double lowest = INFINITY;
-    for (int c = 0; c < p.n; ++c) {
-      const PixelPlane& q = p.c[c];
-      if (!q.walkable || !(zp[c] > 0)) continue;
-      const double above = q.normal.dot(pt) + q.d;
-      const double below_tol = std::sqrt(tol2) * std::abs(q.normal.dot(pt)) / pt.norm();
-      if (above >= -below_tol && above <= climb && above < lowest) {
-        lowest = above;
-        best = q.plane;
-      }
-    }
-  }
-  return best;
+  return lowest_within_climb(p, z, tx, ty, tol2, climb, [&](int c) { return zp[c] > 0; });
 }
 
 }  // namespace depthnav::detail
