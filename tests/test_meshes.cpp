@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -827,4 +828,23 @@ TEST(Heightfield, TerrainIsFewPolygonsAndDetourFindsTheSamePaths) {
     EXPECT_NEAR(theirs.points.front().y(), ours.points.front().y(), error) << i;
   }
   EXPECT_GT(both, 100);
+}
+
+TEST(Heightfield, GltfCarriesTheDetailTriangles) {
+  // The staircase's polygons (one may run from landing to landing) reach glTF as their detail
+  // triangles, so an engine shows the steps, not a ramp.
+  float top = 0;
+  const BuildResult r = build_from_mesh(staircase(false, top), heightfield_on_mesh(0.2, 0.25));
+  ASSERT_FALSE(r.navmesh.detail_triangles.empty());
+  const std::string glb = navmesh_glb(r.navmesh, Vec3f::UnitY(), nullptr);
+  uint32_t head[5];
+  std::memcpy(head, glb.data(), sizeof head);
+  const nlohmann::json j = nlohmann::json::parse(glb.substr(20, head[3]));
+  const auto& nav = j["meshes"][0]["primitives"][0];
+  size_t corners = 0;
+  for (const NavPolygon& p : r.navmesh.polygons) corners += p.vertex_count + p.detail_vertex_count;
+  EXPECT_EQ(j["accessors"][nav["attributes"]["POSITION"].get<int>()]["count"].get<size_t>(),
+            corners);
+  EXPECT_EQ(j["accessors"][nav["indices"].get<int>()]["count"].get<size_t>(),
+            3 * r.navmesh.detail_triangles.size());
 }

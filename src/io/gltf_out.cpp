@@ -1,5 +1,6 @@
 // The navmesh (and optionally the input surface) as binary glTF 2.0 (.glb), for Blender, three.js
-// and every engine's importer: polygons fanned into triangles, coloured by disjoint mesh.
+// and every engine's importer: polygons fanned into triangles (or their detail triangles),
+// coloured by disjoint mesh.
 #include <cstring>
 #include <nlohmann/json.hpp>
 
@@ -88,17 +89,31 @@ std::string navmesh_glb(const NavMesh& m, const std::optional<Vec3f>& up,
           {{{"attributes", attributes}, {"indices", accessors.size() - 1}, {"mode", 4}}}}});
     nodes.push_back({{"name", name}, {"mesh", meshes.size() - 1}});
   };
-  {  // The navmesh: each polygon's own vertex copies (so that it has its own colour), fanned.
+  {  // The navmesh: each polygon's own vertex copies (so that it has its own colour), fanned,
+     // or its detail triangles (a heightfield's polygon over stairs or a hill).
     std::vector<float> pos, colour;
     std::vector<uint32_t> idx;
     for (int32_t p = 0; p < static_cast<int32_t>(m.polygons.size()); ++p) {
+      const NavPolygon& poly = m.polygons[p];
       const auto vs = m.vertices_of(p);
       const uint32_t base = static_cast<uint32_t>(pos.size() / 3);
-      const auto c = colour_of(m.polygons[p]);
-      for (int32_t v : vs) {
-        const Vec3f q = rot * m.vertices[v];
+      const auto c = colour_of(poly);
+      auto add = [&](const Vec3f& v) {
+        const Vec3f q = rot * v;
         pos.insert(pos.end(), {q.x(), q.y(), q.z()});
         colour.insert(colour.end(), c.begin(), c.end());
+      };
+      for (int32_t v : vs) add(m.vertices[v]);
+      if (poly.detail_triangle_count > 0) {
+        for (int32_t k = 0; k < poly.detail_vertex_count; ++k) {
+          add(m.detail_vertices[poly.first_detail_vertex + k]);
+        }
+        for (int32_t t = 0; t < poly.detail_triangle_count; ++t) {
+          for (const int32_t corner : m.detail_triangles[poly.first_detail_triangle + t]) {
+            idx.push_back(base + static_cast<uint32_t>(corner));
+          }
+        }
+        continue;
       }
       for (uint32_t k = 1; k + 1 < vs.size(); ++k)
         idx.insert(idx.end(), {base, base + k, base + k + 1});
