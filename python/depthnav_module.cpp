@@ -429,6 +429,41 @@ PYBIND11_MODULE(depthnav, m) {
           },
           "int32: every polygon's vertex indices, one after the other (see polygon_offsets)")
       .def_property_readonly(
+          "detail_triangles",
+          [](const Navmesh& n) {
+            const dn::NavMesh& nm = n.result.navmesh;
+            std::vector<dn::Vec3f> corners;
+            for (int32_t p = 0; p < static_cast<int32_t>(nm.polygons.size()); ++p) {
+              const dn::NavPolygon& q = nm.polygons[p];
+              for (int32_t t = 0; t < q.detail_triangle_count; ++t) {
+                for (const int32_t c : nm.detail_triangles[q.first_detail_triangle + t]) {
+                  corners.push_back(nm.detail_corner(p, c));
+                }
+              }
+            }
+            py::array_t<float> out({static_cast<py::ssize_t>(corners.size() / 3),
+                                    py::ssize_t{3}, py::ssize_t{3}});
+            for (size_t i = 0; i < corners.size(); ++i) {
+              for (int k = 0; k < 3; ++k) out.mutable_data()[3 * i + k] = corners[i][k];
+            }
+            return out;
+          },
+          "(t, 3, 3) float32: the detail triangles' corners [m] of the polygons that have them "
+          "(--method heightfield: the surface's heights inside each polygon; see "
+          "detail_triangle_polygons); empty for planar polygons")
+      .def_property_readonly(
+          "detail_triangle_polygons",
+          [](const Navmesh& n) {
+            std::vector<int32_t> v;
+            const auto& polys = n.result.navmesh.polygons;
+            for (size_t p = 0; p < polys.size(); ++p) {
+              v.insert(v.end(), static_cast<size_t>(polys[p].detail_triangle_count),
+                       static_cast<int32_t>(p));
+            }
+            return array_of<int32_t>({static_cast<py::ssize_t>(v.size())}, v.data());
+          },
+          "int32 (t,): the polygon of each of detail_triangles")
+      .def_property_readonly(
           "normals",
           [](const Navmesh& n) {
             std::vector<dn::Vec3f> v;

@@ -533,3 +533,36 @@ def test_every_keyword_is_checked_against_its_limits(frame):
         if o["type"] != "vec3":
             depthnav.build(d, **{o["keyword"]: o["default"]})  # the default is accepted
     assert checked > 40
+
+
+def test_heightfield_detail_triangles_from_a_mesh(tmp_path):
+    """A mesh built by the CLI with --method heightfield: load_json keeps the detail meshes, whose
+    triangles carry a staircase's heights (from the bottom landing to the top one)."""
+    obj = tmp_path / "stairs.obj"
+    lines, faces = [], []
+
+    def quad(*corners):
+        base = len(lines) + 1
+        lines.extend(f"v {x} {y} {z}" for x, y, z in corners)
+        faces.extend([f"f {base} {base + 1} {base + 2}", f"f {base} {base + 2} {base + 3}"])
+
+    quad((0, 0, 0), (0, 0, 3), (2, 0, 3), (2, 0, 0))
+    for i in range(10):
+        y0, z = 0.2 * i, 3.0 + 0.3 * i
+        quad((0, y0, z), (0, y0 + 0.2, z), (2, y0 + 0.2, z), (2, y0, z))
+        z1 = z + 3.0 if i == 9 else z + 0.3
+        quad((0, y0 + 0.2, z), (0, y0 + 0.2, z1), (2, y0 + 0.2, z1), (2, y0 + 0.2, z))
+    obj.write_text("\n".join(lines + faces) + "\n")
+    out = tmp_path / "stairs.json"
+    run_cli("build", obj, "-o", out, "--method", "heightfield", "--agent-radius", "0.2",
+            "--agent-height", "2", "--step-height", "0.25")
+    nm = depthnav.load_json(out)
+    tris = nm.detail_triangles
+    owner = nm.detail_triangle_polygons
+    assert tris.ndim == 3 and tris.shape[1:] == (3, 3) and len(tris) > 0
+    assert owner.shape == (len(tris),) and owner.max() < len(nm)
+    heights = tris[:, :, 1]
+    assert heights.min() == pytest.approx(0.0, abs=0.01)
+    assert heights.max() == pytest.approx(2.0, abs=0.01)
+    # Heights in between are the treads': multiples of 0.2 m (within the detail error).
+    assert np.all(np.abs(heights * 5 - np.round(heights * 5)) * 0.2 < 0.08)

@@ -81,6 +81,16 @@ void print_notes(const dn::BuildResult& r, const dn::BuildConfig& c) {
                  "loops could not be made simple)\n",
                  static_cast<long long>(s.polygons->image_frame_regions));
   }
+  if (s.heightfield && s.heightfield->detail_capped_polygons > 0) {
+    std::fprintf(stderr,
+                 "depthnav: note: %lld polygons reached Detour's 127 detail corners with the "
+                 "surface up to %.3f m off their detail heights (--detail-max-error %.3f m; a "
+                 "smaller --max-edge-length makes smaller polygons)\n",
+                 static_cast<long long>(s.heightfield->detail_capped_polygons),
+                 s.heightfield->detail_capped_error,
+                 c.heightfield.detail_max_error > 0 ? c.heightfield.detail_max_error
+                                                    : s.heightfield->cell_height);
+  }
   if (r.up_source == dn::UpSource::kEstimated && !r.up_note.empty()) {
     std::fprintf(stderr, "depthnav: note: the estimated up vector is weak: %s (give --up)\n",
                  r.up_note.c_str());
@@ -98,7 +108,10 @@ void print_times(const dn::BuildStats& s, const dn::BuildConfig& c, double write
     if (c.method == dn::Method::kPlanes && (stage == "mesh" || stage == "unify")) continue;
     char part[64];
     std::snprintf(part, sizeof(part), " %s %.2f,",
-                  stage == "unify" && s.regions ? "regions" : stage.c_str(), ms);
+                  stage == "unify" && s.regions       ? "regions"
+                  : stage == "unify" && s.heightfield ? "heightfield"
+                                                      : stage.c_str(),
+                  ms);
     line += part;
   }
   std::printf(
