@@ -294,8 +294,7 @@ class DetailBuilder {
         }
       }
     }
-    // Stopped by Detour's corner limit with samples still off: counted (a smaller
-    // --max-edge-length makes smaller polygons).
+    // Stopped by Detour's corner limit with samples still off: counted (and said on stderr).
     double left = 0;
     for (const Sample& s : samples) {
       if (!s.used && s.triangle >= 0) left = std::max(left, s.error);

@@ -83,9 +83,9 @@ void print_notes(const dn::BuildResult& r, const dn::BuildConfig& c) {
   }
   if (s.heightfield && s.heightfield->detail_capped_polygons > 0) {
     std::fprintf(stderr,
-                 "depthnav: note: %lld polygons reached Detour's 127 detail corners with the "
-                 "surface up to %.3f m off their detail heights (--detail-max-error %.3f m; a "
-                 "smaller --max-edge-length makes smaller polygons)\n",
+                 "depthnav: note: %lld polygons reached Detour's 127 detail corners with surface "
+                 "samples still up to %.3f m off their detail heights (--detail-max-error "
+                 "%.3f m)\n",
                  static_cast<long long>(s.heightfield->detail_capped_polygons),
                  s.heightfield->detail_capped_error,
                  c.heightfield.detail_max_error > 0 ? c.heightfield.detail_max_error
