@@ -441,8 +441,8 @@ PYBIND11_MODULE(depthnav, m) {
                 }
               }
             }
-            py::array_t<float> out({static_cast<py::ssize_t>(corners.size() / 3),
-                                    py::ssize_t{3}, py::ssize_t{3}});
+            py::array_t<float> out(
+                {static_cast<py::ssize_t>(corners.size() / 3), py::ssize_t{3}, py::ssize_t{3}});
             for (size_t i = 0; i < corners.size(); ++i) {
               for (int k = 0; k < 3; ++k) out.mutable_data()[3 * i + k] = corners[i][k];
             }
