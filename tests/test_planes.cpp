@@ -122,6 +122,20 @@ void expect_contract(const BuildResult& r, const BuildConfig& c, const std::stri
   EXPECT_TRUE(problems.empty()) << where << ": " << (problems.empty() ? "" : problems.front());
 }
 
+// A real frame's build with its own camera and, with `agent`, the bench's agent (radius 0.05 m,
+// height 1 m, step 0.05 m).
+BuildConfig frame_config(const Intrinsics& k, bool agent) {
+  BuildConfig c;
+  c.camera.intrinsics = k;
+  c.camera.intrinsics_from_user = true;
+  if (agent) {
+    c.connect.agent_radius = 0.05;
+    c.connect.agent_height = 1.0;
+    c.connect.step_height = 0.05;
+  }
+  return c;
+}
+
 }  // namespace
 
 TEST(PointSums, FitIsExactOnAPlane) {
@@ -746,14 +760,7 @@ TEST(PlanesNavmesh, RealFramesKeepTheContract) {
     if (path.empty()) continue;
     const DepthImage d = load_depth_png(path, f.scale);
     for (bool agent : {false, true}) {
-      BuildConfig c;
-      c.camera.intrinsics = f.k;
-      c.camera.intrinsics_from_user = true;
-      if (agent) {
-        c.connect.agent_radius = 0.05;
-        c.connect.agent_height = 1.0;
-        c.connect.step_height = 0.05;
-      }
+      BuildConfig c = frame_config(f.k, agent);
       const BuildResult r = build_from_depth(d, c);
       expect_contract(r, c, std::string(f.path) + (agent ? " agent" : ""));
       EXPECT_LE(r.navmesh.components, 100) << f.path;
@@ -884,12 +891,7 @@ TEST(PlanesReal, GrazingPlanesKeepTheirVerticesNearTheirPoints) {
     FrameSelector which;
     which.index = index;
     const DatasetFrame f = load_dataset_frame(dir, which);
-    BuildConfig c;
-    c.camera.intrinsics = *f.intrinsics;
-    c.camera.intrinsics_from_user = true;
-    c.connect.agent_radius = 0.05;
-    c.connect.agent_height = 1.0;
-    c.connect.step_height = 0.05;
+    const BuildConfig c = frame_config(*f.intrinsics, true);
     const BuildResult r = build_from_depth(f.depth, c);  // camera frame
     double walkable = 0, farthest = 0;
     for (const NavPolygon& q : r.navmesh.polygons) walkable += q.walkable ? q.area : 0;
@@ -905,12 +907,7 @@ TEST(PlanesThreads, AnyNumberOfThreadsGivesTheSameFile) {
   const std::string path = test::shared_data("tum_fr1_xyz_pair/depth/1305031102.160407.png");
   if (path.empty()) GTEST_SKIP() << "shared data not present";
   const DepthImage d = load_depth_png(path, 5000);
-  BuildConfig c;
-  c.camera.intrinsics = {640, 480, 517.3, 516.5, 318.6, 255.3};
-  c.camera.intrinsics_from_user = true;
-  c.connect.agent_radius = 0.05;
-  c.connect.agent_height = 1.0;
-  c.connect.step_height = 0.05;
+  BuildConfig c = frame_config({640, 480, 517.3, 516.5, 318.6, 255.3}, true);
   const std::string one = navmesh_json(build_from_depth(d, c), c, InputInfo{}, false);
   EXPECT_GT(one.size(), 10000u);
   for (const int threads : {2, 3, 7, 64}) {
@@ -929,11 +926,7 @@ TEST(PlanesAgent, ClockwiseSurfacesAreErodedNotLost) {
       test::shared_data("sevenscenes_redkitchen_f000000-000199/frame-000186.depth.png");
   if (path.empty()) GTEST_SKIP() << "shared data not present";
   const DepthImage d = load_depth_png(path, 1000);
-  BuildConfig c;
-  c.camera.intrinsics = {640, 480, 585, 585, 320, 240};
-  c.camera.intrinsics_from_user = true;
-  c.connect.step_height = 0.05;
-  c.connect.agent_radius = 0.05;
+  BuildConfig c = frame_config({640, 480, 585, 585, 320, 240}, true);
   for (const double height : {0.0, 1.0}) {
     c.connect.agent_height = height;
     const BuildResult r = build_from_depth(d, c);

@@ -4,6 +4,8 @@ import json
 import os
 import shutil
 import subprocess
+import sys
+import threading
 
 import numpy as np
 import pytest
@@ -16,6 +18,28 @@ def cli_path():
     if not path:
         pytest.skip("the depthnav CLI is needed (set DEPTHNAV_CLI)")
     return path
+
+
+def releases_gil(call):
+    """Runs call() on a worker thread with a 60 s switch interval, so that the main thread only
+    runs when the worker releases the GIL; True if the main thread saw the call in progress."""
+    state = {"running": False}
+
+    def work():
+        state["running"] = True
+        call()
+        state["running"] = False
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(60.0)
+    try:
+        t = threading.Thread(target=work)
+        t.start()
+        seen = state["running"]  # runs once the worker gives up the GIL
+        t.join()
+    finally:
+        sys.setswitchinterval(old)
+    return seen
 
 
 def run_cli(*args, check=True):

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import depthnav
-from conftest import AGENT_CLI, AGENT_PY, run_cli
+from conftest import AGENT_CLI, AGENT_PY, releases_gil, run_cli
 
 
 def saved_json(nm, path, reproducible=True):
@@ -399,22 +399,7 @@ def test_bad_arguments(frame):
 def test_gil_released_while_building(frame):
     """With a 60 s switch interval the main thread only runs when the worker releases the GIL:
     it sees the build in progress only if build released it."""
-    state = {"building": False}
-
-    def work():
-        state["building"] = True
-        depthnav.build(frame["depth"], agent_radius=0.05)
-        state["building"] = False
-
-    old = sys.getswitchinterval()
-    sys.setswitchinterval(60.0)
-    try:
-        t = threading.Thread(target=work)
-        t.start()
-        seen = state["building"]  # runs once the worker gives up the GIL
-        t.join()
-    finally:
-        sys.setswitchinterval(old)
+    seen = releases_gil(lambda: depthnav.build(frame["depth"], agent_radius=0.05))
     assert seen, "the main thread could not run while build ran: the GIL was held"
 
 

@@ -2,14 +2,12 @@
 fed the dataset's frames as arrays gives fuse's navmesh and stable ids, tracking gives the CLI's
 trajectory, and the floor-recall measure scores a frame. Few frames, so that it stays fast."""
 import os
-import sys
-import threading
 
 import numpy as np
 import pytest
 
 import depthnav
-from conftest import run_cli
+from conftest import releases_gil, run_cli
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "data")
 KITCHEN = os.path.normpath(os.path.join(DATA, "sevenscenes_redkitchen_f000000-000199"))
@@ -160,22 +158,7 @@ def test_load_dataset_frame_is_the_datasets():
 
 def test_gil_released_while_fusing():
     need(KITCHEN)
-    state = {"fusing": False}
-
-    def work():
-        state["fusing"] = True
-        depthnav.fuse(KITCHEN, frames="0:6", every=3)
-        state["fusing"] = False
-
-    old = sys.getswitchinterval()
-    sys.setswitchinterval(60.0)
-    try:
-        t = threading.Thread(target=work)
-        t.start()
-        seen = state["fusing"]
-        t.join()
-    finally:
-        sys.setswitchinterval(old)
+    seen = releases_gil(lambda: depthnav.fuse(KITCHEN, frames="0:6", every=3))
     assert seen, "the main thread could not run while fuse ran: the GIL was held"
 
 

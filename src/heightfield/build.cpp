@@ -1,18 +1,16 @@
 // --method heightfield: the stages of heightfield.hpp in order.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 #include "depthnav/error.hpp"
 #include "heightfield/field.hpp"
+#include "pipeline_detail.hpp"
 
 namespace depthnav {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
+using detail::Clock;
+using detail::ms_since;
 
 constexpr int64_t kMaxColumns = int64_t{1} << 24;
 

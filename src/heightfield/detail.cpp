@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "heightfield/field.hpp"
+#include "navmesh/simplify.hpp"
 
 namespace depthnav::detail {
 namespace {
@@ -68,23 +69,13 @@ class DetailBuilder {
       pts[k] = q;
     }
     std::vector<uint8_t> keep(pts.size(), 0);
-    keep.front() = keep.back() = 1;
-    std::vector<std::pair<int, int>> stack = {{0, n}};
-    while (!stack.empty()) {
-      const auto [i, j] = stack.back();
-      stack.pop_back();
-      double worst = max_error_;
-      int at = -1;
-      for (int k = i + 1; k < j; ++k) {
-        const double t = static_cast<double>(k - i) / (j - i);
-        const double d = std::abs(pts[k].h - (pts[i].h + t * (pts[j].h - pts[i].h)));
-        if (d > worst) worst = d, at = k;
-      }
-      if (at < 0) continue;
-      keep[at] = 1;
-      stack.push_back({i, at});
-      stack.push_back({at, j});
-    }
+    auto span = [&](size_t i, size_t j) {
+      return [&pts, i, j, this](size_t k) {
+        const double t = static_cast<double>(k - i) / static_cast<double>(j - i);
+        return std::abs(pts[k].h - (pts[i].h + t * (pts[j].h - pts[i].h))) - max_error_;
+      };
+    };
+    simplify_polyline(0, static_cast<size_t>(n), span, [&](size_t k) { keep[k] = 1; });
     std::vector<GridPoint> out;
     for (int k = 1; k < n; ++k) {
       if (keep[k]) out.push_back(pts[k]);

@@ -68,7 +68,8 @@ struct OpenField {
   std::vector<int32_t>
       first;  // per column, width * height + 1 entries: spans [first[c], first[c+1])
   std::vector<OpenSpan> spans;
-  std::vector<std::array<double, 3>> surface_planes;
+  // The solid field's triangle planes (SolidField::surface_planes; it outlives this field).
+  const std::vector<std::array<double, 3>>* surface_planes = nullptr;
   int32_t regions = 0;
 
   // The span of region r in column c, or -1.

@@ -12,7 +12,7 @@ double OpenField::surface_height(int32_t s, double x, double y, double max_rise)
   const OpenSpan& o = spans[s];
   const double quantised = o.floor * grid.cell_height;
   if (o.surface < 0) return quantised;
-  const auto& p = surface_planes[o.surface];
+  const auto& p = (*surface_planes)[o.surface];
   const double h = p[0] * x + p[1] * y + p[2];
   // The triangle's plane beyond the triangle: kept near the top it made in this cell.
   const double top = o.surface_top;
@@ -24,7 +24,7 @@ void open_spans(const SolidField& solid, int32_t climb, double climb_m, int32_t 
                 OpenField& out, HeightfieldStats& stats) {
   const HeightGrid& g = solid.grid;
   out.grid = g;
-  out.surface_planes = solid.surface_planes;
+  out.surface_planes = &solid.surface_planes;
   out.regions = 0;
   out.spans.clear();
   out.spans.reserve(solid.spans.size() - solid.free.size());

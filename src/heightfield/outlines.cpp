@@ -6,6 +6,7 @@
 
 #include "heightfield/field.hpp"
 #include "navmesh/partition.hpp"
+#include "navmesh/simplify.hpp"
 #include "planes/frames.hpp"
 
 namespace depthnav::detail {
@@ -169,39 +170,23 @@ std::vector<RawLoop> trace_loops(const OpenField& f, const std::vector<BoundaryE
   return loops;
 }
 
-// Douglas-Peucker over pts[0..n) (both ends kept): keep[i] = 1 for the points it keeps.
+// Douglas-Peucker over pts[0..n) within max_error (both ends kept), the project's one
+// simplifier: keep[i] = 1 for the points it keeps.
 void simplify_chain(const std::vector<std::array<double, 2>>& pts, double max_error,
                     std::vector<uint8_t>& keep) {
   const size_t n = pts.size();
   keep.assign(n, 0);
   keep[0] = keep[n - 1] = 1;
-  std::vector<std::pair<size_t, size_t>> stack = {{0, n - 1}};
-  while (!stack.empty()) {
-    const auto [a, b] = stack.back();
-    stack.pop_back();
-    if (b <= a + 1) continue;
+  auto span = [&](size_t a, size_t b) {
     const double dx = pts[b][0] - pts[a][0], dy = pts[b][1] - pts[a][1];
     const double len2 = dx * dx + dy * dy;
-    double worst = -1;
-    size_t at = a;
-    for (size_t i = a + 1; i < b; ++i) {
+    return [&pts, a, dx, dy, len2, max_error](size_t i) {
       const double px = pts[i][0] - pts[a][0], py = pts[i][1] - pts[a][1];
-      double d2;
-      if (len2 <= 0) {
-        d2 = px * px + py * py;
-      } else {
-        const double t = std::clamp((px * dx + py * dy) / len2, 0.0, 1.0);
-        const double ex = px - t * dx, ey = py - t * dy;
-        d2 = ex * ex + ey * ey;
-      }
-      if (d2 > worst) worst = d2, at = i;
-    }
-    if (worst > max_error * max_error) {
-      keep[at] = 1;
-      stack.push_back({a, at});
-      stack.push_back({at, b});
-    }
-  }
+      const double t = len2 > 0 ? std::clamp((px * dx + py * dy) / len2, 0.0, 1.0) : 0.0;
+      return std::hypot(px - t * dx, py - t * dy) - max_error;
+    };
+  };
+  simplify_polyline(0, n - 1, span, [&](size_t i) { keep[i] = 1; });
 }
 
 // A chain of a loop: points [begin, begin + count) (indices modulo the loop's size).
